@@ -1,0 +1,287 @@
+"""Frozen, validated parameters of the contour follower and its named presets.
+
+All gains are in SI: lengths in m, speeds in m/s, angles in rad. ``docs/theory.md`` says how the paper's printed
+numbers (given without units) are read for the ``paper-wf`` and ``paper-cf`` presets.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import difflib
+import math
+from dataclasses import dataclass, field
+from typing import Any
+
+from contourfollow.errors import InputError
+from contourfollow.types import Pose2D
+
+
+def _check(owner: object, name: str, ok: bool, allowed: str) -> None:
+    if not ok:
+        value = getattr(owner, name)
+        raise InputError(f"{name} of {type(owner).__name__} must be {allowed}; got {value!r}")
+
+
+def _positive(owner: object, *names: str) -> None:
+    for n in names:
+        v = getattr(owner, n)
+        _check(owner, n, isinstance(v, (int, float)) and math.isfinite(v) and v > 0, "> 0")
+
+
+def _non_negative(owner: object, *names: str) -> None:
+    for n in names:
+        v = getattr(owner, n)
+        _check(owner, n, isinstance(v, (int, float)) and math.isfinite(v) and v >= 0, ">= 0")
+
+
+@dataclass(frozen=True)
+class WallLawParams:
+    """Wall-following law (eqs. 29/44b with the sign of NOTES.md) and the distance gain k_d of eq. 16.
+
+    omega = theta_wall' + K_theta tanh(k_theta theta~) +- k_d(d~) d~ v sin(theta~)/theta~,
+    k_d(d~) = k1 / (1 + |d~|/d_s).
+    """
+
+    K_theta_radps: float = 0.35
+    k_theta_per_rad: float = 3.0
+    k1_per_m2: float = 4.0
+    d_s_m: float = 0.15
+
+    def __post_init__(self) -> None:
+        _positive(self, "K_theta_radps", "k_theta_per_rad", "k1_per_m2", "d_s_m")
+
+
+@dataclass(frozen=True)
+class TurnLawParams:
+    """Heading regulator shared by re-orientation (eq. 38) and the circle performer (eq. 35)."""
+
+    K_theta_radps: float = 0.6
+    k_theta_per_rad: float = 3.0
+
+    def __post_init__(self) -> None:
+        _positive(self, "K_theta_radps", "k_theta_per_rad")
+
+
+@dataclass(frozen=True)
+class FilterParams:
+    """Decentralized Kalman filter of the wall angle (eqs. 4-11) with the fixes of NOTES.md item 4.
+
+    ``q_rad2`` is the process noise added per step (0 reproduces the paper's filter); ``gate_rad`` rejects a
+    per-beam angle whose innovation exceeds it; ``rate_tau_s`` is the time constant of the first-order filter on
+    theta_wall'.
+    """
+
+    mu: float = 0.1
+    q_rad2: float = 2e-3
+    r_floor_rad2: float = 1e-4
+    r_init_rad2: float = 0.05
+    p_init_rad2: float = 0.1
+    gate_rad: float = 0.6
+    rate_tau_s: float = 0.5
+    first_beam_deg: int = 6
+    last_beam_deg: int = 15
+
+    def __post_init__(self) -> None:
+        _check(self, "mu", 0.0 < self.mu < 1.0, "in (0, 1)")
+        _non_negative(self, "q_rad2")
+        _positive(self, "r_floor_rad2", "r_init_rad2", "p_init_rad2", "gate_rad", "rate_tau_s")
+        _check(self, "first_beam_deg", 1 <= self.first_beam_deg <= 45, "in [1, 45]")
+        _check(self, "last_beam_deg", self.first_beam_deg <= self.last_beam_deg <= 45, "in [first_beam_deg, 45]")
+
+
+@dataclass(frozen=True)
+class GuardZoneParams:
+    """Guard zone (Fig. 2): a rectangle ahead of the robot centre, ``d_front`` long and ``2 d_lat`` wide.
+
+    ``d_front`` follows the current wall distance (the paper's choice), clipped to ``[d_front_min_m,
+    d_front_max_m]``. ``d_lat_m`` must exceed the robot's half-width and stay below ``d_des``.
+    """
+
+    d_lat_m: float = 0.28
+    d_front_min_m: float = 0.32
+    d_front_max_m: float = 0.6
+
+    def __post_init__(self) -> None:
+        _positive(self, "d_lat_m", "d_front_min_m", "d_front_max_m")
+        _check(self, "d_front_max_m", self.d_front_max_m >= self.d_front_min_m, ">= d_front_min_m")
+
+
+@dataclass(frozen=True)
+class LossParams:
+    """Loss-of-wall detection (NOTES.md item 7).
+
+    The statistic is the RMS perpendicular residual of the side beams' end-points (beams 0..``last_beam_deg``)
+    about their best line, divided by d_000: scale-free, about sigma/d on a straight wall, large at an open corner.
+    The wall is lost above ``threshold_high`` and found again below ``threshold_low`` (hysteresis); a missing
+    perpendicular beam or a wall farther than ``max_distance_factor * d_des`` is a loss too.
+    """
+
+    threshold_high: float = 0.06
+    threshold_low: float = 0.035
+    max_distance_factor: float = 2.5
+    min_valid_beams: int = 8
+
+    def __post_init__(self) -> None:
+        _positive(self, "threshold_high", "threshold_low", "max_distance_factor")
+        _check(self, "threshold_low", self.threshold_low <= self.threshold_high, "<= threshold_high")
+        _check(self, "min_valid_beams", 3 <= self.min_valid_beams <= 16, "in [3, 16]")
+
+
+@dataclass(frozen=True)
+class SupervisorParams:
+    """Switching logic (Fig. 14) with dwell times so that it cannot chatter.
+
+    ``min_dwell_s`` is the least time spent in wall-following or circle before a non-safety switch;
+    ``reacquire_tol_m`` is how close d~ must come to d~_lost to leave the circle; ``reorient_done_rad`` the heading
+    error below which re-orientation may end even if ... the zone is empty (the zone must be empty in any case).
+    """
+
+    min_dwell_s: float = 0.5
+    reacquire_tol_m: float = 0.15
+    settle_after_reset_steps: int = 2
+
+    def __post_init__(self) -> None:
+        _non_negative(self, "min_dwell_s")
+        _positive(self, "reacquire_tol_m")
+        _check(self, "settle_after_reset_steps", self.settle_after_reset_steps >= 0, ">= 0")
+
+
+@dataclass(frozen=True)
+class RobotLimits:
+    """Actuator limits the controller respects (the command is clipped to them as a last line of defence)."""
+
+    v_max_mps: float = 0.5
+    omega_max_radps: float = 1.0
+
+    def __post_init__(self) -> None:
+        _positive(self, "v_max_mps", "omega_max_radps")
+
+
+@dataclass(frozen=True)
+class FollowerParams:
+    """Everything the :class:`~contourfollow.follower.ContourFollower` needs.
+
+    Parameters
+    ----------
+    d_des_m : float
+        Desired distance from the robot centre to the followed contour.
+    v_mps : float
+        Forward speed in wall-following and circle (the paper's v_max).
+    side : str
+        ``"right"``, ``"left"`` or ``"auto"`` (nearer wall at start, then kept).
+    circle_radius_m : float or None
+        Radius R of the circle performer; ``None`` means R = d_des.
+    dt_s : float
+        Control period, used for theta_wall' and dwell times.
+    laser_mount : Pose2D
+        Pose of the laser in the robot frame.
+    """
+
+    d_des_m: float = 0.5
+    v_mps: float = 0.2
+    side: str = "auto"
+    circle_radius_m: float | None = None
+    dt_s: float = 0.1
+    scan_timeout_s: float = 0.5
+    frozen_scan_count: int = 5
+    laser_mount: Pose2D = field(default_factory=lambda: Pose2D(0.0, 0.0, 0.0))
+    wall: WallLawParams = field(default_factory=WallLawParams)
+    turn: TurnLawParams = field(default_factory=TurnLawParams)
+    kalman: FilterParams = field(default_factory=FilterParams)
+    guard: GuardZoneParams = field(default_factory=GuardZoneParams)
+    loss: LossParams = field(default_factory=LossParams)
+    supervisor: SupervisorParams = field(default_factory=SupervisorParams)
+    limits: RobotLimits = field(default_factory=RobotLimits)
+
+    def __post_init__(self) -> None:
+        _positive(self, "d_des_m", "v_mps", "dt_s", "scan_timeout_s")
+        _check(self, "side", self.side in ("right", "left", "auto"), "'right', 'left' or 'auto'")
+        if self.circle_radius_m is not None:
+            _positive(self, "circle_radius_m")
+        _check(self, "v_mps", self.v_mps <= self.limits.v_max_mps, f"<= limits.v_max_mps ({self.limits.v_max_mps})")
+        _check(self, "d_des_m", self.d_des_m > self.guard.d_lat_m, f"> guard.d_lat_m ({self.guard.d_lat_m})")
+        _check(self, "frozen_scan_count", self.frozen_scan_count >= 2, ">= 2")
+        if not isinstance(self.laser_mount, Pose2D) or not self.laser_mount.is_finite():
+            raise InputError(f"laser_mount of FollowerParams must be a finite Pose2D; got {self.laser_mount!r}")
+
+    @property
+    def radius_m(self) -> float:
+        """Circle-performer radius R (defaults to d_des)."""
+        return self.d_des_m if self.circle_radius_m is None else self.circle_radius_m
+
+    def with_overrides(self, **changes: Any) -> FollowerParams:
+        """A copy with top-level fields replaced, e.g. ``p.with_overrides(v_mps=0.3)``."""
+        return dataclasses.replace(self, **changes)
+
+
+def from_dict(data: dict[str, Any], base: FollowerParams | None = None, source: str = "parameters") -> FollowerParams:
+    """Build parameters from a nested mapping (as read from YAML), starting from ``base``.
+
+    Unknown keys are errors that name the key and suggest the closest known one.
+    """
+    return _merge(base or FollowerParams(), data, source)
+
+
+def _merge(obj: Any, data: dict[str, Any], where: str) -> Any:
+    if not isinstance(data, dict):
+        raise InputError(f"{where} must be a mapping; got {type(data).__name__}")
+    names = [f.name for f in dataclasses.fields(obj)]
+    changes: dict[str, Any] = {}
+    for key, value in data.items():
+        if key not in names:
+            close = difflib.get_close_matches(str(key), names, n=1)
+            hint = f" (did you mean {close[0]!r}?)" if close else ""
+            raise InputError(f"unknown key {key!r} in {where}{hint}")
+        current = getattr(obj, key)
+        if dataclasses.is_dataclass(current) and not isinstance(current, Pose2D):
+            changes[key] = _merge(current, value, f"{where}.{key}")
+        elif isinstance(current, Pose2D):
+            try:
+                x, y, th = (float(v) for v in value)
+            except (TypeError, ValueError):
+                raise InputError(f"{where}.{key} must be [x_m, y_m, theta_rad]; got {value!r}") from None
+            changes[key] = Pose2D(x, y, th)
+        else:
+            changes[key] = value
+    try:
+        return dataclasses.replace(obj, **changes)
+    except TypeError as exc:
+        raise InputError(f"bad value in {where}: {exc}") from None
+
+
+_DEG = math.pi / 180.0
+
+# The experiments (section 3.6) print k1 = 0.025, K = 11.5, k = 0.3 without units. Read: K in deg/s, k per deg
+# (11.5 rad/s is beyond any Pioneer), lengths in m with speeds in mm/s inside the k_d term, so k1 = 0.025 * 1000 /m^2,
+# d_s = 1 m (k_d = k1/(1+|d~|) with d~ in m).
+PAPER_WF = FollowerParams(
+    d_des_m=0.5,
+    v_mps=0.2,
+    wall=WallLawParams(K_theta_radps=11.5 * _DEG, k_theta_per_rad=0.3 / _DEG, k1_per_m2=25.0, d_s_m=1.0),
+    turn=TurnLawParams(K_theta_radps=11.5 * _DEG, k_theta_per_rad=0.3 / _DEG),
+    limits=RobotLimits(v_max_mps=0.5, omega_max_radps=5.0),
+)
+
+# Section 4.5 prints v = 150 mm/s, k1 = 0.02, K = 0.25, k = 5, T = 100 ms, d_des = 0.38 m. Read: K in rad/s, k per
+# rad, k1 with speeds in mm/s (0.02 * 1000 /m^2), d_s = 1 m.
+PAPER_CF = FollowerParams(
+    d_des_m=0.38,
+    v_mps=0.15,
+    wall=WallLawParams(K_theta_radps=0.25, k_theta_per_rad=5.0, k1_per_m2=20.0, d_s_m=1.0),
+    turn=TurnLawParams(K_theta_radps=0.25, k_theta_per_rad=5.0),
+    limits=RobotLimits(v_max_mps=0.5, omega_max_radps=5.0),
+)
+
+DEFAULT = FollowerParams()
+
+PRESETS: dict[str, FollowerParams] = {"default": DEFAULT, "paper-wf": PAPER_WF, "paper-cf": PAPER_CF}
+
+
+def preset(name: str) -> FollowerParams:
+    """Return a named preset (``default``, ``paper-wf``, ``paper-cf``); unknown names suggest the closest one."""
+    try:
+        return PRESETS[name]
+    except KeyError:
+        close = difflib.get_close_matches(name, list(PRESETS), n=1)
+        hint = f" (did you mean {close[0]!r}?)" if close else ""
+        raise InputError(f"unknown preset {name!r}{hint}; known: {', '.join(PRESETS)}") from None

@@ -1,0 +1,182 @@
+"""Frozen data types that flow through contourfollow.
+
+Conventions (ROS REP-103): x forward, y left, angles counter-clockwise positive, SI units. A :class:`Scan` follows
+``sensor_msgs/LaserScan`` (REP-117: ``inf``/``NaN`` mean "no return").
+"""
+
+from __future__ import annotations
+
+import enum
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from contourfollow.errors import InputError
+
+
+class Side(enum.Enum):
+    """Side of the robot on which the followed contour lies."""
+
+    RIGHT = "right"
+    LEFT = "left"
+
+    @property
+    def sign(self) -> int:
+        """+1 for a right wall, -1 for a left wall (the sign of the distance term in the law)."""
+        return 1 if self is Side.RIGHT else -1
+
+    @classmethod
+    def parse(cls, text: str) -> Side:
+        """Parse ``"right"`` or ``"left"`` (case-insensitive)."""
+        try:
+            return cls(text.strip().lower())
+        except ValueError:
+            raise InputError(f"side must be 'right' or 'left'; got {text!r}") from None
+
+
+class Mode(enum.IntEnum):
+    """Behaviour selected by the supervisor; the value is the paper's sigma (3 = stopped by the watchdog)."""
+
+    WALL_FOLLOWING = 0
+    REORIENTATION = 1
+    CIRCLE = 2
+    STOPPED = 3
+
+
+@dataclass(frozen=True, slots=True)
+class Pose2D:
+    """A planar pose: position in metres and heading in radians."""
+
+    x_m: float
+    y_m: float
+    theta_rad: float
+
+    def as_array(self) -> np.ndarray:
+        """Return ``[x_m, y_m, theta_rad]``."""
+        return np.array([self.x_m, self.y_m, self.theta_rad], dtype=float)
+
+    def is_finite(self) -> bool:
+        """True when all three components are finite."""
+        return bool(np.isfinite(self.x_m) and np.isfinite(self.y_m) and np.isfinite(self.theta_rad))
+
+
+@dataclass(frozen=True, slots=True)
+class Command:
+    """A unicycle velocity command."""
+
+    v_mps: float
+    omega_radps: float
+
+
+STOP = Command(0.0, 0.0)
+
+
+@dataclass(frozen=True)
+class Scan:
+    """One laser scan in ``sensor_msgs/LaserScan`` form.
+
+    Parameters
+    ----------
+    ranges_m : array of float
+        One range per beam; ``inf``, ``NaN`` and values outside ``[range_min_m, range_max_m]`` mean no return.
+    angle_min_rad : float
+        Angle of the first beam in the laser frame (0 straight ahead, counter-clockwise positive).
+    angle_increment_rad : float
+        Angle between consecutive beams (may be negative for a scanner that turns clockwise).
+    range_min_m, range_max_m : float
+        Valid range interval.
+    stamp_s : float
+        Acquisition time.
+
+    Examples
+    --------
+    >>> s = Scan(np.full(181, 2.0), -np.pi / 2, np.pi / 180, 0.02, 8.0, 0.0)
+    >>> s.n_beams
+    181
+    """
+
+    ranges_m: np.ndarray
+    angle_min_rad: float
+    angle_increment_rad: float
+    range_min_m: float
+    range_max_m: float
+    stamp_s: float = 0.0
+
+    def __post_init__(self) -> None:
+        ranges = np.asarray(self.ranges_m, dtype=float)
+        if ranges.ndim != 1:
+            raise InputError(f"Scan.ranges_m must be one-dimensional; got shape {ranges.shape}")
+        ranges = ranges.copy()
+        ranges.setflags(write=False)
+        object.__setattr__(self, "ranges_m", ranges)
+        for name in ("angle_min_rad", "angle_increment_rad", "range_min_m", "range_max_m", "stamp_s"):
+            value = float(getattr(self, name))
+            if not np.isfinite(value):
+                raise InputError(f"Scan.{name} must be finite; got {value}")
+            object.__setattr__(self, name, value)
+        if ranges.size > 1 and self.angle_increment_rad == 0.0:
+            raise InputError("Scan.angle_increment_rad must be non-zero for a scan of more than one beam; got 0.0")
+        if not 0.0 <= self.range_min_m < self.range_max_m:
+            raise InputError(
+                f"Scan needs 0 <= range_min_m < range_max_m; got {self.range_min_m} and {self.range_max_m}"
+            )
+
+    @property
+    def n_beams(self) -> int:
+        """Number of beams."""
+        return int(self.ranges_m.size)
+
+    def angles_rad(self) -> np.ndarray:
+        """Beam angles in the laser frame."""
+        return self.angle_min_rad + self.angle_increment_rad * np.arange(self.n_beams)
+
+    def valid_mask(self) -> np.ndarray:
+        """True where a beam has a return (finite and inside the valid range)."""
+        r = self.ranges_m
+        with np.errstate(invalid="ignore"):
+            return np.isfinite(r) & (r >= self.range_min_m) & (r <= self.range_max_m)
+
+
+@dataclass(frozen=True)
+class WallObservation:
+    """What one scan says about the followed wall (perception output), all in the robot frame or world frame.
+
+    ``alpha_deg`` are the paper's beam angles (0 right .. 180 left) of ``wall_ranges_m``; ``beam_angles_rad`` are the
+    world-frame wall angles of eq. 3, ``NaN`` where a beam had no return.
+    """
+
+    side: Side
+    d000_m: float
+    beam_angles_rad: np.ndarray
+    loss_statistic: float
+    wall_lost: bool
+    guard_hit: bool
+    impact_angle_rad: float
+    impact_range_m: float
+
+
+@dataclass(frozen=True)
+class WallEstimate:
+    """Fused wall state after the Kalman filter (eqs. 4-13)."""
+
+    theta_wall_rad: float
+    theta_wall_rate_radps: float
+    d_wall_m: float
+    theta_err_rad: float
+    d_err_m: float
+    variance_rad2: float
+
+
+@dataclass(frozen=True)
+class Status:
+    """What the controller did on one step and why."""
+
+    mode: Mode
+    side: Side
+    estimate: WallEstimate | None
+    observation: WallObservation | None
+    switch_reason: str
+    last_switch_s: float
+    saturated: bool
+    lyapunov: float = float("nan")
+    notes: tuple[str, ...] = field(default_factory=tuple)
