@@ -110,40 +110,46 @@ class GuardZoneParams:
 class LossParams:
     """Loss-of-wall detection (NOTES.md item 7).
 
-    The statistic is the RMS perpendicular residual of the side beams' end-points (beams 0..``last_beam_deg``)
-    about their best line, divided by d_000: scale-free, about sigma/d on a straight wall, large at an open corner.
-    The wall is lost above ``threshold_high`` and found again below ``threshold_low`` (hysteresis); a missing
-    perpendicular beam or a wall farther than ``max_distance_factor * d_des`` is a loss too.
+    The statistic is the RMS perpendicular residual of side-beam end-points about their total-least-squares line,
+    divided by d_000: scale-free, about 0.8 sigma/d on a straight wall, large at an open corner. The wall is lost
+    when the statistic over beams 0..``lost_window_deg`` exceeds ``threshold_high`` (these beams pass an open
+    corner last, so the switch to the circle happens just before it), and found again only when the statistic over
+    all the wall beams 0..15 is below ``threshold_low`` with at least ``min_valid_beams`` returns (hysteresis: a
+    wider window and a lower threshold). A missing perpendicular beam, or a wall farther than
+    ``max_distance_factor * d_des``, is a loss too.
     """
 
-    threshold_high: float = 0.06
-    threshold_low: float = 0.035
-    max_distance_factor: float = 2.5
-    min_valid_beams: int = 8
+    threshold_high: float = 0.12
+    threshold_low: float = 0.06
+    lost_window_deg: int = 5
+    max_distance_factor: float = 2.0
+    min_valid_beams: int = 12
 
     def __post_init__(self) -> None:
         _positive(self, "threshold_high", "threshold_low", "max_distance_factor")
         _check(self, "threshold_low", self.threshold_low <= self.threshold_high, "<= threshold_high")
-        _check(self, "min_valid_beams", 3 <= self.min_valid_beams <= 16, "in [3, 16]")
+        _check(self, "lost_window_deg", 2 <= self.lost_window_deg <= 45, "in [2, 45]")
+        _check(self, "min_valid_beams", 3 <= self.min_valid_beams <= 46, "in [3, 46]")
 
 
 @dataclass(frozen=True)
 class SupervisorParams:
-    """Switching logic (Fig. 14) with dwell times so that it cannot chatter.
+    """Switching logic (Fig. 14) with hysteresis and dwell times so that it cannot chatter.
 
-    ``min_dwell_s`` is the least time spent in wall-following or circle before a non-safety switch;
-    ``reacquire_tol_m`` is how close d~ must come to d~_lost to leave the circle; ``reorient_done_rad`` the heading
-    error below which re-orientation may end even if ... the zone is empty (the zone must be empty in any case).
+    ``min_dwell_s``: least time in the circle before the wall may be taken up again; ``reacquire_tol_m``: how close
+    d~ must come to d~_lost to leave the circle (the paper's condition d~ = d~_lost); ``guard_exit_margin_m``: the
+    guard zone grows by this much while re-orienting, so that the robot leaves it only when it is clearly empty;
+    ``min_reorient_s``: least time spent re-orienting.
     """
 
     min_dwell_s: float = 0.5
     reacquire_tol_m: float = 0.15
-    settle_after_reset_steps: int = 2
+    guard_exit_margin_m: float = 0.03
+    min_reorient_s: float = 0.2
 
     def __post_init__(self) -> None:
-        _non_negative(self, "min_dwell_s")
+        _non_negative(self, "min_dwell_s", "guard_exit_margin_m", "min_reorient_s")
         _positive(self, "reacquire_tol_m")
-        _check(self, "settle_after_reset_steps", self.settle_after_reset_steps >= 0, ">= 0")
 
 
 @dataclass(frozen=True)

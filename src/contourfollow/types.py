@@ -139,10 +139,12 @@ class Scan:
 
 @dataclass(frozen=True)
 class WallObservation:
-    """What one scan says about the followed wall (perception output), all in the robot frame or world frame.
+    """What one scan says about the followed wall (perception output).
 
-    ``alpha_deg`` are the paper's beam angles (0 right .. 180 left) of ``wall_ranges_m``; ``beam_angles_rad`` are the
-    world-frame wall angles of eq. 3, ``NaN`` where a beam had no return.
+    ``d000_m`` is the range of the perpendicular beam (0 deg right, 180 deg left) from the robot centre;
+    ``beam_angles_rad[i]`` the world-frame wall angle of eq. 3 from beam i (index 0 unused), ``NaN`` where a beam had
+    no return; ``wall_lost``/``wall_found`` the two sides of the loss-of-wall hysteresis; the impact fields give the
+    world bearing and range of the nearest point inside the guard zone (NaN when it is empty).
     """
 
     side: Side
@@ -150,6 +152,7 @@ class WallObservation:
     beam_angles_rad: np.ndarray
     loss_statistic: float
     wall_lost: bool
+    wall_found: bool
     guard_hit: bool
     impact_angle_rad: float
     impact_range_m: float

@@ -1,0 +1,212 @@
+"""ContourFollower: perception -> estimation -> supervisor -> law, one step per scan. Deterministic, no I/O."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from contourfollow import estimation, laws, perception, supervisor
+from contourfollow.errors import InputError
+from contourfollow.geometry import wrap_angle
+from contourfollow.params import FollowerParams
+from contourfollow.saturation import analyse
+from contourfollow.types import STOP, Command, Mode, Pose2D, Scan, Side, Status, WallEstimate, WallObservation
+
+
+@dataclass
+class _Memory:
+    """Mutable per-run memory of the follower (everything that reset() clears)."""
+
+    side: Side | None = None
+    sup: supervisor.SupervisorState | None = None
+    kf: estimation.FilterState | None = None
+    last_d_err_m: float = math.nan
+    last_d_wall_m: float = math.nan
+    last_valid_scan_s: float = -math.inf
+    last_ranges: np.ndarray | None = None
+    repeats: int = 0
+    repeats_stamp_s: float = math.nan
+    repeat_heading_rad: float = 0.0
+    t_prev_s: float = -math.inf
+
+
+class ContourFollower:
+    """The switching contour-following controller of Toibero, Roberti and Carelli, with the fixes of NOTES.md.
+
+    Examples
+    --------
+    >>> from contourfollow.params import preset
+    >>> f = ContourFollower(preset("default"))
+    >>> ranges = np.full(181, np.inf); ranges[:20] = 0.5 / np.cos(np.radians(np.arange(20)))
+    >>> cmd, status = f.step(Scan(ranges, -np.pi / 2, np.pi / 180, 0.02, 8.0), Pose2D(0, 0, 0), 0.0)
+    >>> status.mode.name, status.side.name, round(status.estimate.d_wall_m, 3)
+    ('WALL_FOLLOWING', 'RIGHT', 0.5)
+    """
+
+    def __init__(self, params: FollowerParams | None = None) -> None:
+        self.params = params or FollowerParams()
+        report = analyse(self.params.wall, self.params.limits.omega_max_radps, self.params.v_mps)
+        self._rate_bound = max(0.0, report.admissible_wall_rate_radps)
+        self._mem = _Memory()
+
+    def reset(self) -> None:
+        """Forget everything: the next step starts a new run (side selection included)."""
+        self._mem = _Memory()
+
+    @property
+    def side(self) -> Side | None:
+        """The followed side, once chosen."""
+        return self._mem.side
+
+    # ------------------------------------------------------------------ step
+    def step(self, scan: Scan, odom_pose: Pose2D, t_s: float) -> tuple[Command, Status]:
+        """One control step: the command to apply until the next scan and what the controller did.
+
+        Raises
+        ------
+        InputError
+            If ``scan`` is not a :class:`Scan` or ``odom_pose`` not a :class:`Pose2D` or ``t_s`` not finite.
+        """
+        if not isinstance(scan, Scan):
+            raise InputError(f"scan must be a contourfollow.Scan; got {type(scan).__name__}")
+        if not isinstance(odom_pose, Pose2D):
+            raise InputError(f"odom_pose must be a contourfollow.Pose2D; got {type(odom_pose).__name__}")
+        if not math.isfinite(t_s):
+            raise InputError(f"t_s must be finite; got {t_s}")
+        p, mem = self.params, self._mem
+        stop_reason = self._watchdog(scan, odom_pose, t_s)
+        if stop_reason:
+            return STOP, self._stopped_status(stop_reason, t_s)
+
+        points = perception.scan_points(scan, p.laser_mount)
+        heading = odom_pose.theta_rad
+        if mem.side is None:
+            mem.side = self._choose_side(points, heading)
+        side, sign = mem.side, mem.side.sign
+
+        mode_now = mem.sup.mode if mem.sup else Mode.WALL_FOLLOWING
+        d_front = perception.front_distance(mem.last_d_wall_m, p.guard) if mode_now is Mode.WALL_FOLLOWING \
+            else p.d_des_m
+        d_front = min(max(d_front, p.guard.d_front_min_m), p.guard.d_front_max_m)
+        obs = perception.observe(points, heading, side, p, d_front)
+        grown = perception.observe(points, heading, side, p, d_front, p.supervisor.guard_exit_margin_m).guard_hit \
+            if mode_now is Mode.REORIENTATION else obs.guard_hit
+
+        z = obs.beam_angles_rad[p.kalman.first_beam_deg: p.kalman.last_beam_deg + 1]
+        if mem.sup is None:
+            visible = not obs.wall_lost
+            mem.sup = supervisor.initial_state(t_s, visible, heading)
+            mem.kf = estimation.reset(z, p.kalman) if visible else estimation.empty_state(p.kalman)
+
+        estimate = self._estimate(obs, z, heading, t_s)
+        inp = supervisor.SupervisorInputs(
+            t_s=t_s, heading_rad=heading, guard_hit=obs.guard_hit, guard_hit_grown=grown,
+            impact_angle_rad=obs.impact_angle_rad, wall_lost=obs.wall_lost, wall_found=obs.wall_found,
+            d_err_m=estimate.d_err_m if estimate else math.nan,
+        )
+        mem.sup, switched = supervisor.transition(mem.sup, inp, sign, mem.last_d_err_m, p.supervisor)
+        if switched and mem.sup.mode is Mode.WALL_FOLLOWING:
+            mem.kf = estimation.reset(z, p.kalman)
+            estimate = self._estimate_from_state(obs, heading)
+        raw = self._law(mem.sup, estimate, heading, t_s, sign)
+        cmd, saturated = self._clip(raw)
+        if estimate is not None and mem.sup.mode is Mode.WALL_FOLLOWING and not obs.wall_lost:
+            mem.last_d_err_m, mem.last_d_wall_m = estimate.d_err_m, estimate.d_wall_m
+        mem.t_prev_s = t_s
+        lyap = laws.lyapunov(estimate.theta_err_rad, estimate.d_err_m, p.wall) if estimate else math.nan
+        return cmd, Status(mem.sup.mode, side, estimate, obs, mem.sup.reason, mem.sup.entered_s, saturated, lyap)
+
+    # ------------------------------------------------------------------ pieces
+    def _watchdog(self, scan: Scan, odom: Pose2D, t_s: float) -> str:
+        """Reason to stop (bad odometry, stale or frozen scans), or ''.
+
+        A scan is usable when some beam has a return or reads +inf (REP-117: nothing within range). No usable scan
+        for longer than ``scan_timeout_s`` stops the robot. A scan is taken as frozen when ``frozen_scan_count``
+        consecutive scans carry the same stamp, or the same ranges while odometry says the robot turned by more
+        than 2 degrees (a turn always changes a real scan; a straight drive along a wall may not).
+        """
+        p, mem = self.params, self._mem
+        if not odom.is_finite():
+            return "odometry is not finite"
+        usable = bool((scan.valid_mask() | np.isposinf(scan.ranges_m)).any())
+        if not usable:
+            if t_s - mem.last_valid_scan_s > p.scan_timeout_s:
+                return f"no usable scan for more than {p.scan_timeout_s} s"
+            return ""
+        same = mem.last_ranges is not None and mem.last_ranges.shape == scan.ranges_m.shape and np.array_equal(
+            mem.last_ranges, scan.ranges_m, equal_nan=True)
+        same_stamp = scan.stamp_s != 0.0 and mem.repeats_stamp_s == scan.stamp_s  # 0 = unstamped
+        if same or same_stamp:
+            mem.repeats += 1
+        else:
+            mem.repeats, mem.repeat_heading_rad = 0, odom.theta_rad
+        mem.repeats_stamp_s = scan.stamp_s
+        mem.last_ranges = scan.ranges_m
+        if mem.repeats + 1 >= p.frozen_scan_count:
+            turned = abs(float(wrap_angle(odom.theta_rad - mem.repeat_heading_rad))) > math.radians(2.0)
+            if same_stamp or turned:
+                return f"scanner frozen: {mem.repeats + 1} identical scans"
+        mem.last_valid_scan_s = t_s
+        return ""
+
+    def _stopped_status(self, reason: str, t_s: float) -> Status:
+        mem = self._mem
+        side = mem.side or Side.RIGHT
+        # a stop ends the current behaviour: following starts afresh when valid scans return
+        mem.sup, mem.kf = None, None
+        return Status(Mode.STOPPED, side, None, None, reason, t_s, False)
+
+    def _choose_side(self, points: perception.ScanPoints, heading: float) -> Side:
+        """Forced side, or the nearer wall at start (section 2); right when neither is seen."""
+        if self.params.side != "auto":
+            return Side.parse(self.params.side)
+        d = {}
+        for s in (Side.RIGHT, Side.LEFT):
+            o = perception.observe(points, heading, s, self.params, self.params.d_des_m)
+            d[s] = o.d000_m if (np.isfinite(o.d000_m) and not o.wall_lost) else math.inf
+        return Side.LEFT if d[Side.LEFT] < d[Side.RIGHT] else Side.RIGHT
+
+    def _estimate(self, obs: WallObservation, z: np.ndarray, heading: float, t_s: float) -> WallEstimate | None:
+        p, mem = self.params, self._mem
+        assert mem.kf is not None
+        dt = p.dt_s if not math.isfinite(mem.t_prev_s) or t_s <= mem.t_prev_s else t_s - mem.t_prev_s
+        if np.isfinite(z).any():
+            mem.kf = estimation.update(mem.kf, z, p.kalman, dt)
+        else:
+            mem.kf = estimation.predict_only(mem.kf, p.kalman)
+        return self._estimate_from_state(obs, heading)
+
+    def _estimate_from_state(self, obs: WallObservation, heading: float) -> WallEstimate | None:
+        kf = self._mem.kf
+        if kf is None or not kf.initialised:
+            return None
+        theta_err = float(wrap_angle(kf.theta_rad - heading))
+        d_wall = obs.d000_m * math.cos(theta_err) if np.isfinite(obs.d000_m) else math.nan
+        rate = estimation.clip_rate(kf.rate_radps, self._rate_bound)
+        return WallEstimate(kf.theta_rad, rate, d_wall, theta_err, self.params.d_des_m - d_wall, kf.p_rad2)
+
+    def _law(self, sup: supervisor.SupervisorState, est: WallEstimate | None, heading: float, t_s: float,
+             sign: int) -> Command:
+        p = self.params
+        if sup.mode is Mode.REORIENTATION:
+            return laws.reorientation(float(wrap_angle(sup.theta_target_rad - heading)), p.turn)
+        if sup.mode is Mode.CIRCLE:
+            radius = math.inf if sup.searching else p.radius_m
+            ref = laws.circle_reference(sup.circle_theta0_rad, sup.entered_s, t_s, p.v_mps, radius, sign)
+            return laws.circle(float(wrap_angle(ref - heading)), p.v_mps, radius, sign, p.turn)
+        if est is None or not math.isfinite(est.d_err_m):
+            # following but this scan shows no wall: hold the heading of the last estimate
+            if est is None:
+                return Command(p.v_mps, 0.0)
+            return Command(p.v_mps, laws.heading_regulator(est.theta_err_rad, p.turn))
+        return laws.wall_following(est.theta_err_rad, est.d_err_m, est.theta_wall_rate_radps, p.v_mps, sign, p.wall)
+
+    def _clip(self, cmd: Command) -> tuple[Command, bool]:
+        lim = self.params.limits
+        omega = cmd.omega_radps if math.isfinite(cmd.omega_radps) else 0.0
+        v = cmd.v_mps if math.isfinite(cmd.v_mps) else 0.0
+        saturated = abs(omega) > lim.omega_max_radps or not math.isfinite(cmd.omega_radps)
+        return Command(float(np.clip(v, 0.0, lim.v_max_mps)),
+                       float(np.clip(omega, -lim.omega_max_radps, lim.omega_max_radps))), saturated

@@ -1,0 +1,82 @@
+"""The three control laws of the paper with the corrected signs (NOTES.md items 1-3, 9) and the Lyapunov function.
+
+Conventions: d~ = d_des - d_wall, theta~ = theta_wall - theta, ``side_sign`` = +1 for a wall on the right and -1
+on the left. The error dynamics are d~' = side_sign * v sin(theta~), theta~' = theta_wall' - omega.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from contourfollow.params import TurnLawParams, WallLawParams
+from contourfollow.types import Command
+
+
+def k_d(d_err_m: float, p: WallLawParams) -> float:
+    """Distance gain k_d(d~) = k1 / (1 + |d~|/d_s) (eq. 16 made scale-free), in 1/m^2."""
+    return p.k1_per_m2 / (1.0 + abs(d_err_m) / p.d_s_m)
+
+
+def sinc(x: float) -> float:
+    """sin(x)/x, equal to 1 at 0."""
+    return 1.0 if abs(x) < 1e-9 else math.sin(x) / x
+
+
+def wall_following(
+    theta_err_rad: float, d_err_m: float, theta_wall_rate_radps: float, v_mps: float, side_sign: int,
+    p: WallLawParams,
+) -> Command:
+    """Wall-following law (eqs. 19/29/44 corrected): v = v_max,
+    omega = theta_wall' + K tanh(k theta~) + side_sign k_d(d~) d~ v sin(theta~)/theta~.
+
+    Examples
+    --------
+    >>> c = wall_following(0.0, 0.1, 0.0, 0.2, +1, WallLawParams(0.3, 3.0, 4.0, 0.2))
+    >>> round(c.omega_radps, 6)   # too close to a right wall: turn left
+    0.053333
+    """
+    omega = (
+        theta_wall_rate_radps
+        + p.K_theta_radps * math.tanh(p.k_theta_per_rad * theta_err_rad)
+        + side_sign * k_d(d_err_m, p) * d_err_m * v_mps * sinc(theta_err_rad)
+    )
+    return Command(v_mps, omega)
+
+
+def heading_regulator(theta_err_rad: float, p: TurnLawParams) -> float:
+    """omega = K tanh(k theta~): the feedback part of eqs. 35b and 38b."""
+    return p.K_theta_radps * math.tanh(p.k_theta_per_rad * theta_err_rad)
+
+
+def reorientation(theta_err_rad: float, p: TurnLawParams) -> Command:
+    """Re-orientation (eq. 38): turn on the spot towards theta_d; theta~ = theta_d - theta."""
+    return Command(0.0, heading_regulator(theta_err_rad, p))
+
+
+def circle(theta_err_rad: float, v_mps: float, radius_m: float, side_sign: int, p: TurnLawParams) -> Command:
+    """Circle performer (eq. 35): v = v_max, omega = theta_circ' + K tanh(k theta~), theta_circ' = -side_sign v/R.
+
+    It turns towards the followed side (clockwise for a right wall). ``radius_m = inf`` drives straight.
+    """
+    rate = 0.0 if math.isinf(radius_m) else -side_sign * v_mps / radius_m
+    return Command(v_mps, rate + heading_regulator(theta_err_rad, p))
+
+
+def circle_reference(theta_start_rad: float, t_start_s: float, t_s: float, v_mps: float, radius_m: float,
+                     side_sign: int) -> float:
+    """theta_circ(t) = theta(t_s) - side_sign (v/R)(t - t_s) (eq. 31 started at the switching instant)."""
+    rate = 0.0 if math.isinf(radius_m) else -side_sign * v_mps / radius_m
+    return theta_start_rad + rate * (t_s - t_start_s)
+
+
+def lyapunov(theta_err_rad: float, d_err_m: float, p: WallLawParams) -> float:
+    """V = theta~^2/2 + int_0^d~ k_d(x) x dx = theta~^2/2 + k1 d_s^2 (|d~|/d_s - ln(1 + |d~|/d_s)) (eq. 15)."""
+    u = abs(d_err_m) / p.d_s_m
+    return 0.5 * theta_err_rad**2 + p.k1_per_m2 * p.d_s_m**2 * (u - math.log1p(u))
+
+
+def lyapunov_rate(theta_err_rad: float, p: WallLawParams) -> float:
+    """V' = -K theta~ tanh(k theta~) under the wall-following law (eq. 20), <= 0."""
+    return -p.K_theta_radps * theta_err_rad * float(np.tanh(p.k_theta_per_rad * theta_err_rad))

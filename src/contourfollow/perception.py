@@ -1,0 +1,190 @@
+"""From a laser scan to what it says about the followed wall (paper section 3.1-3.2, 4; NOTES.md items 7-9).
+
+Any scanner layout is mapped onto the paper's beam angles alpha (0 deg = robot's right, 90 deg = ahead, 180 deg =
+left), measured from the robot centre: every valid return is turned into an end-point in the robot frame (through
+the laser mount), and the range at a paper angle is where the ray from the robot centre at that angle crosses the
+chord between the two neighbouring end-points. On a straight wall this is exact for any beam spacing and mount.
+A beam with no return, or one that falls in a depth jump, is "no return" (NaN), never a number.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from contourfollow.geometry import wrap_angle
+from contourfollow.params import FollowerParams, GuardZoneParams, LossParams
+from contourfollow.types import Pose2D, Scan, Side, WallObservation
+
+_DEG = np.pi / 180.0
+
+
+@dataclass(frozen=True)
+class ScanPoints:
+    """Valid returns of one scan as end-points in the robot frame, sorted by bearing from the robot centre."""
+
+    xy_m: np.ndarray  # (n, 2) robot frame
+    bearing_rad: np.ndarray  # (n,) sorted ascending
+    beam_index: np.ndarray  # (n,) index of the beam in the scan
+    increment_rad: float
+
+
+def scan_points(scan: Scan, mount: Pose2D) -> ScanPoints:
+    """End-points of the valid beams of ``scan`` in the robot frame (laser at ``mount``).
+
+    Examples
+    --------
+    >>> s = Scan(np.array([1.0, np.inf, 2.0]), -np.pi / 2, np.pi / 2, 0.02, 8.0)
+    >>> scan_points(s, Pose2D(0, 0, 0)).xy_m.round(6).tolist()
+    [[0.0, -1.0], [2.0, 0.0]]
+    """
+    valid = scan.valid_mask()
+    idx = np.flatnonzero(valid)
+    r = scan.ranges_m[idx]
+    a = mount.theta_rad + scan.angle_min_rad + scan.angle_increment_rad * idx
+    xy = np.column_stack((mount.x_m + r * np.cos(a), mount.y_m + r * np.sin(a)))
+    bearing = np.arctan2(xy[:, 1], xy[:, 0])
+    order = np.argsort(bearing, kind="stable")
+    return ScanPoints(xy[order], bearing[order], idx[order], abs(scan.angle_increment_rad))
+
+
+def sample_ranges(points: ScanPoints, alpha_rad: np.ndarray) -> np.ndarray:
+    """Ranges from the robot centre at the paper angles ``alpha_rad`` (NaN where there is no return).
+
+    The ray at ``alpha - 90 deg`` is intersected with the chord between the two end-points on either side of it;
+    the two must come from adjacent beams, be at most three increments apart in bearing, and not straddle a depth
+    jump (chord longer than ``0.05 m + 5 * range * increment``).
+    """
+    phi = np.asarray(alpha_rad, dtype=float) - np.pi / 2
+    out = np.full(phi.shape, np.nan)
+    n = points.bearing_rad.size
+    if n == 0:
+        return out
+    b, xy = points.bearing_rad, points.xy_m
+    j = np.clip(np.searchsorted(b, phi), 1, max(n - 1, 1))
+    i = j - 1
+    if n == 1:
+        i = j = np.zeros_like(j)
+    pa, pb = xy[i], xy[j]
+    ra, rb = np.hypot(pa[:, 0], pa[:, 1]), np.hypot(pb[:, 0], pb[:, 1])
+    tol = 1e-9
+    exact_a, exact_b = np.abs(b[i] - phi) <= tol, np.abs(b[j] - phi) <= tol
+    inside = (b[i] < phi) & (phi < b[j])
+    d = pb - pa
+    adjacent = np.abs(points.beam_index[j] - points.beam_index[i]) == 1
+    close = (b[j] - b[i]) <= 3.0 * points.increment_rad + tol
+    no_jump = np.hypot(d[:, 0], d[:, 1]) <= 0.05 + 5.0 * np.maximum(ra, rb) * points.increment_rad
+    ux, uy = np.cos(phi), np.sin(phi)
+    den = ux * d[:, 1] - uy * d[:, 0]
+    with np.errstate(divide="ignore", invalid="ignore"):
+        t = (pa[:, 0] * d[:, 1] - pa[:, 1] * d[:, 0]) / den
+    chord = inside & adjacent & close & no_jump & (np.abs(den) > 1e-12) & (t > 0)
+    out[chord] = t[chord]
+    out[exact_b] = rb[exact_b]
+    out[exact_a] = ra[exact_a]
+    return out
+
+
+def side_alphas_rad(side: Side, last_beam_deg: int) -> np.ndarray:
+    """Paper angles of the side beams 0..last (right) or 180..180-last (left), the perpendicular beam first."""
+    deg = np.arange(last_beam_deg + 1, dtype=float)
+    return (deg if side is Side.RIGHT else 180.0 - deg) * _DEG
+
+
+def beam_wall_angles(ranges_m: np.ndarray, alphas_rad: np.ndarray, heading_rad: float) -> np.ndarray:
+    """Per-beam wall angles of eqs. 2-3 in the world frame: direction from the end-point of beam 0 (or 180) to beam i.
+
+    ``ranges_m[0]`` is the perpendicular beam. The direction points along the robot's travel for either side.
+    Returns NaN where either range is missing; entry 0 is NaN.
+    """
+    phi = alphas_rad - np.pi / 2
+    px, py = ranges_m * np.cos(phi), ranges_m * np.sin(phi)
+    dx, dy = px - px[0], py - py[0]
+    ang = np.arctan2(dy, dx) + heading_rad
+    ang[0] = np.nan
+    ang[~np.isfinite(ranges_m) | ~np.isfinite(ranges_m[0])] = np.nan
+    return np.asarray(wrap_angle(ang), dtype=float)
+
+
+def line_residual(ranges_m: np.ndarray, alphas_rad: np.ndarray) -> tuple[float, int]:
+    """RMS perpendicular residual (m) of the valid end-points about their total-least-squares line, and their count."""
+    ok = np.isfinite(ranges_m)
+    count = int(ok.sum())
+    if count < 3:
+        return float("inf"), count
+    phi = alphas_rad[ok] - np.pi / 2
+    p = np.column_stack((ranges_m[ok] * np.cos(phi), ranges_m[ok] * np.sin(phi)))
+    p -= p.mean(axis=0)
+    s = np.linalg.svd(p, compute_uv=False)
+    return float(s[-1] / np.sqrt(count)), count
+
+
+def loss_statistic(ranges_m: np.ndarray, alphas_rad: np.ndarray, window_deg: int) -> float:
+    """Normalised loss-of-wall statistic over beams 0..window: line residual / d_000 (inf when not computable)."""
+    d0 = ranges_m[0]
+    if not np.isfinite(d0) or d0 <= 0:
+        return float("inf")
+    res, count = line_residual(ranges_m[: window_deg + 1], alphas_rad[: window_deg + 1])
+    if count < min(3, window_deg + 1):
+        return float("inf")
+    return res / d0
+
+
+def guard_zone(
+    points: ScanPoints, d_front_m: float, d_lat_m: float
+) -> tuple[bool, float, float]:
+    """Whether any end-point lies in the rectangle ``0 < x <= d_front``, ``|y| <= d_lat`` (robot frame).
+
+    Returns (hit, bearing of the nearest point in the zone in the robot frame, its range); NaNs when empty.
+    """
+    xy = points.xy_m
+    inside = (xy[:, 0] > 0.0) & (xy[:, 0] <= d_front_m) & (np.abs(xy[:, 1]) <= d_lat_m)
+    if not inside.any():
+        return False, float("nan"), float("nan")
+    pts = xy[inside]
+    r = np.hypot(pts[:, 0], pts[:, 1])
+    j = int(np.argmin(r))
+    return True, float(np.arctan2(pts[j, 1], pts[j, 0])), float(r[j])
+
+
+def front_distance(d_wall_m: float, guard: GuardZoneParams) -> float:
+    """d_front of the guard zone: the current wall distance (the paper's choice), clipped to its bounds."""
+    if not np.isfinite(d_wall_m):
+        return guard.d_front_min_m
+    return float(np.clip(d_wall_m, guard.d_front_min_m, guard.d_front_max_m))
+
+
+def observe(
+    points: ScanPoints,
+    heading_rad: float,
+    side: Side,
+    params: FollowerParams,
+    d_front_m: float,
+    lat_margin_m: float = 0.0,
+) -> WallObservation:
+    """Everything one scan says about the wall on ``side`` (heading from odometry, for world-frame angles)."""
+    loss: LossParams = params.loss
+    last = params.kalman.last_beam_deg
+    alphas = side_alphas_rad(side, last)
+    ranges = sample_ranges(points, alphas)
+    angles = beam_wall_angles(ranges, alphas, heading_rad)
+    stat_near = loss_statistic(ranges, alphas, loss.lost_window_deg)
+    stat_full = loss_statistic(ranges, alphas, last)
+    d0 = float(ranges[0])
+    too_far = (not np.isfinite(d0)) or d0 > loss.max_distance_factor * params.d_des_m
+    valid = int(np.isfinite(ranges).sum())
+    lost = too_far or stat_near > loss.threshold_high
+    found = (not too_far) and valid >= loss.min_valid_beams and stat_full < loss.threshold_low
+    hit, bearing, rng = guard_zone(points, d_front_m + lat_margin_m, params.guard.d_lat_m + lat_margin_m)
+    return WallObservation(
+        side=side,
+        d000_m=d0,
+        beam_angles_rad=angles,
+        loss_statistic=float(stat_near),
+        wall_lost=bool(lost),
+        wall_found=bool(found),
+        guard_hit=hit,
+        impact_angle_rad=float(wrap_angle(bearing + heading_rad)) if hit else float("nan"),
+        impact_range_m=rng,
+    )

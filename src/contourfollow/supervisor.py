@@ -1,0 +1,96 @@
+"""The supervisor of Fig. 14 as a pure transition function (NOTES.md item 10).
+
+- any behaviour -> re-orientation (sigma = 1) when the guard zone is invaded (a possible crash);
+- re-orientation -> wall following (sigma = 0) when the guard zone, grown by a margin, is empty again and the
+  robot has re-oriented for at least ``min_reorient_s``;
+- wall following -> circle (sigma = 2) when the wall is lost;
+- circle -> wall following when the wall is found again (a consistent line over all wall beams) with d~ within
+  ``reacquire_tol_m`` of d~_lost, after at least ``min_dwell_s`` in the circle.
+At start with no wall in sight the circle runs with an infinite radius (straight ahead) until a wall is found or the
+guard zone is hit. Lost and found use different windows and thresholds (hysteresis), so that a scan that sits on a
+threshold cannot make the supervisor chatter. Every switch carries its reason.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, replace
+
+from contourfollow.geometry import wrap_angle
+from contourfollow.params import SupervisorParams
+from contourfollow.types import Mode
+
+
+@dataclass(frozen=True)
+class SupervisorInputs:
+    """What the supervisor looks at on one step."""
+
+    t_s: float
+    heading_rad: float  # odometry heading
+    guard_hit: bool  # guard zone invaded (normal size)
+    guard_hit_grown: bool  # guard zone grown by the exit margin invaded
+    impact_angle_rad: float  # world bearing of the nearest point in the zone
+    wall_lost: bool
+    wall_found: bool
+    d_err_m: float  # current d~ (NaN when the wall is not seen)
+
+
+@dataclass(frozen=True)
+class SupervisorState:
+    """Mode and the memory each behaviour needs."""
+
+    mode: Mode
+    entered_s: float
+    reason: str
+    d_err_lost_m: float = math.nan  # d~ just before the wall was lost
+    theta_target_rad: float = math.nan  # theta_d of re-orientation
+    circle_theta0_rad: float = math.nan  # heading at the switch into the circle
+    searching: bool = False  # circle with an infinite radius: no wall seen yet
+
+
+def initial_state(t_s: float, wall_visible: bool, heading_rad: float) -> SupervisorState:
+    """Wall following when a wall is seen at start; otherwise drive straight (circle of infinite radius)."""
+    if wall_visible:
+        return SupervisorState(Mode.WALL_FOLLOWING, t_s, "start: wall in sight")
+    return SupervisorState(Mode.CIRCLE, t_s, "start: no wall in sight, driving straight to find one",
+                           circle_theta0_rad=heading_rad, searching=True)
+
+
+def reorientation_target(impact_angle_rad: float, side_sign: int) -> float:
+    """theta_d = theta_impact + 90 deg for a right wall (a left turn), - 90 deg for a left wall (NOTES item 9)."""
+    return float(wrap_angle(impact_angle_rad + side_sign * math.pi / 2))
+
+
+def transition(
+    state: SupervisorState, inp: SupervisorInputs, side_sign: int, last_d_err_m: float, p: SupervisorParams
+) -> tuple[SupervisorState, bool]:
+    """One supervisor step; returns the new state and whether the mode changed.
+
+    ``last_d_err_m`` is the last valid d~ seen while following (kept as d~_lost at a loss of wall).
+    """
+    dwell = inp.t_s - state.entered_s
+    if state.mode is Mode.REORIENTATION:
+        if not inp.guard_hit_grown and dwell >= p.min_reorient_s:
+            return SupervisorState(Mode.WALL_FOLLOWING, inp.t_s, "guard zone clear: following the wall"), True
+        if inp.guard_hit and abs(wrap_angle(state.theta_target_rad - inp.heading_rad)) < 0.05:
+            # reached theta_d but the zone is still occupied: update theta_d (the paper's "updated so as to attain
+            # an open area")
+            target = reorientation_target(inp.impact_angle_rad, side_sign)
+            return replace(state, theta_target_rad=target), False
+        return state, False
+    if inp.guard_hit:
+        target = reorientation_target(inp.impact_angle_rad, side_sign)
+        reason = f"guard zone invaded from {state.mode.name.lower()}: possible crash"
+        return SupervisorState(Mode.REORIENTATION, inp.t_s, reason, theta_target_rad=target), True
+    if state.mode is Mode.WALL_FOLLOWING:
+        if inp.wall_lost:
+            lost = last_d_err_m if math.isfinite(last_d_err_m) else 0.0
+            return SupervisorState(Mode.CIRCLE, inp.t_s, "wall lost: performing the circle", d_err_lost_m=lost,
+                                   circle_theta0_rad=inp.heading_rad), True
+        return state, False
+    if state.mode is Mode.CIRCLE and inp.wall_found and dwell >= p.min_dwell_s:
+        if state.searching:
+            return SupervisorState(Mode.WALL_FOLLOWING, inp.t_s, "wall found: following it"), True
+        if math.isfinite(inp.d_err_m) and abs(inp.d_err_m - state.d_err_lost_m) <= p.reacquire_tol_m:
+            return SupervisorState(Mode.WALL_FOLLOWING, inp.t_s, "wall found again with d~ close to d~_lost"), True
+    return state, False
