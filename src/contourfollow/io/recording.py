@@ -14,7 +14,7 @@ from pathlib import Path
 import numpy as np
 
 from contourfollow.errors import InputError
-from contourfollow.geometry import wrap_angle
+from contourfollow.geometry import compose, wrap_angle
 from contourfollow.types import Pose2D, Scan
 
 IDENTITY = Pose2D(0.0, 0.0, 0.0)
@@ -175,6 +175,11 @@ class Recording:
         if not np.all(np.isfinite(row)):
             return None
         return Pose2D(float(row[0]), float(row[1]), float(row[2]))
+
+    def laser_pose_at(self, index: int) -> Pose2D | None:
+        """World pose of the laser at scan ``index`` (robot pose composed with ``laser_mount``), or ``None``."""
+        pose = self.pose_at(index)
+        return None if pose is None else compose(pose, self.laser_mount)
 
     def duration_s(self) -> float:
         """Time from the first to the last scan (0 for fewer than two scans)."""
