@@ -1,0 +1,325 @@
+"""The closed loop: true pose -> noisy scan -> controller -> actuator limits -> exact motion; odometry alongside.
+
+The controller sees only the scan (taken at the true pose, with noise) and the odometry pose, never the truth. One
+step at ``t_i = i dt``:
+
+1. scan at the true pose (one batched cast for all robots), clearance and contact check;
+2. ``controller.step(scan, odom_pose, t_i) -> (Command, Status)``;
+3. the command is saturated in magnitude and rate (:func:`~contourfollow.sim.robot.limit_command`);
+4. the true pose is integrated exactly over ``dt``; the odometry integrates the applied command with noise.
+
+A robot whose disc touches geometry (clearance < radius) has collided; by default its run ends there.
+
+Randomness: ``seed`` makes a :class:`numpy.random.SeedSequence`; robot ``j`` of a batch uses child ``j`` (split into
+a lidar and an odometry stream), so robot 0 of :func:`simulate_batch` reproduces :func:`simulate` with the same seed.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable, Mapping, Sequence
+from typing import Any, Protocol
+
+import numpy as np
+
+from contourfollow.errors import InputError
+from contourfollow.sim.environment import Environment
+from contourfollow.sim.lidar import LidarParams, laser_poses, simulate_scans, to_scan
+from contourfollow.sim.result import RunResult
+from contourfollow.sim.robot import OdometryModel, RobotParams, advance_odometry, integrate_unicycle, limit_command
+from contourfollow.types import Command, Pose2D, Status
+
+__all__ = ["Controller", "RunResult", "simulate", "simulate_batch"]
+
+_NAN = float("nan")
+_BISECT_ITERS = 30
+
+
+class Controller(Protocol):
+    """Anything with ``reset()`` and ``step(scan, odom_pose, t_s) -> (Command, Status)``."""
+
+    def reset(self) -> None: ...
+
+    def step(self, scan: Any, odom_pose: Pose2D, t_s: float) -> tuple[Command, Status]: ...
+
+
+def simulate(
+    env: Environment,
+    controller: Controller,
+    start: Pose2D,
+    *,
+    duration_s: float,
+    dt_s: float = 0.1,
+    robot: RobotParams | None = None,
+    lidar: LidarParams | None = None,
+    odometry: OdometryModel | None = None,
+    seed: int,
+    stop_on_collision: bool = True,
+    progress: Callable[[float], None] | None = None,
+    name: str = "run",
+    metadata: Mapping[str, Any] | None = None,
+    scan_points_every: int = 5,
+) -> RunResult:
+    """Run one robot in closed loop and record every step.
+
+    Parameters
+    ----------
+    env : Environment
+        World geometry (segment world or grid map).
+    controller : Controller
+        Reset at the start; stepped once per ``dt_s``.
+    start : Pose2D
+        True (and odometry) pose at t = 0.
+    duration_s, dt_s : float
+        Run length and control period; ``ceil(duration_s / dt_s)`` steps are recorded.
+    robot, lidar, odometry : parameters (defaults: Pioneer 3-DX, SICK LMS, 2 % / 5 % odometry noise)
+    seed : int
+        Seed of all noise.
+    stop_on_collision : bool
+        End the run at the first contact (default); otherwise keep going and count contacts.
+    progress : callable, optional
+        Called with the completed fraction (0..1) about a hundred times.
+    name, metadata :
+        Stored in ``RunResult.metadata`` with ``seed``, ``d_des_m`` and ``v_mps`` (read from ``controller.params``
+        when present, else NaN).
+    scan_points_every : int
+        Keep the laser end-points of every n-th scan (0: none).
+
+    Returns
+    -------
+    RunResult
+
+    Examples
+    --------
+    >>> from contourfollow.sim.world import Segment, build_world
+    >>> from contourfollow.types import Mode, Side
+    >>> class Straight:
+    ...     def reset(self): pass
+    ...     def step(self, scan, odom, t):
+    ...         return Command(0.5, 0.0), Status(Mode.WALL_FOLLOWING, Side.RIGHT, None, None, "", 0.0, False)
+    >>> w = build_world([Segment((2.0, -5.0), (2.0, 5.0))])
+    >>> r = simulate(w, Straight(), Pose2D(0, 0, 0), duration_s=10, seed=0, robot=RobotParams(accel_max_mps2=None))
+    >>> r.collided, round(r.collision_t_s, 3)
+    (True, 3.5)
+    """
+    return simulate_batch(env, [controller], [start], duration_s=duration_s, dt_s=dt_s, robot=robot, lidar=lidar,
+                          odometry=odometry, seed=seed, stop_on_collision=stop_on_collision, progress=progress,
+                          name=name, metadata=metadata, scan_points_every=scan_points_every)[0]
+
+
+def _bisect_contact(env: Environment, pose: np.ndarray, v: np.ndarray, w: np.ndarray, dt_s: float,
+                    radius_m: float) -> np.ndarray:
+    """Earliest time in (0, dt] at which each robot (free at ``pose``) first has clearance < radius."""
+    lo = np.zeros(pose.shape[0])
+    hi = np.full(pose.shape[0], dt_s)
+    for _ in range(_BISECT_ITERS):
+        mid = 0.5 * (lo + hi)
+        p = np.vstack([integrate_unicycle(pose[j:j + 1], v[j:j + 1], w[j:j + 1], float(mid[j]))
+                       for j in range(pose.shape[0])])
+        hit = env.clearance(p[:, :2]) < radius_m
+        hi = np.where(hit, mid, hi)
+        lo = np.where(hit, lo, mid)
+    return hi
+
+
+def simulate_batch(
+    env: Environment,
+    controllers: Sequence[Controller],
+    starts: Sequence[Pose2D] | np.ndarray,
+    *,
+    duration_s: float,
+    dt_s: float = 0.1,
+    robot: RobotParams | None = None,
+    lidar: LidarParams | None = None,
+    odometry: OdometryModel | None = None,
+    seed: int,
+    stop_on_collision: bool = True,
+    progress: Callable[[float], None] | None = None,
+    name: str = "run",
+    metadata: Mapping[str, Any] | None = None,
+    scan_points_every: int = 5,
+    parallel: bool = False,
+) -> list[RunResult]:
+    """Run N robots together (one batched ray cast per step), each with its own controller and noise streams.
+
+    Parameters are those of :func:`simulate`, with ``controllers`` and ``starts`` (``Pose2D`` list or ``(N, 3)``
+    array) of the same length N; ``parallel`` passes numba threading to the cast of a
+    :class:`~contourfollow.sim.world.SegmentWorld`. The robots do not see each other. Returns one
+    :class:`RunResult` per robot; robot ``j`` uses seed child ``j``.
+    """
+    robot = RobotParams() if robot is None else robot
+    lidar = LidarParams() if lidar is None else lidar
+    odometry = OdometryModel() if odometry is None else odometry
+    if not (isinstance(duration_s, (int, float)) and math.isfinite(duration_s) and duration_s > 0):
+        raise InputError(f"duration_s of simulate must be > 0; got {duration_s!r}")
+    if not (isinstance(dt_s, (int, float)) and math.isfinite(dt_s) and dt_s > 0):
+        raise InputError(f"dt_s of simulate must be > 0; got {dt_s!r}")
+    if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or seed < 0:
+        raise InputError(f"seed of simulate must be an int >= 0; got {seed!r}")
+    if isinstance(scan_points_every, bool) or not isinstance(scan_points_every, int) or scan_points_every < 0:
+        raise InputError(f"scan_points_every of simulate must be an int >= 0; got {scan_points_every!r}")
+    if isinstance(starts, np.ndarray):
+        pose = np.array(starts, dtype=float).reshape(-1, 3)
+    else:
+        pose = np.array([s.as_array() for s in starts], dtype=float).reshape(-1, 3)
+    n_rob = pose.shape[0]
+    if len(controllers) != n_rob or n_rob == 0:
+        raise InputError(f"simulate_batch needs as many controllers as starts (>= 1); got {len(controllers)} and {n_rob}")
+    if not np.all(np.isfinite(pose)):
+        raise InputError("start of simulate must be a finite pose; got non-finite values")
+    n_steps = max(1, math.ceil(duration_s / dt_s - 1e-9))
+
+    children = np.random.SeedSequence(int(seed)).spawn(n_rob)
+    streams = [c.spawn(2) for c in children]
+    rng_lidar = [np.random.default_rng(s[0]) for s in streams]
+    rng_odom = [np.random.default_rng(s[1]) for s in streams]
+    kw_cast = {"parallel": True} if parallel else {}
+
+    shape = (n_rob, n_steps)
+    rec: dict[str, np.ndarray] = {k: np.full(shape, np.nan) for k in (
+        "v_cmd_mps", "omega_cmd_radps", "v_applied_mps", "omega_applied_radps", "d_wall_est_m", "theta_err_rad",
+        "d_err_m", "theta_wall_rad", "true_distance_m", "clearance_m")}
+    pose_true = np.full((n_rob, n_steps, 3), np.nan)
+    pose_odom = np.full((n_rob, n_steps, 3), np.nan)
+    mode = np.zeros(shape, np.int8)
+    side = np.zeros(shape, np.int8)
+    saturated = np.zeros(shape, bool)
+    n_rec = np.zeros(n_rob, np.int64)
+    events: list[list[tuple[float, int, int, str]]] = [[] for _ in range(n_rob)]
+    points: list[list[np.ndarray]] = [[] for _ in range(n_rob)]
+    prev_mode = np.full(n_rob, -1, np.int64)
+    in_contact = np.zeros(n_rob, bool)
+    collisions = np.zeros(n_rob, np.int64)
+    collision_t = np.full(n_rob, np.nan)
+    active = np.ones(n_rob, bool)
+    odom = pose.copy()
+    v_prev = np.zeros(n_rob)
+    w_prev = np.zeros(n_rob)
+    last_pose = pose.copy()  # pose at the previous step, for contact-time bisection
+    for c in controllers:
+        c.reset()
+    report_every = max(1, n_steps // 100)
+
+    for i in range(n_steps):
+        idx = np.flatnonzero(active)
+        if idx.size == 0:
+            break
+        t = i * dt_s
+        p = pose[idx]
+        clear = env.clearance(p[:, :2])
+        contact = clear < robot.radius_m
+        onset = contact & ~in_contact[idx]
+        if np.any(onset):
+            jj = idx[onset]
+            collisions[jj] += 1
+            first = jj[np.isnan(collision_t[jj])]
+            if first.size:
+                if i == 0:
+                    collision_t[first] = 0.0
+                else:
+                    tau = _bisect_contact(env, last_pose[first], v_prev[first], w_prev[first], dt_s, robot.radius_m)
+                    collision_t[first] = (i - 1) * dt_s + tau
+        in_contact[idx] = contact
+
+        ranges = simulate_scans(env, p, lidar, [rng_lidar[j] for j in idx], t) if not kw_cast else \
+            _scans_parallel(env, p, lidar, [rng_lidar[j] for j in idx])
+        v_req = np.empty(idx.size)
+        w_req = np.empty(idx.size)
+        est = np.full((idx.size, 4), np.nan)
+        sgn = np.empty(idx.size)
+        md = np.empty(idx.size, np.int64)
+        sat = np.zeros(idx.size, bool)
+        for q, j in enumerate(idx):
+            cmd, st = controllers[j].step(to_scan(ranges[q], lidar, t), Pose2D(*odom[j]), t)
+            v_req[q] = cmd.v_mps
+            w_req[q] = cmd.omega_radps
+            sgn[q] = st.side.sign
+            md[q] = int(st.mode)
+            sat[q] = bool(st.saturated)
+            e = st.estimate
+            if e is not None:
+                est[q] = (e.d_wall_m, e.theta_err_rad, e.d_err_m, e.theta_wall_rad)
+            if md[q] != prev_mode[j]:
+                if prev_mode[j] >= 0:
+                    events[j].append((t, int(prev_mode[j]), int(md[q]), str(st.switch_reason)))
+                prev_mode[j] = md[q]
+        v_app, w_app = limit_command(v_req, w_req, v_prev[idx], w_prev[idx], dt_s, robot)
+
+        pose_true[idx, i] = p
+        pose_odom[idx, i] = odom[idx]
+        rec["v_cmd_mps"][idx, i] = v_req
+        rec["omega_cmd_radps"][idx, i] = w_req
+        rec["v_applied_mps"][idx, i] = v_app
+        rec["omega_applied_radps"][idx, i] = w_app
+        for k, name_k in enumerate(("d_wall_est_m", "theta_err_rad", "d_err_m", "theta_wall_rad")):
+            rec[name_k][idx, i] = est[:, k]
+        rec["true_distance_m"][idx, i] = env.side_distance(p, sgn, lidar.range_max_m)
+        rec["clearance_m"][idx, i] = clear
+        mode[idx, i] = md
+        side[idx, i] = sgn
+        saturated[idx, i] = sat
+        n_rec[idx] = i + 1
+        if scan_points_every and i % scan_points_every == 0:
+            _keep_points(points, idx, ranges, p, lidar)
+
+        moving = ~contact if stop_on_collision else np.ones(idx.size, bool)
+        if stop_on_collision:
+            active[idx[contact]] = False
+        mv = idx[moving]
+        last_pose[mv] = pose[mv]
+        pose[mv] = integrate_unicycle(pose[mv], v_app[moving], w_app[moving], dt_s)
+        odom[mv] = advance_odometry(odom[mv], v_app[moving], w_app[moving], dt_s, odometry, [rng_odom[j] for j in mv])
+        v_prev[mv] = v_app[moving]
+        w_prev[mv] = w_app[moving]
+        if progress is not None and (i + 1) % report_every == 0:
+            progress((i + 1) / n_steps)
+    if progress is not None:
+        progress(1.0)
+
+    results = []
+    for j in range(n_rob):
+        m = int(n_rec[j])
+        ev = events[j]
+        meta: dict[str, Any] = {"name": name, "seed": int(seed), "robot_index": j,
+                                "d_des_m": _param(controllers[j], "d_des_m"), "v_mps": _param(controllers[j], "v_mps")}
+        meta.update(dict(metadata or {}))
+        pts = np.concatenate(points[j]).astype(np.float32) if points[j] else np.zeros((0, 2), np.float32)
+        results.append(RunResult(
+            t_s=np.arange(m) * dt_s, pose_true=pose_true[j, :m].copy(), pose_odom=pose_odom[j, :m].copy(),
+            **{k: a[j, :m].copy() for k, a in rec.items()},
+            mode=mode[j, :m].copy(), side_sign=side[j, :m].copy(), saturated=saturated[j, :m].copy(),
+            switch_t_s=np.array([e[0] for e in ev], float), switch_from=np.array([e[1] for e in ev], np.int8),
+            switch_to=np.array([e[2] for e in ev], np.int8), switch_reason=tuple(e[3] for e in ev),
+            collided=bool(collisions[j] > 0), collisions=int(collisions[j]), collision_t_s=float(collision_t[j]),
+            scan_points_xy=pts, dt_s=float(dt_s), radius_m=float(robot.radius_m), metadata=meta))
+    return results
+
+
+def _param(controller: Any, key: str) -> float:
+    value = getattr(getattr(controller, "params", None), key, _NAN)
+    try:
+        return float(value)
+    except (TypeError, ValueError):
+        return _NAN
+
+
+def _scans_parallel(env: Environment, p: np.ndarray, lidar: LidarParams, rngs: list[np.random.Generator]) -> np.ndarray:
+    """:func:`simulate_scans` with a threaded cast (only for environments whose ``cast`` takes ``parallel``)."""
+
+    class _Par:
+        def cast(self, o: np.ndarray, a: np.ndarray, r: float) -> np.ndarray:
+            return env.cast(o, a, r, parallel=True)  # type: ignore[call-arg]
+
+    return simulate_scans(_Par(), p, lidar, rngs)  # type: ignore[arg-type]
+
+
+def _keep_points(points: list[list[np.ndarray]], idx: np.ndarray, ranges: np.ndarray, p: np.ndarray,
+                 lidar: LidarParams) -> None:
+    lp = laser_poses(p, lidar)
+    a = lp[:, 2:3] + lidar.beam_angles_rad()[None, :]
+    ok = np.isfinite(ranges)
+    x = lp[:, 0:1] + np.where(ok, ranges, 0.0) * np.cos(a)
+    y = lp[:, 1:2] + np.where(ok, ranges, 0.0) * np.sin(a)
+    for q, j in enumerate(idx):
+        m = ok[q]
+        points[j].append(np.column_stack((x[q, m], y[q, m])))
