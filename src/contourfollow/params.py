@@ -42,10 +42,13 @@ class WallLawParams:
     k_d(d~) = k1 / (1 + |d~|/d_s).
     """
 
+    # defaults: saturation.design_gains(v_max=0.5 m/s, omega_max=1.0 rad/s, damping_ratio=0.7 at v_design=0.3 m/s,
+    # settling length 0.3 m, heading and distance shares 0.35 each): saturation-free up to 0.5 m/s with 0.3 rad/s
+    # left for theta_wall'.
     K_theta_radps: float = 0.35
-    k_theta_per_rad: float = 3.0
-    k1_per_m2: float = 4.0
-    d_s_m: float = 0.15
+    k_theta_per_rad: float = 4.0
+    k1_per_m2: float = 1.0 / 0.09
+    d_s_m: float = 0.063
 
     def __post_init__(self) -> None:
         _positive(self, "K_theta_radps", "k_theta_per_rad", "k1_per_m2", "d_s_m")
@@ -55,7 +58,7 @@ class WallLawParams:
 class TurnLawParams:
     """Heading regulator shared by re-orientation (eq. 38) and the circle performer (eq. 35)."""
 
-    K_theta_radps: float = 0.6
+    K_theta_radps: float = 0.5
     k_theta_per_rad: float = 3.0
 
     def __post_init__(self) -> None:

@@ -59,12 +59,14 @@ def design_gains(
     settling_length_m: float = 0.5,
     heading_share: float = 0.35,
     distance_share: float = 0.25,
+    v_design_mps: float | None = None,
 ) -> WallLawParams:
     """Gains that meet eq. 24 with room for theta_wall', from the linearisation s^2 + K k s + k1 v^2 = 0.
 
     The law may use ``heading_share`` of omega_max for the heading term (K), ``distance_share`` for the distance
     term (k1 d_s v_max) and keeps the rest for theta_wall'. k1 = 1/L^2 with L the settling length (the natural
-    frequency is v/L), and k gives the requested damping at v_max (more at lower speeds).
+    frequency is v/L), and k gives the requested damping at ``v_design_mps`` (default v_max; the damping scales
+    as 1/v: more at lower speeds, less at higher).
 
     Examples
     --------
@@ -84,6 +86,9 @@ def design_gains(
     k1 = 1.0 / settling_length_m**2
     big_k = heading_share * omega_max_radps
     d_s = distance_share * omega_max_radps / (k1 * v_max_mps)
-    wn = math.sqrt(k1) * v_max_mps
+    v_design = v_max_mps if v_design_mps is None else v_design_mps
+    if not (0 < v_design <= v_max_mps):
+        raise InputError(f"v_design_mps of design_gains must be in (0, v_max]; got {v_design}")
+    wn = math.sqrt(k1) * v_design
     k = 2.0 * damping_ratio * wn / big_k
     return WallLawParams(K_theta_radps=big_k, k_theta_per_rad=k, k1_per_m2=k1, d_s_m=d_s)
