@@ -1,0 +1,184 @@
+"""Numba kernels behind :mod:`contourfollow.sim.gridcast` (imported lazily: this module imports numba at the top).
+
+All kernels work in *padded grid units*: a map of ``h x w`` cells is stored as ``(h + 2) x (w + 2)`` with a ring of
+occupied cells around it (the outside of the map is an obstacle), and a point ``(u, v)`` lies in cell
+``(floor(v), floor(u))``. Lengths are in cells. The plain references live in :mod:`contourfollow.sim.gridcast`.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit, prange
+
+# A jump of the ray marcher must be at least this long (cells); shorter safe radii use one exact DDA step instead.
+JUMP_MIN_CELLS = 1.0
+
+
+@njit(cache=True)
+def feature_transform(occ: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Exact Euclidean feature transform (Felzenszwalb-Huttenlocher, two separable passes).
+
+    Returns the squared distance (cells^2) from each cell centre to the nearest occupied cell centre and that
+    cell's row and column; ``-1`` and ``inf`` where the grid has no occupied cell at all.
+    """
+    h, w = occ.shape
+    big = np.inf
+    g = np.full((h, w), big)  # pass 1: distance along the column to the nearest occupied row
+    nr = np.full((h, w), -1, dtype=np.int32)
+    for c in range(w):
+        last = -1
+        for r in range(h):
+            if occ[r, c]:
+                last = r
+            if last >= 0:
+                g[r, c] = r - last
+                nr[r, c] = last
+        last = -1
+        for r in range(h - 1, -1, -1):
+            if occ[r, c]:
+                last = r
+            if last >= 0 and last - r < g[r, c]:
+                g[r, c] = last - r
+                nr[r, c] = last
+    d2 = np.full((h, w), big)
+    fr = np.full((h, w), -1, dtype=np.int32)
+    fc = np.full((h, w), -1, dtype=np.int32)
+    v = np.empty(w, dtype=np.int64)  # pass 2: lower envelope of parabolas along each row
+    z = np.empty(w + 1)
+    for r in range(h):
+        k = -1
+        for q in range(w):
+            if g[r, q] == big:
+                continue
+            fq = g[r, q] * g[r, q]
+            if k < 0:
+                k = 0
+                v[0] = q
+                z[0] = -big
+                z[1] = big
+                continue
+            while True:
+                p = v[k]
+                fp = g[r, p] * g[r, p]
+                s = ((fq + q * q) - (fp + p * p)) / (2.0 * (q - p))
+                if s <= z[k] and k > 0:
+                    k -= 1
+                else:
+                    break
+            if s <= z[k]:  # k == 0 and the new parabola hides the only one
+                v[0] = q
+                z[0] = -big
+                z[1] = big
+                continue
+            k += 1
+            v[k] = q
+            z[k] = s
+            z[k + 1] = big
+        if k < 0:
+            continue
+        j = 0
+        for q in range(w):
+            while z[j + 1] < q:
+                j += 1
+            p = v[j]
+            d2[r, q] = (q - p) * (q - p) + g[r, p] * g[r, p]
+            fr[r, q] = nr[r, p]
+            fc[r, q] = p
+    return d2, fr, fc
+
+
+@njit(cache=True, inline="always")
+def _cast_one(safe: np.ndarray, u0: float, v0: float, dx: float, dy: float, tmax: float, use_jumps: bool) -> float:
+    """Range (cells) of one ray: distance to the entry of the first occupied cell; inf beyond ``tmax``."""
+    h, w = safe.shape
+    if not (0.0 <= u0 < w and 0.0 <= v0 < h):
+        return 0.0
+    ix = int(math.floor(u0))
+    iy = int(math.floor(v0))
+    b = safe[iy, ix]
+    if b < 0.0:
+        return 0.0
+    sx = 1 if dx > 0.0 else -1
+    sy = 1 if dy > 0.0 else -1
+    bx = 1 if dx > 0.0 else 0
+    by = 1 if dy > 0.0 else 0
+    invdx = 1.0 / dx if dx != 0.0 else 0.0
+    invdy = 1.0 / dy if dy != 0.0 else 0.0
+    t = 0.0
+    while True:
+        if use_jumps and b >= JUMP_MIN_CELLS:
+            t += b
+            if t > tmax:
+                return np.inf
+            ix = int(math.floor(u0 + t * dx))
+            iy = int(math.floor(v0 + t * dy))
+            b = safe[iy, ix]
+            if b < 0.0:  # cannot happen with a safe radius; kept so that a rounding slip never walks into a wall
+                return t
+            continue
+        txn = ((ix + bx) - u0) * invdx if dx != 0.0 else np.inf
+        tyn = ((iy + by) - v0) * invdy if dy != 0.0 else np.inf
+        if txn <= tyn:
+            t = txn
+            ix += sx
+        else:
+            t = tyn
+            iy += sy
+        if t > tmax:
+            return np.inf
+        b = safe[iy, ix]
+        if b < 0.0:
+            return t
+
+
+@njit(cache=True)
+def cast_batch(safe: np.ndarray, u0: np.ndarray, v0: np.ndarray, dx: np.ndarray, dy: np.ndarray, tmax: float,
+               use_jumps: bool, out: np.ndarray) -> None:
+    """Fill ``out[i, j]`` with the range (cells) of the ray from ``(u0[i], v0[i])`` along ``(dx, dy)[i, j]``."""
+    n, k = dx.shape
+    for i in range(n):
+        for j in range(k):
+            out[i, j] = _cast_one(safe, u0[i], v0[i], dx[i, j], dy[i, j], tmax, use_jumps)
+
+
+@njit(cache=True, parallel=True)
+def cast_batch_parallel(safe: np.ndarray, u0: np.ndarray, v0: np.ndarray, dx: np.ndarray, dy: np.ndarray,
+                        tmax: float, use_jumps: bool, out: np.ndarray) -> None:
+    """:func:`cast_batch` with the origins spread over threads (``prange``)."""
+    n, k = dx.shape
+    for i in prange(n):
+        for j in range(k):
+            out[i, j] = _cast_one(safe, u0[i], v0[i], dx[i, j], dy[i, j], tmax, use_jumps)
+
+
+@njit(cache=True)
+def label_components(mask: np.ndarray) -> tuple[np.ndarray, int]:
+    """4-connected components of ``mask`` (flood fill); labels 1..count, 0 outside the mask."""
+    h, w = mask.shape
+    labels = np.zeros((h, w), dtype=np.int32)
+    stack = np.empty(h * w, dtype=np.int64)
+    count = 0
+    for r0 in range(h):
+        for c0 in range(w):
+            if not mask[r0, c0] or labels[r0, c0] != 0:
+                continue
+            count += 1
+            labels[r0, c0] = count
+            top = 0
+            stack[0] = r0 * w + c0
+            top = 1
+            while top > 0:
+                top -= 1
+                cell = stack[top]
+                r = cell // w
+                c = cell - r * w
+                for dr, dc in ((1, 0), (-1, 0), (0, 1), (0, -1)):
+                    rr = r + dr
+                    cc = c + dc
+                    if 0 <= rr < h and 0 <= cc < w and mask[rr, cc] and labels[rr, cc] == 0:
+                        labels[rr, cc] = count
+                        stack[top] = rr * w + cc
+                        top += 1
+    return labels, count
