@@ -77,7 +77,9 @@ def _require_rosbags() -> None:
     try:
         import rosbags  # noqa: F401
     except ImportError:
-        raise InputError("ROS bags need the 'rosbags' package; install the extra: pip install 'contourfollow[ros]'") from None
+        raise InputError(
+            "ROS bags need the 'rosbags' package; install the extra: pip install 'contourfollow[ros]'"
+        ) from None
 
 
 def _typestore(ros1: bool) -> Any:

@@ -102,7 +102,8 @@ def yaw_from_quaternion(x: float, y: float, z: float, w: float) -> float:
     >>> round(yaw_from_quaternion(*quaternion_from_yaw(2.0)), 12)
     2.0
     """
-    return math.atan2(2.0 * (w * z + x * y), 1.0 - 2.0 * (y * y + z * z)) if (x or y or z or w) else 0.0
+    # w^2 + x^2 - y^2 - z^2 instead of 1 - 2 (y^2 + z^2): the same for a unit quaternion, and scale-free
+    return math.atan2(2.0 * (w * z + x * y), w * w + x * x - y * y - z * z)
 
 
 def quaternion_from_yaw(yaw_rad: float) -> tuple[float, float, float, float]:
@@ -161,7 +162,8 @@ def msg_to_scan(msg: Any, stamp_s: float | None = None) -> Scan:
 
 def _pose_msg(typestore: Any, pose: Pose2D) -> Any:
     point = typestore.types["geometry_msgs/msg/Point"](x=pose.x_m, y=pose.y_m, z=0.0)
-    return typestore.types["geometry_msgs/msg/Pose"](position=point, orientation=_quaternion_msg(typestore, pose.theta_rad))
+    orientation = _quaternion_msg(typestore, pose.theta_rad)
+    return typestore.types["geometry_msgs/msg/Pose"](position=point, orientation=orientation)
 
 
 def _twist_msg(typestore: Any, cmd: Command) -> Any:
@@ -208,7 +210,8 @@ def command_to_twist(cmd: Command, typestore: Any) -> Any:
 
 def command_to_twist_stamped(cmd: Command, t_s: float, typestore: Any, frame_id: str = "base_link") -> Any:
     """``geometry_msgs/msg/TwistStamped`` of a command."""
-    return typestore.types[TWIST_STAMPED](header=make_header(typestore, t_s, frame_id), twist=_twist_msg(typestore, cmd))
+    header = make_header(typestore, t_s, frame_id)
+    return typestore.types[TWIST_STAMPED](header=header, twist=_twist_msg(typestore, cmd))
 
 
 def twist_to_command(msg: Any) -> Command:
