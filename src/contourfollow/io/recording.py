@@ -246,6 +246,4 @@ def poses_at(
         mixed = p[i0] + w * d
         mixed[:, 2] = wrap_angle(mixed[:, 2])
         out[bracket] = mixed
-    exact = (t[pick] == q)
-    out[exact] = p[pick[exact]]
     return out
