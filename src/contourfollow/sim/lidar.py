@@ -3,7 +3,7 @@
 Readings follow ROS REP-117:
 
 * no object within ``range_max_m`` -> ``+inf``;
-* an object closer than ``range_min_m`` (after noise) -> ``-inf`` ("too close to measure");
+* an object closer than ``range_min_m`` (true range, or the range after noise) -> ``-inf`` ("too close to measure");
 * otherwise the true range plus Gaussian noise of ``sigma_m``.
 
 Because every noisy value below ``range_min_m`` (>= 0) becomes ``-inf``, noise never produces a negative range, and a
@@ -107,6 +107,7 @@ def simulate_scans(
     margin = 4.0 * params.sigma_m
     r = np.asarray(env.cast(lp[:, :2], angles, params.range_max_m + margin), dtype=float)
     n, k = r.shape
+    too_close = r < params.range_min_m
     if params.sigma_m > 0:
         if rng is None:
             raise InputError("rng of simulate_scans must be a numpy Generator when sigma_m > 0; got None")
@@ -117,7 +118,7 @@ def simulate_scans(
         r = r + params.sigma_m * z  # inf stays inf
     with np.errstate(invalid="ignore"):
         r[r > params.range_max_m] = np.inf
-        r[r < params.range_min_m] = -np.inf
+        r[too_close | (r < params.range_min_m)] = -np.inf
     return r
 
 

@@ -129,7 +129,7 @@ def cast_reference(segments: np.ndarray, origins_xy: np.ndarray, angles_rad: np.
     -------
     (n, k) array
         Distance to the first hit, ``inf`` where there is none within ``range_max_m``. A ray parallel to a segment
-        does not hit it; an origin lying on a segment gives 0.
+        (even collinear) does not hit it; an origin lying on a segment gives 0.
     """
     o = np.asarray(origins_xy, dtype=float).reshape(-1, 2)
     ang = np.asarray(angles_rad, dtype=float).reshape(o.shape[0], -1)

@@ -31,7 +31,6 @@ from contourfollow.types import Command, Pose2D, Status
 
 __all__ = ["Controller", "RunResult", "simulate", "simulate_batch"]
 
-_NAN = float("nan")
 _BISECT_ITERS = 30
 
 
@@ -81,7 +80,7 @@ def simulate(
         Called with the completed fraction (0..1) about a hundred times.
     name, metadata :
         Stored in ``RunResult.metadata`` with ``seed``, ``d_des_m`` and ``v_mps`` (read from ``controller.params``
-        when present, else NaN).
+        when present, else None).
     scan_points_every : int
         Keep the laser end-points of every n-th scan (0: none).
 
@@ -97,10 +96,10 @@ def simulate(
     ...     def reset(self): pass
     ...     def step(self, scan, odom, t):
     ...         return Command(0.5, 0.0), Status(Mode.WALL_FOLLOWING, Side.RIGHT, None, None, "", 0.0, False)
-    >>> w = build_world([Segment((2.0, -5.0), (2.0, 5.0))])
+    >>> w = build_world([Segment((2.02, -5.0), (2.02, 5.0))])
     >>> r = simulate(w, Straight(), Pose2D(0, 0, 0), duration_s=10, seed=0, robot=RobotParams(accel_max_mps2=None))
-    >>> r.collided, round(r.collision_t_s, 3)
-    (True, 3.5)
+    >>> r.collided, round(r.collision_t_s, 3)  # the disc (r = 0.25 m) touches x = 2.02 when x = 1.77
+    (True, 3.54)
     """
     return simulate_batch(env, [controller], [start], duration_s=duration_s, dt_s=dt_s, robot=robot, lidar=lidar,
                           odometry=odometry, seed=seed, stop_on_collision=stop_on_collision, progress=progress,
@@ -295,12 +294,12 @@ def simulate_batch(
     return results
 
 
-def _param(controller: Any, key: str) -> float:
-    value = getattr(getattr(controller, "params", None), key, _NAN)
+def _param(controller: Any, key: str) -> float | None:
+    value = getattr(getattr(controller, "params", None), key, None)
     try:
-        return float(value)
+        return None if value is None else float(value)
     except (TypeError, ValueError):
-        return _NAN
+        return None
 
 
 def _scans_parallel(env: Environment, p: np.ndarray, lidar: LidarParams, rngs: list[np.random.Generator]) -> np.ndarray:
