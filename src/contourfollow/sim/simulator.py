@@ -16,6 +16,7 @@ a lidar and an odometry stream), so robot 0 of :func:`simulate_batch` reproduces
 
 from __future__ import annotations
 
+import inspect
 import math
 from collections.abc import Callable, Mapping, Sequence
 from typing import Any, Protocol
@@ -172,7 +173,7 @@ def simulate_batch(
     streams = [c.spawn(2) for c in children]
     rng_lidar = [np.random.default_rng(s[0]) for s in streams]
     rng_odom = [np.random.default_rng(s[1]) for s in streams]
-    kw_cast = {"parallel": True} if parallel else {}
+    scan_env = _Threaded(env) if parallel and "parallel" in inspect.signature(env.cast).parameters else env
 
     shape = (n_rob, n_steps)
     rec: dict[str, np.ndarray] = {k: np.full(shape, np.nan) for k in (
@@ -220,8 +221,7 @@ def simulate_batch(
                     collision_t[first] = (i - 1) * dt_s + tau
         in_contact[idx] = contact
 
-        ranges = simulate_scans(env, p, lidar, [rng_lidar[j] for j in idx], t) if not kw_cast else \
-            _scans_parallel(env, p, lidar, [rng_lidar[j] for j in idx])
+        ranges = simulate_scans(scan_env, p, lidar, [rng_lidar[j] for j in idx], t)
         v_req = np.empty(idx.size)
         w_req = np.empty(idx.size)
         est = np.full((idx.size, 4), np.nan)
@@ -302,14 +302,17 @@ def _param(controller: Any, key: str) -> float | None:
         return None
 
 
-def _scans_parallel(env: Environment, p: np.ndarray, lidar: LidarParams, rngs: list[np.random.Generator]) -> np.ndarray:
-    """:func:`simulate_scans` with a threaded cast (only for environments whose ``cast`` takes ``parallel``)."""
+class _Threaded:
+    """An environment whose ``cast`` runs with ``parallel=True`` (for environments that take that flag)."""
 
-    class _Par:
-        def cast(self, o: np.ndarray, a: np.ndarray, r: float) -> np.ndarray:
-            return env.cast(o, a, r, parallel=True)  # type: ignore[call-arg]
+    def __init__(self, env: Environment) -> None:
+        self._env = env
 
-    return simulate_scans(_Par(), p, lidar, rngs)  # type: ignore[arg-type]
+    def cast(self, origins_xy: np.ndarray, angles_rad: np.ndarray, range_max_m: float) -> np.ndarray:
+        return self._env.cast(origins_xy, angles_rad, range_max_m, parallel=True)  # type: ignore[call-arg]
+
+    def __getattr__(self, name: str) -> Any:
+        return getattr(self._env, name)
 
 
 def _keep_points(points: list[list[np.ndarray]], idx: np.ndarray, ranges: np.ndarray, p: np.ndarray,
