@@ -3,8 +3,9 @@
 Works with any :class:`~contourfollow.sim.environment.Environment` through ``clearance``, ``is_free``,
 ``side_distance`` and ``bounds``: the clearance is sampled on a lattice (the cell centres of an occupancy grid, a
 regular lattice over the padded bounds otherwise), the free space eroded by the robot radius plus a margin is split
-into 4-connected components, and the start is drawn from the largest one — the building's interior rather than a
-free speck behind a wall or a ray of free space through a doorway into unknown space.
+into 4-connected components, and the start is drawn from the largest enclosed one — the building's interior rather
+than a free speck behind a wall, a ray of free space through a doorway into unknown space, or the outside of a
+segment world's outer wall.
 """
 
 from __future__ import annotations
@@ -123,7 +124,11 @@ def _lattice(env: Any, d_des: float, robot_radius: float, lattice_m: float | Non
 
 
 def _largest_component(mask: np.ndarray) -> np.ndarray:
-    """The largest 4-connected component of ``mask`` (all False when the mask is empty)."""
+    """The largest 4-connected component of ``mask``, preferring those that do not touch the lattice border.
+
+    A component touching the border is the unbounded outside of a segment world; it is used only when there is
+    no enclosed one (an object standing in open space). All False when the mask is empty.
+    """
     jit = gridcast._jit()
     if jit is not None:
         labels, count = jit.label_components(np.ascontiguousarray(mask, dtype=np.bool_))
@@ -133,7 +138,10 @@ def _largest_component(mask: np.ndarray) -> np.ndarray:
         return np.zeros(mask.shape, dtype=bool)
     sizes = np.bincount(labels.ravel(), minlength=count + 1)
     sizes[0] = 0
-    return labels == int(np.argmax(sizes))
+    border = np.unique(np.concatenate([labels[0], labels[-1], labels[:, 0], labels[:, -1]]))
+    enclosed = sizes.copy()
+    enclosed[border] = 0
+    return labels == int(np.argmax(enclosed if enclosed.any() else sizes))
 
 
 def _label_reference(mask: np.ndarray) -> tuple[np.ndarray, int]:

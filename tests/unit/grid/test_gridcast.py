@@ -115,3 +115,21 @@ def test_distance_transform_in_metres() -> None:
     # Cell (0, 0): the outside of the map counts, one cell away.
     assert grid.distance_m[0, 0] == pytest.approx(0.1)
     assert grid.distance_m[15, 15] == 0.0
+
+
+def test_without_numba_the_references_give_the_same_results(monkeypatch) -> None:
+    from contourfollow.sim.autostart import auto_start
+
+    rng = np.random.default_rng(2)
+    occ = rng.random((30, 30)) < 0.03
+    occ[:, 12] = True
+    with_jit = OccupancyGrid(occ, 0.1)
+    origins = rng.uniform(0.0, 3.0, (20, 2))
+    angles = rng.uniform(-math.pi, math.pi, (20, 9))
+    start = auto_start(with_jit, np.random.default_rng(0), 0.4, "left", robot_radius_m=0.2)
+    monkeypatch.setattr(gridcast, "_jit", lambda: None)
+    assert not gridcast.has_numba()
+    plain = OccupancyGrid(occ, 0.1)
+    assert np.array_equal(plain.distance_m, with_jit.distance_m)
+    assert np.array_equal(plain.cast(origins, angles, 2.0), with_jit.cast(origins, angles, 2.0))
+    assert auto_start(plain, np.random.default_rng(0), 0.4, "left", robot_radius_m=0.2) == start
