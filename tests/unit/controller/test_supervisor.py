@@ -1,0 +1,188 @@
+"""Every supervisor transition (Fig. 14 + NOTES.md item 10) with its reason, and no chattering at a threshold."""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+
+import numpy as np
+import pytest
+from helpers_wall import make_scan, scan_of_lines
+
+from contourfollow import perception, supervisor
+from contourfollow.follower import ContourFollower
+from contourfollow.params import SupervisorParams, preset
+from contourfollow.supervisor import SupervisorInputs, SupervisorState
+from contourfollow.types import Mode, Pose2D, Side
+
+P = SupervisorParams()  # min_dwell 0.5 s, reacquire_tol 0.15 m, guard_exit_margin 0.03 m, min_reorient 0.2 s
+WF, RE, CI = Mode.WALL_FOLLOWING, Mode.REORIENTATION, Mode.CIRCLE
+
+
+def inp(t: float = 10.0, heading: float = 0.0, guard: bool = False, grown: bool | None = None, impact: float = math.nan,
+        lost: bool = False, found: bool = False, d_err: float = math.nan) -> SupervisorInputs:
+    return SupervisorInputs(t, heading, guard, guard if grown is None else grown, impact, lost, found, d_err)
+
+
+S_WF = SupervisorState(WF, 9.0, "start: wall in sight")
+S_CI = SupervisorState(CI, 9.0, "wall lost: performing the circle", d_err_lost_m=0.05, circle_theta0_rad=0.3)
+S_CI_SEARCH = SupervisorState(CI, 9.0, "start: no wall", circle_theta0_rad=0.0, searching=True)
+S_RE = SupervisorState(RE, 9.0, "guard zone invaded", theta_target_rad=1.0)
+
+
+# (id, state, inputs, side_sign, last_d_err, expected mode, switched, reason fragment or None)
+TABLE = [
+    ("wf-guard-hit", S_WF, inp(guard=True, impact=0.3), +1, 0.0, RE, True, "guard zone invaded from wall_following"),
+    ("wf-guard-hit-beats-loss", S_WF, inp(guard=True, impact=0.3, lost=True), +1, 0.0, RE, True,
+     "guard zone invaded from wall_following"),
+    ("circle-guard-hit", S_CI, inp(guard=True, impact=0.3), +1, 0.0, RE, True, "guard zone invaded from circle"),
+    ("search-guard-hit", S_CI_SEARCH, inp(guard=True, impact=0.3), -1, 0.0, RE, True,
+     "guard zone invaded from circle"),
+    # re-orientation: clear (grown zone) but too early -> stay
+    ("re-clear-too-early", S_RE, inp(t=9.1), +1, 0.0, RE, False, None),
+    # dwell passed but the grown zone still has a point (normal zone clear) -> stay
+    ("re-grown-hit", S_RE, inp(t=9.5, guard=False, grown=True), +1, 0.0, RE, False, None),
+    ("re-still-hit", S_RE, inp(t=9.5, guard=True, impact=0.2), +1, 0.0, RE, False, None),
+    ("re-clear-and-dwell", S_RE, inp(t=9.25), +1, 0.0, WF, True, "guard zone clear"),
+    ("re-clear-and-long-dwell", S_RE, inp(t=30.0), -1, 0.0, WF, True, "guard zone clear"),
+    ("wf-lost", S_WF, inp(lost=True), +1, 0.07, CI, True, "wall lost"),
+    ("wf-nothing", S_WF, inp(d_err=0.01), +1, 0.01, WF, False, None),
+    ("wf-found-is-no-event", S_WF, inp(found=True, d_err=0.3), +1, 0.01, WF, False, None),
+    ("circle-found-close-after-dwell", S_CI, inp(t=9.6, found=True, d_err=0.15), +1, 0.0, WF, True,
+     "wall found again with d~ close to d~_lost"),
+    ("circle-found-close-negative-side", S_CI, inp(t=9.6, found=True, d_err=-0.05), +1, 0.0, WF, True,
+     "wall found again"),
+    ("circle-found-far-d", S_CI, inp(t=9.6, found=True, d_err=0.25), +1, 0.0, CI, False, None),
+    ("circle-found-close-too-early", S_CI, inp(t=9.4, found=True, d_err=0.05), +1, 0.0, CI, False, None),
+    ("circle-found-no-distance", S_CI, inp(t=9.6, found=True, d_err=math.nan), +1, 0.0, CI, False, None),
+    ("circle-not-found", S_CI, inp(t=20.0, found=False, d_err=0.05), +1, 0.0, CI, False, None),
+    ("circle-lost-again", S_CI, inp(t=20.0, lost=True, d_err=0.05), +1, 0.0, CI, False, None),
+    ("search-found", S_CI_SEARCH, inp(t=9.6, found=True, d_err=0.4), +1, 0.0, WF, True, "wall found: following it"),
+    ("search-found-too-early", S_CI_SEARCH, inp(t=9.2, found=True, d_err=0.0), +1, 0.0, CI, False, None),
+    ("search-nothing", S_CI_SEARCH, inp(t=30.0), +1, 0.0, CI, False, None),
+]
+
+
+@pytest.mark.parametrize(("state", "i", "sign", "last_d", "mode", "switched", "reason"), [c[1:] for c in TABLE],
+                         ids=[c[0] for c in TABLE])
+def test_transition_table(state: SupervisorState, i: SupervisorInputs, sign: int, last_d: float, mode: Mode,
+                          switched: bool, reason: str | None) -> None:
+    new, did = supervisor.transition(state, i, sign, last_d, P)
+    assert new.mode is mode
+    assert did is switched
+    if switched:
+        assert reason is not None and reason in new.reason
+        assert new.entered_s == i.t_s
+    else:
+        assert new.reason == state.reason
+        assert new.entered_s == state.entered_s
+
+
+@pytest.mark.parametrize(("sign", "target"), [(+1, 0.3 + math.pi / 2), (-1, 0.3 - math.pi / 2)])
+def test_guard_hit_sets_reorientation_target(sign: int, target: float) -> None:
+    new, _ = supervisor.transition(S_WF, inp(guard=True, impact=0.3), sign, 0.0, P)
+    assert new.theta_target_rad == pytest.approx(target)
+
+
+def test_loss_stores_d_err_lost_and_switch_heading() -> None:
+    new, _ = supervisor.transition(S_WF, inp(heading=-1.1, lost=True), +1, 0.07, P)
+    assert new.d_err_lost_m == 0.07
+    assert new.circle_theta0_rad == -1.1
+    assert new.searching is False
+    # no valid d~ seen before the loss: d~_lost = 0 (back at the desired distance)
+    new, _ = supervisor.transition(S_WF, inp(lost=True), +1, math.nan, P)
+    assert new.d_err_lost_m == 0.0
+
+
+def test_reacquire_tolerance_is_inclusive() -> None:
+    p = dataclasses.replace(P, reacquire_tol_m=0.125)
+    s = dataclasses.replace(S_CI, d_err_lost_m=0.0)
+    assert supervisor.transition(s, inp(t=9.6, found=True, d_err=0.125), +1, 0.0, p)[0].mode is WF
+    assert supervisor.transition(s, inp(t=9.6, found=True, d_err=0.125 + 1e-9), +1, 0.0, p)[0].mode is CI
+
+
+def test_reorientation_updates_target_when_reached_but_zone_still_occupied() -> None:
+    s = dataclasses.replace(S_RE, theta_target_rad=1.0)
+    new, did = supervisor.transition(s, inp(t=9.5, heading=1.02, guard=True, impact=0.8), +1, 0.0, P)
+    assert did is False and new.mode is RE
+    assert new.theta_target_rad == pytest.approx(0.8 + math.pi / 2)
+    # not yet at the target: the target is kept
+    new, _ = supervisor.transition(s, inp(t=9.5, heading=0.5, guard=True, impact=0.8), +1, 0.0, P)
+    assert new.theta_target_rad == 1.0
+
+
+def test_initial_state() -> None:
+    s = supervisor.initial_state(2.0, True, 0.4)
+    assert (s.mode, s.entered_s, s.searching) == (WF, 2.0, False)
+    s = supervisor.initial_state(2.0, False, 0.4)
+    assert (s.mode, s.searching, s.circle_theta0_rad) == (CI, True, 0.4)
+
+
+# --------------------------------------------------------------------------- no chattering at a threshold
+DEG = math.pi / 180.0
+ANG181 = -math.pi / 2 + DEG * np.arange(181)
+POSE = Pose2D(0.0, 0.5, 0.0)
+BASE = scan_of_lines(POSE, [(0.0, 1.0, 0.0)], ANG181)  # right wall at 0.5 m
+ALPHAS = perception.side_alphas_rad(Side.RIGHT, 15)
+PARAMS = preset("default").with_overrides(v_mps=0.2, d_des_m=0.5, side="right")
+
+
+def _with(beams: list[int], far_m: float) -> np.ndarray:
+    r = BASE.copy()
+    r[beams] = far_m  # those beams see through a gap to something far away
+    return r
+
+
+def _solve(beams: list[int], window: int, target: float) -> float:
+    """The far range that puts the loss statistic over beams 0..window exactly at ``target`` (bisection)."""
+    lo, hi = 0.6, 7.9
+    f = lambda R: perception.loss_statistic(_with(beams, R)[:16], ALPHAS, window) - target  # noqa: E731
+    assert f(lo) < 0 < f(hi)
+    for _ in range(100):
+        mid = 0.5 * (lo + hi)
+        lo, hi = (mid, hi) if f(mid) < 0 else (lo, mid)
+    return 0.5 * (lo + hi)
+
+
+def _count_switches(f: ContourFollower, beams: list[int], far_m: float, t0: float, steps: int, window: int,
+                    target: float) -> tuple[int, int, int, list[Mode]]:
+    rng = np.random.default_rng(42)
+    modes, above, below = [], 0, 0
+    for k in range(steps):
+        t = t0 + 0.1 * k
+        r = _with(beams, far_m * (1.0 + 1e-9 * rng.standard_normal()))
+        _, st = f.step(make_scan(r, -math.pi / 2, DEG, stamp_s=t), POSE, t)
+        modes.append(st.mode)
+        assert st.observation is not None
+        # a 1-deg scan from the robot centre samples the paper angles exactly: beams 0..15 are r[:16]
+        s = perception.loss_statistic(r[:16], ALPHAS, window)
+        above += s > target
+        below += s <= target
+    switches = sum(a is not b for a, b in zip(modes, modes[1:]))
+    return switches, above, below, modes
+
+
+def test_no_chattering_at_the_loss_threshold() -> None:
+    beams = [3, 4, 5]
+    far = _solve(beams, PARAMS.loss.lost_window_deg, PARAMS.loss.threshold_high)
+    f = ContourFollower(PARAMS)
+    _, st = f.step(make_scan(BASE, -math.pi / 2, DEG, stamp_s=0.0), POSE, 0.0)  # start on a clean wall
+    assert st.mode is WF
+    switches, above, below, modes = _count_switches(f, beams, far, 0.1, 200, PARAMS.loss.lost_window_deg,
+                                                      PARAMS.loss.threshold_high)
+    assert above > 20 and below > 20, "the statistic must really sit on the threshold"
+    assert switches <= 1, [m.name for m in modes]
+
+
+def test_no_chattering_at_the_found_threshold() -> None:
+    beams = [11, 12, 13, 14, 15]  # outside the loss window: only the 'found' statistic sees them
+    far = _solve(beams, 15, PARAMS.loss.threshold_low)
+    f = ContourFollower(PARAMS)
+    f.step(make_scan(BASE, -math.pi / 2, DEG, stamp_s=0.0), POSE, 0.0)
+    lost = BASE.copy()
+    lost[:6] = np.inf  # the near beams see nothing: wall lost -> circle, d~_lost = 0
+    _, st = f.step(make_scan(lost, -math.pi / 2, DEG, stamp_s=0.1), POSE, 0.1)
+    assert st.mode is CI and "wall lost" in st.switch_reason
+    switches, above, below, modes = _count_switches(f, beams, far, 0.2, 200, 15, PARAMS.loss.threshold_low)
+    assert above > 20 and below > 20, "the statistic must really sit on the threshold"
+    assert switches <= 1, [m.name for m in modes]
