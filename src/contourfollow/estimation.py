@@ -78,9 +78,10 @@ def update(state: FilterState, z_rad: np.ndarray, params: FilterParams, dt_s: fl
     if not state.initialised:
         return reset(z, params)
     q = params.q_rad2
-    # priors (eq. 11 with process noise)
-    m_i, big_m_i = state.local_rad, state.local_p_rad2 + q
-    m, big_m = state.theta_rad, state.p_rad2 + q
+    # priors (eq. 11 with process noise; with predict_rate the wall keeps turning at its estimated rate)
+    turn = state.rate_radps * dt_s if params.predict_rate else 0.0
+    m_i, big_m_i = np.asarray(wrap_angle(state.local_rad + turn), dtype=float), state.local_p_rad2 + q
+    m, big_m = float(wrap_angle(state.theta_rad + turn)), state.p_rad2 + q
     innov_master = wrap_angle(z - m)
     use = np.isfinite(z) & (np.abs(np.nan_to_num(innov_master, nan=np.inf)) <= params.gate_rad)
 
@@ -104,7 +105,7 @@ def update(state: FilterState, z_rad: np.ndarray, params: FilterParams, dt_s: fl
     theta = float(wrap_angle(m + p * corr.sum()))
 
     # theta_wall': Euler difference, first-order low pass
-    raw_rate = float(wrap_angle(theta - m)) / dt_s
+    raw_rate = float(wrap_angle(theta - state.theta_rad)) / dt_s
     a = dt_s / (params.rate_tau_s + dt_s)
     rate = (1.0 - a) * state.rate_radps + a * raw_rate
     return FilterState(mean, r, local, p_i, theta, float(p), float(rate), True)

@@ -94,7 +94,7 @@ class ContourFollower:
         grown = perception.observe(points, heading, side, p, d_front, p.supervisor.guard_exit_margin_m).guard_hit \
             if mode_now is Mode.REORIENTATION else obs.guard_hit
 
-        z = obs.beam_angles_rad[p.kalman.first_beam_deg: p.kalman.last_beam_deg + 1]
+        z = self._wall_angles(obs)
         if mem.sup is None:
             visible = not obs.wall_lost
             mem.sup = supervisor.initial_state(t_s, visible, heading)
@@ -168,6 +168,24 @@ class ContourFollower:
             d[s] = o.d000_m if (np.isfinite(o.d000_m) and not o.wall_lost) else math.inf
         return Side.LEFT if d[Side.LEFT] < d[Side.RIGHT] else Side.RIGHT
 
+    def _wall_angles(self, obs: WallObservation) -> np.ndarray:
+        """Per-beam wall angles fed to the filter, corrected for curvature when enabled."""
+        p = self.params
+        sl = slice(p.kalman.first_beam_deg, p.kalman.last_beam_deg + 1)
+        kappa = self._wall_curvature()
+        if kappa == 0.0:
+            return obs.beam_angles_rad[sl]
+        return np.asarray(wrap_angle(obs.beam_angles_rad[sl] - 0.5 * kappa * obs.chord_m[sl]), dtype=float)
+
+    def _wall_curvature(self) -> float:
+        """Signed curvature of the wall (1/m, + turning left) from theta_wall': the path's curvature rate/v,
+        moved from the robot's path to the wall, d_des to the side (concentric arcs)."""
+        p, kf = self.params, self._mem.kf
+        if not p.curvature_correction or kf is None or not kf.initialised or self._mem.side is None:
+            return 0.0
+        k_path = estimation.clip_rate(kf.rate_radps, self._rate_bound) / p.v_mps
+        return k_path / max(0.2, 1.0 + self._mem.side.sign * k_path * p.d_des_m)
+
     def _estimate(self, obs: WallObservation, z: np.ndarray, heading: float, t_s: float) -> WallEstimate | None:
         p, mem = self.params, self._mem
         assert mem.kf is not None
@@ -183,7 +201,14 @@ class ContourFollower:
         if kf is None or not kf.initialised:
             return None
         theta_err = float(wrap_angle(kf.theta_rad - heading))
-        d_wall = obs.d000_m * math.cos(theta_err) if np.isfinite(obs.d000_m) else math.nan
+        cx, cy = obs.centroid_xy_m
+        if self.params.distance_estimator == "line" and np.isfinite(cx):
+            # distance to the line through the end-points' centroid along the fused wall direction
+            d_wall = abs(-cx * math.sin(theta_err) + cy * math.cos(theta_err))
+            # the end-points lie on an arc: the centroid sits kappa <x^2>/2 off the tangent line
+            d_wall += self._mem.side.sign * 0.5 * self._wall_curvature() * obs.mean_x2_m2 if self._mem.side else 0.0
+        else:
+            d_wall = obs.d000_m * math.cos(theta_err) if np.isfinite(obs.d000_m) else math.nan
         rate = estimation.clip_rate(kf.rate_radps, self._rate_bound)
         return WallEstimate(kf.theta_rad, rate, d_wall, theta_err, self.params.d_des_m - d_wall, kf.p_rad2)
 

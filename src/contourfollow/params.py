@@ -71,18 +71,23 @@ class FilterParams:
 
     ``q_rad2`` is the process noise added per step (0 reproduces the paper's filter); ``gate_rad`` rejects a
     per-beam angle whose innovation exceeds it; ``rate_tau_s`` is the time constant of the first-order filter on
-    theta_wall'.
+    theta_wall'. The wall beams default to 10..30 deg: the paper's 6..15 deg (kept in the paper presets, as
+    ``PAPER_BEAMS``) span only 0.13 m of wall at 0.5 m, and with 10 mm range noise their angles scatter by several
+    degrees, all sharing the error of beam 0 (measured: settled error p95 28 mm on the straight wall against 9 mm
+    with 10..30). With ``predict_rate`` the prior turns at that rate (m = theta + theta_wall' dt), so that a wall
+    of constant curvature is tracked without lag; ``False`` (and ``q_rad2 = 0``) is the paper's filter.
     """
 
     mu: float = 0.1
-    q_rad2: float = 2e-3
+    q_rad2: float = 2e-4
     r_floor_rad2: float = 1e-4
     r_init_rad2: float = 0.05
     p_init_rad2: float = 0.1
     gate_rad: float = 0.6
     rate_tau_s: float = 0.5
-    first_beam_deg: int = 6
-    last_beam_deg: int = 15
+    predict_rate: bool = True
+    first_beam_deg: int = 10
+    last_beam_deg: int = 30
 
     def __post_init__(self) -> None:
         _check(self, "mu", 0.0 < self.mu < 1.0, "in (0, 1)")
@@ -184,6 +189,13 @@ class FollowerParams:
         Control period, used for theta_wall' and dwell times.
     laser_mount : Pose2D
         Pose of the laser in the robot frame.
+    distance_estimator : str
+        ``"line"``: distance from the robot centre to the line through the centroid of the wall beams' end-points
+        (beams 0..15) along the fused wall angle (range noise averaged over up to 16 beams); ``"eq12"``: the
+        paper's d_000 cos(theta~).
+    curvature_correction : bool
+        Correct each chord angle of eq. 3 for the wall's curvature, estimated as theta_wall'/v: on a curved wall
+        the chord from beam 0 to beam i is rotated by half the arc it spans (docs/theory.md).
     """
 
     d_des_m: float = 0.5
@@ -193,6 +205,8 @@ class FollowerParams:
     dt_s: float = 0.1
     scan_timeout_s: float = 0.5
     frozen_scan_count: int = 5
+    distance_estimator: str = "line"
+    curvature_correction: bool = True
     laser_mount: Pose2D = field(default_factory=lambda: Pose2D(0.0, 0.0, 0.0))
     wall: WallLawParams = field(default_factory=WallLawParams)
     turn: TurnLawParams = field(default_factory=TurnLawParams)
@@ -210,6 +224,7 @@ class FollowerParams:
         _check(self, "v_mps", self.v_mps <= self.limits.v_max_mps, f"<= limits.v_max_mps ({self.limits.v_max_mps})")
         _check(self, "d_des_m", self.d_des_m > self.guard.d_lat_m, f"> guard.d_lat_m ({self.guard.d_lat_m})")
         _check(self, "frozen_scan_count", self.frozen_scan_count >= 2, ">= 2")
+        _check(self, "distance_estimator", self.distance_estimator in ("line", "eq12"), "'line' or 'eq12'")
         if not isinstance(self.laser_mount, Pose2D) or not self.laser_mount.is_finite():
             raise InputError(f"laser_mount of FollowerParams must be a finite Pose2D; got {self.laser_mount!r}")
 
@@ -260,6 +275,8 @@ def _merge(obj: Any, data: dict[str, Any], where: str) -> Any:
 
 _DEG = math.pi / 180.0
 
+PAPER_BEAMS = FilterParams(first_beam_deg=6, last_beam_deg=15)
+
 # The experiments (section 3.6) print k1 = 0.025, K = 11.5, k = 0.3 without units. Read: K in deg/s, k per deg
 # (11.5 rad/s is beyond any Pioneer), lengths in m with speeds in mm/s inside the k_d term, so k1 = 0.025 * 1000 /m^2,
 # d_s = 1 m (k_d = k1/(1+|d~|) with d~ in m).
@@ -268,6 +285,7 @@ PAPER_WF = FollowerParams(
     v_mps=0.2,
     wall=WallLawParams(K_theta_radps=11.5 * _DEG, k_theta_per_rad=0.3 / _DEG, k1_per_m2=25.0, d_s_m=1.0),
     turn=TurnLawParams(K_theta_radps=11.5 * _DEG, k_theta_per_rad=0.3 / _DEG),
+    kalman=PAPER_BEAMS,
     limits=RobotLimits(v_max_mps=0.5, omega_max_radps=5.0),
 )
 
@@ -278,6 +296,7 @@ PAPER_CF = FollowerParams(
     v_mps=0.15,
     wall=WallLawParams(K_theta_radps=0.25, k_theta_per_rad=5.0, k1_per_m2=20.0, d_s_m=1.0),
     turn=TurnLawParams(K_theta_radps=0.25, k_theta_per_rad=5.0),
+    kalman=PAPER_BEAMS,
     limits=RobotLimits(v_max_mps=0.5, omega_max_radps=5.0),
 )
 

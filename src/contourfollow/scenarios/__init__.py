@@ -1,0 +1,226 @@
+"""Scenarios: a world, a start, controller settings and acceptance thresholds, read from validated YAML.
+
+A scenario file (``scenarios/*.yaml`` here, or the user's own) has the keys::
+
+    name, description            # text
+    world: {obstacles: [...]}     # a segment world (sim.world.world_from_dict), or
+    map: PATH                     # a ROS map_server YAML (relative to the scenario file, or a shipped map name)
+    start: [x_m, y_m, theta_deg] | auto
+    duration_s: float
+    controller: {preset: NAME, ...FollowerParams fields}
+    robot: {...RobotParams fields}   lidar: {...LidarParams fields}   odometry: {...OdometryModel fields}
+    lap_centre: [x, y]            # optional: laps are counted around it
+    acceptance: {settled_p95_max_m, collisions_max, min_laps, reach: [x, y, radius], return_to: [x, y, radius],
+                 min_path_fraction, max_idle_s}
+
+A ROS map_server YAML given instead of a scenario runs with the ``map`` defaults below (0.3 m/s, 0.4 m, auto start).
+Unknown keys are errors that name the file and the key and suggest the closest known one.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import difflib
+import math
+from dataclasses import dataclass, field
+from importlib import resources
+from pathlib import Path
+from typing import Any
+
+import yaml
+
+from contourfollow.errors import InputError
+from contourfollow.params import FollowerParams, from_dict, preset
+from contourfollow.types import Pose2D
+
+_KEYS = ("name", "description", "world", "map", "start", "duration_s", "controller", "robot", "lidar", "odometry",
+         "lap_centre", "acceptance", "seeds")
+_ACCEPT_KEYS = ("settled_p95_max_m", "collisions_max", "min_laps", "reach", "return_to", "min_path_fraction",
+                "max_idle_s", "idle_distance_m")
+
+
+@dataclass(frozen=True)
+class Acceptance:
+    """Thresholds a scenario's runs must meet (checked by the scenario tests)."""
+
+    settled_p95_max_m: float = 0.05
+    collisions_max: int = 0
+    min_laps: float | None = None
+    reach: tuple[float, float, float] | None = None  # (x, y, radius): reached at some time
+    return_to: tuple[float, float, float] | None = None  # reached after ``reach``
+    min_path_fraction: float | None = None  # path length >= this * v * duration
+    max_idle_s: float | None = None  # never this long without moving idle_distance_m
+    idle_distance_m: float = 1.0
+
+
+@dataclass(frozen=True)
+class Scenario:
+    """A runnable scenario. ``world`` is the YAML mapping of the world, or None when ``map_path`` is set."""
+
+    name: str
+    description: str
+    source: str
+    world: dict[str, Any] | None
+    map_path: Path | None
+    start: Pose2D | None  # None = auto
+    duration_s: float
+    controller: FollowerParams
+    robot: dict[str, Any] = field(default_factory=dict)
+    lidar: dict[str, Any] = field(default_factory=dict)
+    odometry: dict[str, Any] = field(default_factory=dict)
+    lap_centre: tuple[float, float] | None = None
+    acceptance: Acceptance = field(default_factory=Acceptance)
+    seeds: int = 10
+
+
+def _did_you_mean(key: str, known: tuple[str, ...] | list[str]) -> str:
+    close = difflib.get_close_matches(str(key), list(known), n=1)
+    return f" (did you mean {close[0]!r}?)" if close else ""
+
+
+def builtin_dir() -> Path:
+    """Folder of the shipped scenario YAMLs."""
+    return Path(str(resources.files("contourfollow.scenarios")))
+
+
+def builtin_names() -> list[str]:
+    """Names of the shipped scenarios, sorted."""
+    return sorted(p.stem for p in builtin_dir().glob("*.yaml"))
+
+
+def list_scenarios() -> list[tuple[str, str]]:
+    """(name, one-line description) of every shipped scenario."""
+    return [(n, load(n).description) for n in builtin_names()]
+
+
+def load(name_or_path: str | Path) -> Scenario:
+    """A shipped scenario by name, or a scenario / map_server YAML file by path.
+
+    Raises
+    ------
+    InputError
+        Missing file, malformed YAML, unknown key or scenario name (with a suggestion), bad values.
+    """
+    text = str(name_or_path)
+    path = Path(text)
+    if not (text.endswith((".yaml", ".yml")) or path.exists()):
+        names = builtin_names()
+        if text not in names:
+            raise InputError(f"unknown scenario {text!r}{_did_you_mean(text, names)}; see `contourfollow list`")
+        path = builtin_dir() / f"{text}.yaml"
+    if not path.is_file():
+        raise InputError(f"scenario file not found: {path}")
+    try:
+        data = yaml.safe_load(path.read_text())
+    except yaml.YAMLError as exc:
+        mark = getattr(exc, "problem_mark", None)
+        where = f" at line {mark.line + 1}" if mark is not None else ""
+        raise InputError(f"malformed YAML in {path}{where}: {getattr(exc, 'problem', exc)}") from None
+    except (OSError, UnicodeDecodeError) as exc:
+        raise InputError(f"cannot read {path}: {exc}") from None
+    if not isinstance(data, dict):
+        raise InputError(f"{path} must hold a mapping of keys; got {type(data).__name__}")
+    if "image" in data and "resolution" in data:
+        return _from_map_yaml(path)
+    return _from_dict(data, path)
+
+
+def _from_map_yaml(path: Path) -> Scenario:
+    """A bare ROS map_server YAML: follow the interior contour at 0.3 m/s and 0.4 m from an auto start."""
+    params = preset("default").with_overrides(v_mps=0.3, d_des_m=0.4)
+    return Scenario(
+        name=path.stem, description=f"map {path.name}", source=str(path), world=None, map_path=path, start=None,
+        duration_s=600.0, controller=params,
+        acceptance=Acceptance(settled_p95_max_m=0.05, min_path_fraction=0.6, max_idle_s=60.0),
+        seeds=5,
+    )
+
+
+def _tuple(value: Any, n: int, what: str, source: Path) -> tuple[float, ...]:
+    try:
+        out = tuple(float(v) for v in value)
+    except (TypeError, ValueError):
+        raise InputError(f"{what} in {source} must be a list of {n} numbers; got {value!r}") from None
+    if len(out) != n or not all(math.isfinite(v) for v in out):
+        raise InputError(f"{what} in {source} must be a list of {n} finite numbers; got {value!r}")
+    return out
+
+
+def parse_start(value: Any, source: str = "start") -> Pose2D | None:
+    """``auto``/None -> None; ``[x, y, theta_deg]`` or ``"x,y,theta_deg"`` -> Pose2D (theta in degrees)."""
+    if value is None or (isinstance(value, str) and value.strip().lower() == "auto"):
+        return None
+    if isinstance(value, str):
+        value = value.split(",")
+    x, y, th = _tuple(value, 3, "start", Path(source))
+    return Pose2D(x, y, math.radians(th))
+
+
+def _from_dict(data: dict[str, Any], path: Path) -> Scenario:
+    for key in data:
+        if key not in _KEYS:
+            raise InputError(f"unknown key {key!r} in {path}{_did_you_mean(key, _KEYS)}")
+    if ("world" in data) == ("map" in data):
+        raise InputError(f"{path} needs exactly one of 'world' and 'map'")
+    ctrl = dict(data.get("controller") or {})
+    base = preset(str(ctrl.pop("preset", "default")))
+    params = from_dict(ctrl, base, f"{path}: controller")
+    acc_data = data.get("acceptance") or {}
+    for key in acc_data:
+        if key not in _ACCEPT_KEYS:
+            raise InputError(f"unknown key {key!r} in {path}: acceptance{_did_you_mean(key, _ACCEPT_KEYS)}")
+    acc_kw: dict[str, Any] = {}
+    for key, value in acc_data.items():
+        if key in ("reach", "return_to"):
+            acc_kw[key] = _tuple(value, 3, f"acceptance.{key}", path)
+        else:
+            acc_kw[key] = value
+    map_path = None
+    if "map" in data:
+        map_path = _resolve_map(str(data["map"]), path)
+    for key in ("robot", "lidar", "odometry"):
+        if data.get(key) is not None and not isinstance(data[key], dict):
+            raise InputError(f"{key} in {path} must be a mapping")
+    duration = data.get("duration_s", 120.0)
+    if not isinstance(duration, (int, float)) or not duration > 0:
+        raise InputError(f"duration_s in {path} must be > 0; got {duration!r}")
+    return Scenario(
+        name=str(data.get("name", path.stem)),
+        description=str(data.get("description", "")),
+        source=str(path),
+        world=data.get("world"),
+        map_path=map_path,
+        start=parse_start(data.get("start", "auto"), str(path)),
+        duration_s=float(duration),
+        controller=params,
+        robot=dict(data.get("robot") or {}),
+        lidar=dict(data.get("lidar") or {}),
+        odometry=dict(data.get("odometry") or {}),
+        lap_centre=_tuple(data["lap_centre"], 2, "lap_centre", path) if "lap_centre" in data else None,
+        acceptance=Acceptance(**acc_kw),
+        seeds=int(data.get("seeds", 10)),
+    )
+
+
+def _resolve_map(text: str, scenario_path: Path) -> Path:
+    candidate = (scenario_path.parent / text).resolve()
+    if candidate.is_file():
+        return candidate
+    from contourfollow.sim.grid import shipped_map
+
+    try:
+        return shipped_map(text)
+    except InputError:
+        raise InputError(f"map {text!r} named in {scenario_path} not found") from None
+
+
+def build_dataclass(cls: type, data: dict[str, Any], where: str) -> Any:
+    """``cls(**data)`` with unknown keys reported as errors that suggest the closest field."""
+    names = [f.name for f in dataclasses.fields(cls)]
+    for key in data:
+        if key not in names:
+            raise InputError(f"unknown key {key!r} in {where}{_did_you_mean(key, names)}")
+    kw = dict(data)
+    if "mount" in kw:
+        kw["mount"] = Pose2D(*_tuple(kw["mount"], 3, f"{where}.mount", Path(where)))
+    return cls(**kw)

@@ -1,0 +1,194 @@
+"""Running a scenario: build its world, pick its start, simulate, measure, and check its acceptance thresholds."""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from collections.abc import Callable
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from contourfollow import metrics as metrics_mod
+from contourfollow.errors import InputError
+from contourfollow.follower import ContourFollower
+from contourfollow.params import FollowerParams, preset
+from contourfollow.scenarios import Scenario, build_dataclass
+from contourfollow.sim.environment import Environment
+from contourfollow.sim.lidar import LidarParams
+from contourfollow.sim.result import RunResult
+from contourfollow.sim.robot import OdometryModel, RobotParams
+from contourfollow.sim.simulator import Controller, simulate
+from contourfollow.types import Pose2D
+
+
+@dataclass(frozen=True)
+class RunOutput:
+    """What one scenario run produced."""
+
+    scenario: Scenario
+    params: FollowerParams
+    env: Environment
+    start: Pose2D
+    result: RunResult
+    metrics: metrics_mod.Metrics
+
+
+def _expand(obstacle: dict[str, Any]) -> dict[str, Any]:
+    """Scenario-level shapes that expand into world shapes: ``wave`` (a sinusoidal wall) and ``ellipse``."""
+    if obstacle.get("type") == "ellipse":
+        known_e = {"type", "center", "semi_axes", "points"}
+        for key in obstacle:
+            if key not in known_e:
+                raise InputError(f"unknown key {key!r} in an ellipse obstacle; known: {', '.join(sorted(known_e))}")
+        cx, cy = (float(v) for v in obstacle["center"])
+        a, b = (float(v) for v in obstacle["semi_axes"])
+        t = np.linspace(0.0, 2 * math.pi, int(obstacle.get("points", 720)), endpoint=False)
+        return {"type": "polygon", "points": np.column_stack((cx + a * np.cos(t), cy + b * np.sin(t))).tolist()}
+    if obstacle.get("type") != "wave":
+        return obstacle
+    known = {"type", "start", "length", "amplitude", "wavelength", "step"}
+    for key in obstacle:
+        if key not in known:
+            raise InputError(f"unknown key {key!r} in a wave obstacle; known: {', '.join(sorted(known))}")
+    x0, y0 = (float(v) for v in obstacle["start"])
+    length, amp, lam = float(obstacle["length"]), float(obstacle["amplitude"]), float(obstacle["wavelength"])
+    step = float(obstacle.get("step", 0.05))
+    x = np.arange(0.0, length + 1e-9, step)
+    pts = np.column_stack((x0 + x, y0 + amp * np.sin(2 * math.pi * x / lam)))
+    return {"type": "polyline", "points": pts.tolist()}
+
+
+def build_env(scenario: Scenario) -> Environment:
+    """The scenario's world: a segment world from its YAML, or its occupancy-grid map."""
+    if scenario.map_path is not None:
+        from contourfollow.sim.grid import load_map
+
+        return load_map(scenario.map_path)
+    from contourfollow.sim.world import world_from_dict
+
+    world = dict(scenario.world or {})
+    world["obstacles"] = [_expand(o) for o in world.get("obstacles", [])]
+    return world_from_dict(world, scenario.source)
+
+
+def controller_params(scenario: Scenario, *, preset_name: str | None = None, speed_mps: float | None = None,
+                      distance_m: float | None = None, side: str | None = None) -> FollowerParams:
+    """The scenario's controller parameters with command-line overrides (a preset keeps the scenario's d and v)."""
+    p = scenario.controller
+    if preset_name is not None:
+        p = dataclasses.replace(preset(preset_name), d_des_m=p.d_des_m, v_mps=p.v_mps, side=p.side)
+    changes: dict[str, Any] = {}
+    if speed_mps is not None:
+        changes["v_mps"] = speed_mps
+        if speed_mps > p.limits.v_max_mps:
+            changes["limits"] = dataclasses.replace(p.limits, v_max_mps=speed_mps)
+    if distance_m is not None:
+        changes["d_des_m"] = distance_m
+    if side is not None:
+        changes["side"] = side
+    return dataclasses.replace(p, **changes) if changes else p
+
+
+def run(
+    scenario: Scenario,
+    seed: int,
+    *,
+    duration_s: float | None = None,
+    start: Pose2D | None = None,
+    preset_name: str | None = None,
+    speed_mps: float | None = None,
+    distance_m: float | None = None,
+    side: str | None = None,
+    progress: Callable[[float], None] | None = None,
+    controller: Controller | None = None,
+    env: Environment | None = None,
+) -> RunOutput:
+    """Run ``scenario`` once with ``seed``; arguments override the scenario's own settings.
+
+    ``controller`` replaces the contour follower (for baselines); it must have ``reset`` and ``step``.
+    """
+    params = controller_params(scenario, preset_name=preset_name, speed_mps=speed_mps, distance_m=distance_m,
+                               side=side)
+    env = build_env(scenario) if env is None else env
+    robot = build_dataclass(RobotParams, scenario.robot, f"{scenario.source}: robot")
+    lidar = build_dataclass(LidarParams, scenario.lidar, f"{scenario.source}: lidar")
+    odom = build_dataclass(OdometryModel, scenario.odometry, f"{scenario.source}: odometry")
+    if params.v_mps > robot.v_max_mps:
+        raise InputError(f"speed {params.v_mps} m/s exceeds the robot's v_max_mps {robot.v_max_mps}")
+    pose = pick_start(scenario, env, params, robot, seed, start)
+    ctrl = controller if controller is not None else ContourFollower(params)
+    duration = scenario.duration_s if duration_s is None else duration_s
+    if not (math.isfinite(duration) and duration > 0):
+        raise InputError(f"duration must be > 0; got {duration}")
+    result = simulate(env, ctrl, pose, duration_s=duration, dt_s=params.dt_s, robot=robot, lidar=lidar,
+                      odometry=odom, seed=seed, progress=progress, name=scenario.name,
+                      metadata={"d_des_m": params.d_des_m, "v_mps": params.v_mps, "source": scenario.source})
+    m = metrics_mod.compute(result, scenario=scenario.name, seed=seed, d_des_m=params.d_des_m,
+                            lap_centre_xy=scenario.lap_centre)
+    return RunOutput(scenario, params, env, pose, result, m)
+
+
+def pick_start(scenario: Scenario, env: Environment, params: FollowerParams, robot: RobotParams, seed: int,
+               start: Pose2D | None) -> Pose2D:
+    """An explicit start (checked for clearance), the scenario's, or an automatic one from the seed."""
+    from contourfollow.sim.autostart import auto_start, check_start
+
+    chosen = start if start is not None else scenario.start
+    if chosen is not None:
+        check_start(env, chosen, robot.radius_m)
+        return chosen
+    side = params.side if params.side != "auto" else "right"
+    rng = np.random.default_rng(np.random.SeedSequence([int(seed), 0x5717]))
+    return auto_start(env, rng, params.d_des_m, side, robot.radius_m)
+
+
+def check_acceptance(out: RunOutput) -> list[str]:
+    """The scenario's acceptance thresholds this run failed (empty when it passed)."""
+    acc, m, r = out.scenario.acceptance, out.metrics, out.result
+    fails = []
+    if m.collisions > acc.collisions_max:
+        fails.append(f"collisions {m.collisions} > {acc.collisions_max}")
+    p95 = m.distance_error_m.p95
+    if not (p95 <= acc.settled_p95_max_m):
+        fails.append(f"settled distance error p95 {p95} > {acc.settled_p95_max_m} m")
+    if acc.min_laps is not None and not (m.laps >= acc.min_laps):
+        fails.append(f"laps {m.laps:.2f} < {acc.min_laps}")
+    xy = r.pose_true[:, :2]
+    reach_i = None
+    if acc.reach is not None:
+        hit = np.flatnonzero(np.hypot(xy[:, 0] - acc.reach[0], xy[:, 1] - acc.reach[1]) <= acc.reach[2])
+        if hit.size == 0:
+            fails.append(f"never reached ({acc.reach[0]}, {acc.reach[1]})")
+        else:
+            reach_i = int(hit[0])
+    if acc.return_to is not None:
+        tail = xy[reach_i:] if reach_i is not None else xy[:0]
+        if not np.any(np.hypot(tail[:, 0] - acc.return_to[0], tail[:, 1] - acc.return_to[1]) <= acc.return_to[2]):
+            fails.append(f"never returned to ({acc.return_to[0]}, {acc.return_to[1]}) after the reach point")
+    if acc.min_path_fraction is not None:
+        need = acc.min_path_fraction * out.params.v_mps * r.duration_s
+        if m.path_length_m < need:
+            fails.append(f"path length {m.path_length_m:.1f} m < {need:.1f} m")
+    if acc.max_idle_s is not None:
+        idle = longest_idle_s(r, acc.idle_distance_m)
+        if idle > acc.max_idle_s:
+            fails.append(f"{idle:.0f} s without moving {acc.idle_distance_m} m (limit {acc.max_idle_s} s)")
+    return fails
+
+
+def longest_idle_s(result: RunResult, distance_m: float) -> float:
+    """Longest time window in which the robot stayed within ``distance_m`` of where the window started."""
+    xy, t = result.pose_true[:, :2], result.t_s
+    longest, i = 0.0, 0
+    n = xy.shape[0]
+    while i < n:
+        d = np.hypot(xy[i:, 0] - xy[i, 0], xy[i:, 1] - xy[i, 1])
+        away = np.flatnonzero(d >= distance_m)
+        j = i + int(away[0]) if away.size else n - 1
+        longest = max(longest, float(t[j] - t[i]))
+        if not away.size:
+            break
+        i += max(1, int(away[0]) // 2)
+    return longest
