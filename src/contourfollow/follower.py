@@ -9,7 +9,7 @@ import numpy as np
 
 from contourfollow import estimation, laws, perception, supervisor
 from contourfollow.errors import InputError
-from contourfollow.geometry import wrap_angle
+from contourfollow.geometry import circular_mean, wrap_angle
 from contourfollow.params import FollowerParams
 from contourfollow.saturation import analyse
 from contourfollow.types import STOP, Command, Mode, Pose2D, Scan, Side, Status, WallEstimate, WallObservation
@@ -23,7 +23,6 @@ class _Memory:
     sup: supervisor.SupervisorState | None = None
     kf: estimation.FilterState | None = None
     last_d_err_m: float = math.nan
-    last_d_wall_m: float = math.nan
     last_valid_scan_s: float = -math.inf
     last_ranges: np.ndarray | None = None
     repeats: int = 0
@@ -87,9 +86,7 @@ class ContourFollower:
         side, sign = mem.side, mem.side.sign
 
         mode_now = mem.sup.mode if mem.sup else Mode.WALL_FOLLOWING
-        d_front = perception.front_distance(mem.last_d_wall_m, p.guard) if mode_now is Mode.WALL_FOLLOWING \
-            else p.d_des_m
-        d_front = min(max(d_front, p.guard.d_front_min_m), p.guard.d_front_max_m)
+        d_front = perception.front_distance(p.d_des_m, p.guard)
         obs = perception.observe(points, heading, side, p, d_front)
         grown = perception.observe(points, heading, side, p, d_front, p.supervisor.guard_exit_margin_m).guard_hit \
             if mode_now is Mode.REORIENTATION else obs.guard_hit
@@ -105,6 +102,7 @@ class ContourFollower:
             t_s=t_s, heading_rad=heading, guard_hit=obs.guard_hit, guard_hit_grown=grown,
             impact_angle_rad=obs.impact_angle_rad, wall_lost=obs.wall_lost, wall_found=obs.wall_found,
             d_err_m=estimate.d_err_m if estimate else math.nan,
+            theta_err_raw_rad=float(wrap_angle(circular_mean(z) - heading)) if np.isfinite(z).any() else math.nan,
         )
         mem.sup, switched = supervisor.transition(mem.sup, inp, sign, mem.last_d_err_m, p.supervisor)
         if switched and mem.sup.mode is Mode.WALL_FOLLOWING:
@@ -113,7 +111,7 @@ class ContourFollower:
         raw = self._law(mem.sup, estimate, heading, t_s, sign)
         cmd, saturated = self._clip(raw)
         if estimate is not None and mem.sup.mode is Mode.WALL_FOLLOWING and not obs.wall_lost:
-            mem.last_d_err_m, mem.last_d_wall_m = estimate.d_err_m, estimate.d_wall_m
+            mem.last_d_err_m = estimate.d_err_m
         mem.t_prev_s = t_s
         lyap = laws.lyapunov(estimate.theta_err_rad, estimate.d_err_m, p.wall) if estimate else math.nan
         return cmd, Status(mem.sup.mode, side, estimate, obs, mem.sup.reason, mem.sup.entered_s, saturated, lyap)
@@ -124,8 +122,9 @@ class ContourFollower:
 
         A scan is usable when some beam has a return or reads +inf (REP-117: nothing within range). No usable scan
         for longer than ``scan_timeout_s`` stops the robot. A scan is taken as frozen when ``frozen_scan_count``
-        consecutive scans carry the same stamp, or the same ranges while odometry says the robot turned by more
-        than 2 degrees (a turn always changes a real scan; a straight drive along a wall may not).
+        consecutive scans carry the same stamp, or the same ranges (with at least three returns: an empty scan
+        looks the same everywhere) while odometry says the robot turned by more than 2 degrees (a turn always
+        changes a real scan; a straight drive along a wall may not).
         """
         p, mem = self.params, self._mem
         if not odom.is_finite():
@@ -136,7 +135,7 @@ class ContourFollower:
                 return f"no usable scan for more than {p.scan_timeout_s} s"
             return ""
         same = mem.last_ranges is not None and mem.last_ranges.shape == scan.ranges_m.shape and np.array_equal(
-            mem.last_ranges, scan.ranges_m, equal_nan=True)
+            mem.last_ranges, scan.ranges_m, equal_nan=True) and int(scan.valid_mask().sum()) >= 3
         same_stamp = scan.stamp_s != 0.0 and mem.repeats_stamp_s == scan.stamp_s  # 0 = unstamped
         if same or same_stamp:
             mem.repeats += 1

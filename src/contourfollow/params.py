@@ -145,19 +145,21 @@ class SupervisorParams:
     """Switching logic (Fig. 14) with hysteresis and dwell times so that it cannot chatter.
 
     ``min_dwell_s``: least time in the circle before the wall may be taken up again; ``reacquire_tol_m``: how close
-    d~ must come to d~_lost to leave the circle (the paper's condition d~ = d~_lost); ``guard_exit_margin_m``: the
+    d~ must come to d~_lost to leave the circle (the paper's condition d~ = d~_lost), ``reacquire_angle_rad`` how
+    nearly parallel to the wall the robot must be; ``guard_exit_margin_m``: the
     guard zone grows by this much while re-orienting, so that the robot leaves it only when it is clearly empty;
     ``min_reorient_s``: least time spent re-orienting.
     """
 
     min_dwell_s: float = 0.5
     reacquire_tol_m: float = 0.15
+    reacquire_angle_rad: float = 0.35
     guard_exit_margin_m: float = 0.03
     min_reorient_s: float = 0.2
 
     def __post_init__(self) -> None:
         _non_negative(self, "min_dwell_s", "guard_exit_margin_m", "min_reorient_s")
-        _positive(self, "reacquire_tol_m")
+        _positive(self, "reacquire_tol_m", "reacquire_angle_rad")
 
 
 @dataclass(frozen=True)

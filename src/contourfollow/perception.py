@@ -166,7 +166,11 @@ def guard_zone(
 
 
 def front_distance(d_wall_m: float, guard: GuardZoneParams) -> float:
-    """d_front of the guard zone: the current wall distance (the paper's choice), clipped to its bounds."""
+    """d_front of the guard zone for a wall distance, clipped to its bounds.
+
+    The follower passes d_des: the paper's choice, the current d_wall, makes the zone change size from one step
+    and one behaviour to the next, and was measured to make wall following and re-orientation chatter.
+    """
     if not np.isfinite(d_wall_m):
         return guard.d_front_min_m
     return float(np.clip(d_wall_m, guard.d_front_min_m, guard.d_front_max_m))

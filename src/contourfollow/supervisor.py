@@ -5,7 +5,9 @@
   robot has re-oriented for at least ``min_reorient_s``;
 - wall following -> circle (sigma = 2) when the wall is lost;
 - circle -> wall following when the wall is found again (a consistent line over all wall beams) with d~ within
-  ``reacquire_tol_m`` of d~_lost, after at least ``min_dwell_s`` in the circle.
+  ``reacquire_tol_m`` of d~_lost and the robot within ``reacquire_angle_rad`` of parallel to it, after at least
+  ``min_dwell_s`` in the circle (round a convex corner the circle of radius d_des keeps the robot at d_des from
+  the corner until it is parallel to the next face).
 At start with no wall in sight the circle runs with an infinite radius (straight ahead) until a wall is found or the
 guard zone is hit. Lost and found use different windows and thresholds (hysteresis), so that a scan that sits on a
 threshold cannot make the supervisor chatter. Every switch carries its reason.
@@ -33,6 +35,7 @@ class SupervisorInputs:
     wall_lost: bool
     wall_found: bool
     d_err_m: float  # current d~ (NaN when the wall is not seen)
+    theta_err_raw_rad: float = 0.0  # heading error against the raw (unfiltered) wall angle of this scan
 
 
 @dataclass(frozen=True)
@@ -88,7 +91,8 @@ def transition(
             return SupervisorState(Mode.CIRCLE, inp.t_s, "wall lost: performing the circle", d_err_lost_m=lost,
                                    circle_theta0_rad=inp.heading_rad), True
         return state, False
-    if state.mode is Mode.CIRCLE and inp.wall_found and dwell >= p.min_dwell_s:
+    aligned = math.isfinite(inp.theta_err_raw_rad) and abs(inp.theta_err_raw_rad) <= p.reacquire_angle_rad
+    if state.mode is Mode.CIRCLE and inp.wall_found and aligned and dwell >= p.min_dwell_s:
         if state.searching:
             return SupervisorState(Mode.WALL_FOLLOWING, inp.t_s, "wall found: following it"), True
         if math.isfinite(inp.d_err_m) and abs(inp.d_err_m - state.d_err_lost_m) <= p.reacquire_tol_m:

@@ -1,0 +1,234 @@
+"""Plots of a scenario run: the map, the path coloured by mode, the laser contour and time plots; an animated GIF.
+
+The only module that imports matplotlib (the ``contourfollow[plot]`` extra), lazily and with the ``Agg`` backend.
+Figures are built with :class:`matplotlib.figure.Figure` directly (no pyplot state), so nothing leaks between runs.
+
+Examples
+--------
+>>> from contourfollow.scenarios import load
+>>> from contourfollow.scenarios.runner import run
+>>> out = run(load("straight-wall"), 0, duration_s=10)  # doctest: +SKIP
+>>> plot_run(out, "plot.png")  # doctest: +SKIP
+"""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+
+from contourfollow.errors import InputError
+from contourfollow.types import Mode
+
+if TYPE_CHECKING:
+    from contourfollow.scenarios.runner import RunOutput
+
+MODE_COLOURS: dict[int, str] = {
+    int(Mode.WALL_FOLLOWING): "tab:blue",
+    int(Mode.REORIENTATION): "tab:orange",
+    int(Mode.CIRCLE): "tab:green",
+    int(Mode.STOPPED): "tab:red",
+}
+MODE_LABELS: dict[int, str] = {
+    int(Mode.WALL_FOLLOWING): "wall following",
+    int(Mode.REORIENTATION): "re-orientation",
+    int(Mode.CIRCLE): "circle",
+    int(Mode.STOPPED): "stopped",
+}
+MAX_SCAN_POINTS = 20000
+
+
+def require_matplotlib() -> Any:
+    """Import matplotlib with the Agg backend; a missing package is an :class:`InputError` naming the extra."""
+    try:
+        import matplotlib
+    except ImportError:
+        raise InputError(
+            "plots need matplotlib; install the extra: pip install 'contourfollow[plot]' (or pass --no-plot)"
+        ) from None
+    matplotlib.use("Agg")
+    return matplotlib
+
+
+def _view_limits(out: RunOutput) -> tuple[float, float, float, float]:
+    """Map window around the path (and, within reach, the contour), at least 2 m around the path."""
+    xy = out.result.pose_true[:, :2]
+    xy = xy[np.all(np.isfinite(xy), axis=1)]
+    if xy.size == 0:
+        xy = np.array([[out.start.x_m, out.start.y_m]])
+    x0, y0 = xy.min(axis=0)
+    x1, y1 = xy.max(axis=0)
+    margin = max(2.0, 0.15 * max(x1 - x0, y1 - y0), 2.0 * out.params.d_des_m)
+    return float(x0 - margin), float(x1 + margin), float(y0 - margin), float(y1 + margin)
+
+
+def _draw_map(ax: Any, env: Any) -> None:
+    """Segment worlds as black lines; occupancy grids as an image (row 0 = lowest y)."""
+    from matplotlib.collections import LineCollection
+
+    segments = getattr(env, "segments", None)
+    occupied = getattr(env, "occupied", None)
+    if segments is not None:
+        segs = np.asarray(segments, dtype=float).reshape(-1, 2, 2)
+        ax.add_collection(LineCollection(segs, colors="black", linewidths=1.5, zorder=2))
+    elif occupied is not None:
+        occ = np.asarray(occupied, dtype=bool)
+        res = float(env.resolution_m)
+        ox, oy = (float(v) for v in env.origin_xy)
+        h, w = occ.shape
+        ax.imshow(occ, origin="lower", cmap="Greys", vmin=0, vmax=1.6, interpolation="nearest",
+                  extent=(ox, ox + w * res, oy, oy + h * res), zorder=1)
+
+
+def _draw_path(ax: Any, out: RunOutput) -> None:
+    from matplotlib.collections import LineCollection
+    from matplotlib.lines import Line2D
+
+    r = out.result
+    xy = r.pose_true[:, :2]
+    if xy.shape[0] >= 2:
+        segs = np.stack((xy[:-1], xy[1:]), axis=1)
+        colours = [MODE_COLOURS.get(int(m), "grey") for m in r.mode[:-1]]
+        ax.add_collection(LineCollection(segs, colors=colours, linewidths=2.0, zorder=4))
+    handles = [Line2D([], [], color=MODE_COLOURS[m], lw=2, label=MODE_LABELS[m]) for m in MODE_COLOURS]
+    handles.append(Line2D([], [], color="grey", marker=".", ls="", ms=3, label="laser contour"))
+    s = out.start
+    ax.plot([s.x_m], [s.y_m], marker="o", color="black", ms=7, zorder=5, ls="")
+    ax.annotate("", xy=(s.x_m + 0.6 * math.cos(s.theta_rad), s.y_m + 0.6 * math.sin(s.theta_rad)),
+                xytext=(s.x_m, s.y_m), arrowprops={"arrowstyle": "->", "color": "black", "lw": 1.5}, zorder=5)
+    handles.append(Line2D([], [], color="black", marker="o", ls="", label="start"))
+    if r.collided and xy.shape[0]:
+        ax.plot([xy[-1, 0]], [xy[-1, 1]], marker="x", color="red", ms=10, mew=2.5, zorder=6, ls="")
+        handles.append(Line2D([], [], color="red", marker="x", ls="", mew=2.5, label="collision"))
+    ax.legend(handles=handles, loc="best", fontsize=8, framealpha=0.85)
+
+
+def _subsample(points: np.ndarray, most: int) -> np.ndarray:
+    step = max(1, math.ceil(points.shape[0] / most))
+    return points[::step]
+
+
+def _map_axes(ax: Any, out: RunOutput, with_points: bool = True) -> tuple[float, float, float, float]:
+    _draw_map(ax, out.env)
+    if with_points and out.result.scan_points_xy.size:
+        pts = _subsample(np.asarray(out.result.scan_points_xy), MAX_SCAN_POINTS)
+        ax.scatter(pts[:, 0], pts[:, 1], s=1.0, c="grey", alpha=0.5, linewidths=0, zorder=3, rasterized=True)
+    lim = _view_limits(out)
+    ax.set_xlim(lim[0], lim[1])
+    ax.set_ylim(lim[2], lim[3])
+    ax.set_aspect("equal", adjustable="datalim")
+    ax.set_xlabel("x (m)")
+    ax.set_ylabel("y (m)")
+    return lim
+
+
+def _time_plots(axes: list[Any], out: RunOutput) -> None:
+    r, p = out.result, out.params
+    t = r.t_s
+    ax = axes[0]
+    ax.plot(t, r.true_distance_m, color="tab:blue", lw=1.2, label="true distance")
+    ax.plot(t, r.d_wall_est_m, color="tab:orange", lw=1.0, ls="--", label="estimated distance")
+    ax.axhline(p.d_des_m, color="black", lw=0.8, ls=":", label=f"d_des = {p.d_des_m:g} m")
+    ax.set_ylabel("distance (m)")
+    ax.legend(loc="upper right", fontsize=7)
+    ax = axes[1]
+    ax.plot(t, np.degrees(r.theta_err_rad), color="tab:purple", lw=1.0)
+    ax.axhline(0.0, color="black", lw=0.6, ls=":")
+    ax.set_ylabel("theta~ (deg)")
+    ax = axes[2]
+    w_max = p.limits.omega_max_radps
+    ax.plot(t, r.omega_cmd_radps, color="tab:green", lw=1.0, label="omega command")
+    for sign in (1.0, -1.0):
+        ax.axhline(sign * w_max, color="tab:red", lw=0.8, ls="--")
+    ax.set_ylabel("omega (rad/s)")
+    ax.set_ylim(-1.15 * w_max, 1.15 * w_max)
+    ax = axes[3]
+    ax.step(t, r.mode, where="post", color="black", lw=1.0)
+    ax.set_yticks(list(MODE_LABELS))
+    ax.set_yticklabels([MODE_LABELS[m] for m in MODE_LABELS], fontsize=7)
+    ax.set_ylim(-0.4, 3.4)
+    ax.set_xlabel("t (s)")
+    for a in axes:
+        a.grid(True, lw=0.3, alpha=0.6)
+    for a in axes[:-1]:
+        a.tick_params(labelbottom=False)
+
+
+def plot_run(out: RunOutput, path: str | Path, dpi: int = 110) -> Path:
+    """Write the summary figure of a run (PNG): map with path and laser contour, and four time plots.
+
+    Parameters
+    ----------
+    out : RunOutput
+        What :func:`contourfollow.scenarios.runner.run` returned.
+    path : str or Path
+        Output file; the format follows the suffix (``.png`` normally).
+    dpi : int
+        Resolution of the figure.
+
+    Returns
+    -------
+    Path
+        The file written.
+    """
+    require_matplotlib()
+    from matplotlib.figure import Figure
+
+    path = Path(path)
+    fig = Figure(figsize=(14.0, 8.0), layout="constrained")
+    grid = fig.add_gridspec(4, 2, width_ratios=(1.15, 1.0))
+    ax_map = fig.add_subplot(grid[:, 0])
+    _map_axes(ax_map, out)
+    _draw_path(ax_map, out)
+    m = out.metrics
+    ax_map.set_title(f"{out.scenario.name}, seed {m.seed}: {m.duration_s:g} s, {m.side} side, "
+                     f"{'collided' if m.collided else 'no collision'}", fontsize=10)
+    first = fig.add_subplot(grid[0, 1])
+    axes = [first] + [fig.add_subplot(grid[i, 1], sharex=first) for i in range(1, 4)]
+    _time_plots(axes, out)
+    fig.savefig(path, dpi=dpi, format=path.suffix.lstrip(".") or "png")
+    return path
+
+
+def animate_run(out: RunOutput, path_gif: str | Path, fps: int = 10, max_frames: int = 300, dpi: int = 72) -> Path:
+    """Write an animated GIF of the run: the map, the robot disc with its heading and the path so far.
+
+    At most ``max_frames`` frames, evenly spaced over the run (``fps`` frames per second of GIF).
+    """
+    require_matplotlib()
+    from matplotlib.animation import PillowWriter
+    from matplotlib.figure import Figure
+    from matplotlib.patches import Circle
+
+    if not (isinstance(fps, int) and fps > 0 and isinstance(max_frames, int) and max_frames > 0):
+        raise InputError(f"fps and max_frames of animate_run must be ints > 0; got {fps!r}, {max_frames!r}")
+    r = out.result
+    path = Path(path_gif)
+    n = r.n_steps
+    frames = np.unique(np.linspace(0, max(n - 1, 0), min(max_frames, max(n, 1))).round().astype(int))
+    fig = Figure(figsize=(6.0, 6.0), layout="constrained")
+    ax = fig.add_subplot(1, 1, 1)
+    _map_axes(ax, out, with_points=False)
+    ax.set_title(out.scenario.name, fontsize=10)
+    xy = r.pose_true
+    (trail,) = ax.plot([], [], color="tab:blue", lw=1.5, zorder=4)
+    disc = Circle((float(out.start.x_m), float(out.start.y_m)), r.radius_m, fc="none", ec="black", lw=1.5,
+                  zorder=5)
+    ax.add_patch(disc)
+    (heading,) = ax.plot([], [], color="black", lw=1.5, zorder=5)
+    label = ax.text(0.02, 0.97, "", transform=ax.transAxes, va="top", fontsize=8)
+    writer = PillowWriter(fps=fps)
+    with writer.saving(fig, str(path), dpi):
+        for i in frames:
+            if n == 0:
+                break
+            x, y, th = (float(v) for v in xy[i])
+            trail.set_data(xy[: i + 1, 0], xy[: i + 1, 1])
+            trail.set_color(MODE_COLOURS.get(int(r.mode[i]), "grey"))
+            disc.center = (x, y)
+            heading.set_data([x, x + r.radius_m * math.cos(th)], [y, y + r.radius_m * math.sin(th)])
+            label.set_text(f"t = {r.t_s[i]:.1f} s  {MODE_LABELS.get(int(r.mode[i]), '?')}")
+            writer.grab_frame()
+    return path
