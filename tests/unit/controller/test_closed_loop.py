@@ -24,7 +24,7 @@ D_DES = 0.5
 DT = 0.1
 DURATION_S = 60.0
 SETTLE_TOL_M = 0.005
-# V is computed from the estimate on each step; it only rises by round-off-sized amounts (measured: <= 1e-7 per
+# V is computed from the estimate on each step; it only rises by round-off-sized amounts (measured: <= 1e-6 per
 # step in these runs, from the Euler discretisation of a continuous-time argument), never by a real amount.
 V_TOL = 1e-5
 

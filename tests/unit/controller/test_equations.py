@@ -115,12 +115,14 @@ def test_side_alphas() -> None:
 ANG181 = -math.pi / 2 + DEG * np.arange(181)
 
 
+@pytest.mark.parametrize("estimator", ["eq12", "line"])
 @pytest.mark.parametrize(("side", "y_robot"), [("right", 0.47), ("left", -0.47)])
-def test_wall_distance_eq12_and_errors_eq13(side: str, y_robot: float) -> None:
+def test_wall_distance_eq12_and_errors_eq13(side: str, y_robot: float, estimator: str) -> None:
     # wall y = 0 (direction 0); robot 0.47 m from it with heading 0.12 rad.
     # d000 = 0.47 / cos(0.12) = 0.473404 (eq. 12 undoes the tilt): d_wall = d000 cos(theta~) = 0.47;
     # theta~ = theta_wall - theta = 0 - 0.12 = -0.12; d~ = d_des - d_wall = 0.5 - 0.47 = +0.03.
-    params = preset("default").with_overrides(v_mps=0.2, d_des_m=0.5, side=side)
+    # On a straight wall the 'line' estimator (centroid of the wall end-points) must give the same numbers.
+    params = preset("default").with_overrides(v_mps=0.2, d_des_m=0.5, side=side, distance_estimator=estimator)
     pose = Pose2D(2.0, y_robot, 0.12)
     r = scan_of_lines(pose, [(0.0, 1.0, 0.0)], ANG181)
     _, st = ContourFollower(params).step(make_scan(r, -math.pi / 2, DEG), pose, 0.0)

@@ -14,12 +14,14 @@ from contourfollow.params import FilterParams
 
 DT = 0.1
 DEFAULT = FilterParams()
-LITERAL = dataclasses.replace(DEFAULT, q_rad2=0.0)  # the paper's filter: no process noise
+# the paper's filter: no process noise and no rate prediction (FilterParams docstring)
+LITERAL = dataclasses.replace(DEFAULT, q_rad2=0.0, predict_rate=False)
 N = estimation.n_beams(DEFAULT)
 
 
-def test_n_beams_is_beams_6_to_15() -> None:
-    assert N == 10
+def test_n_beams_counts_the_wall_beams() -> None:
+    assert N == DEFAULT.last_beam_deg - DEFAULT.first_beam_deg + 1
+    assert estimation.n_beams(FilterParams(first_beam_deg=6, last_beam_deg=15)) == 10  # the paper's 6..15 deg
 
 
 @pytest.mark.parametrize("params", [DEFAULT, LITERAL], ids=["default-Q", "Q=0"])

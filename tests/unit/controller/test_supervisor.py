@@ -52,6 +52,15 @@ TABLE = [
      "wall found again with d~ close to d~_lost"),
     ("circle-found-close-negative-side", S_CI, inp(t=9.6, found=True, d_err=-0.05), +1, 0.0, WF, True,
      "wall found again"),
+    # the robot must also be nearly parallel to the wall it finds (reacquire_angle_rad, 0.35 rad)
+    ("circle-found-close-not-parallel", S_CI, dataclasses.replace(inp(t=9.6, found=True, d_err=0.05),
+     theta_err_raw_rad=0.5), +1, 0.0, CI, False, None),
+    ("circle-found-close-parallel-enough", S_CI, dataclasses.replace(inp(t=9.6, found=True, d_err=0.05),
+     theta_err_raw_rad=-0.3), +1, 0.0, WF, True, "wall found again"),
+    ("circle-found-close-angle-unknown", S_CI, dataclasses.replace(inp(t=9.6, found=True, d_err=0.05),
+     theta_err_raw_rad=math.nan), +1, 0.0, CI, False, None),
+    ("search-found-not-parallel", S_CI_SEARCH, dataclasses.replace(inp(t=9.6, found=True, d_err=0.0),
+     theta_err_raw_rad=-1.0), +1, 0.0, CI, False, None),
     ("circle-found-far-d", S_CI, inp(t=9.6, found=True, d_err=0.25), +1, 0.0, CI, False, None),
     ("circle-found-close-too-early", S_CI, inp(t=9.4, found=True, d_err=0.05), +1, 0.0, CI, False, None),
     ("circle-found-no-distance", S_CI, inp(t=9.6, found=True, d_err=math.nan), +1, 0.0, CI, False, None),
@@ -123,8 +132,9 @@ DEG = math.pi / 180.0
 ANG181 = -math.pi / 2 + DEG * np.arange(181)
 POSE = Pose2D(0.0, 0.5, 0.0)
 BASE = scan_of_lines(POSE, [(0.0, 1.0, 0.0)], ANG181)  # right wall at 0.5 m
-ALPHAS = perception.side_alphas_rad(Side.RIGHT, 15)
 PARAMS = preset("default").with_overrides(v_mps=0.2, d_des_m=0.5, side="right")
+LAST = PARAMS.kalman.last_beam_deg  # the 'found' statistic uses all wall beams 0..LAST
+ALPHAS = perception.side_alphas_rad(Side.RIGHT, LAST)
 
 
 def _with(beams: list[int], far_m: float) -> np.ndarray:
@@ -136,7 +146,7 @@ def _with(beams: list[int], far_m: float) -> np.ndarray:
 def _solve(beams: list[int], window: int, target: float) -> float:
     """The far range that puts the loss statistic over beams 0..window exactly at ``target`` (bisection)."""
     lo, hi = 0.6, 7.9
-    f = lambda R: perception.loss_statistic(_with(beams, R)[:16], ALPHAS, window) - target  # noqa: E731
+    f = lambda R: perception.loss_statistic(_with(beams, R)[: LAST + 1], ALPHAS, window) - target  # noqa: E731
     assert f(lo) < 0 < f(hi)
     for _ in range(100):
         mid = 0.5 * (lo + hi)
@@ -154,8 +164,8 @@ def _count_switches(f: ContourFollower, beams: list[int], far_m: float, t0: floa
         _, st = f.step(make_scan(r, -math.pi / 2, DEG, stamp_s=t), POSE, t)
         modes.append(st.mode)
         assert st.observation is not None
-        # a 1-deg scan from the robot centre samples the paper angles exactly: beams 0..15 are r[:16]
-        s = perception.loss_statistic(r[:16], ALPHAS, window)
+        # a 1-deg scan from the robot centre samples the paper angles exactly: beams 0..LAST are r[:LAST + 1]
+        s = perception.loss_statistic(r[: LAST + 1], ALPHAS, window)
         above += s > target
         below += s <= target
     switches = sum(a is not b for a, b in zip(modes, modes[1:]))
@@ -175,14 +185,14 @@ def test_no_chattering_at_the_loss_threshold() -> None:
 
 
 def test_no_chattering_at_the_found_threshold() -> None:
-    beams = [11, 12, 13, 14, 15]  # outside the loss window: only the 'found' statistic sees them
-    far = _solve(beams, 15, PARAMS.loss.threshold_low)
+    beams = list(range(LAST - 4, LAST + 1))  # outside the loss window: only the 'found' statistic sees them
+    far = _solve(beams, LAST, PARAMS.loss.threshold_low)
     f = ContourFollower(PARAMS)
     f.step(make_scan(BASE, -math.pi / 2, DEG, stamp_s=0.0), POSE, 0.0)
     lost = BASE.copy()
     lost[:6] = np.inf  # the near beams see nothing: wall lost -> circle, d~_lost = 0
     _, st = f.step(make_scan(lost, -math.pi / 2, DEG, stamp_s=0.1), POSE, 0.1)
     assert st.mode is CI and "wall lost" in st.switch_reason
-    switches, above, below, modes = _count_switches(f, beams, far, 0.2, 200, 15, PARAMS.loss.threshold_low)
+    switches, above, below, modes = _count_switches(f, beams, far, 0.2, 200, LAST, PARAMS.loss.threshold_low)
     assert above > 20 and below > 20, "the statistic must really sit on the threshold"
     assert switches <= 1, [m.name for m in modes]
