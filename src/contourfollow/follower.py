@@ -176,6 +176,28 @@ class ContourFollower:
             return obs.beam_angles_rad[sl]
         return np.asarray(wrap_angle(obs.beam_angles_rad[sl] - 0.5 * kappa * obs.chord_m[sl]), dtype=float)
 
+    def _line_distance(self, obs: WallObservation, theta_wall: float, theta_err: float) -> float:
+        """Distance to the line along the fused wall angle through the centroid of the wall end-points.
+
+        Uses beams 0..first-1 and those wall beams whose angle agrees with the fused one within the filter's gate
+        (past an open corner the far beams see another surface). The end-points lie on an arc of curvature kappa:
+        their centroid sits kappa <x^2>/2 off the tangent line, which is corrected.
+        """
+        p = self.params
+        pts = obs.points_xy_m
+        n = pts.shape[0]
+        agree = np.ones(n, bool)
+        first = p.kalman.first_beam_deg
+        dev = np.abs(np.asarray(wrap_angle(obs.beam_angles_rad[first:] - theta_wall), dtype=float))
+        agree[first:] = np.nan_to_num(dev, nan=np.inf) <= p.kalman.gate_rad
+        ok = agree & np.isfinite(pts[:, 0])
+        if int(ok.sum()) < 3 or not ok[0]:
+            return math.nan
+        cx, cy = pts[ok, 0].mean(), pts[ok, 1].mean()
+        d = abs(-cx * math.sin(theta_err) + cy * math.cos(theta_err))
+        sign = self._mem.side.sign if self._mem.side else 1
+        return d + sign * 0.5 * self._wall_curvature() * float(np.mean(pts[ok, 0] ** 2))
+
     def _wall_curvature(self) -> float:
         """Signed curvature of the wall (1/m, + turning left) from theta_wall': the path's curvature rate/v,
         moved from the robot's path to the wall, d_des to the side (concentric arcs)."""
@@ -200,13 +222,10 @@ class ContourFollower:
         if kf is None or not kf.initialised:
             return None
         theta_err = float(wrap_angle(kf.theta_rad - heading))
-        cx, cy = obs.centroid_xy_m
-        if self.params.distance_estimator == "line" and np.isfinite(cx):
-            # distance to the line through the end-points' centroid along the fused wall direction
-            d_wall = abs(-cx * math.sin(theta_err) + cy * math.cos(theta_err))
-            # the end-points lie on an arc: the centroid sits kappa <x^2>/2 off the tangent line
-            d_wall += self._mem.side.sign * 0.5 * self._wall_curvature() * obs.mean_x2_m2 if self._mem.side else 0.0
-        else:
+        d_wall = math.nan
+        if self.params.distance_estimator == "line":
+            d_wall = self._line_distance(obs, kf.theta_rad, theta_err)
+        if not math.isfinite(d_wall):
             d_wall = obs.d000_m * math.cos(theta_err) if np.isfinite(obs.d000_m) else math.nan
         rate = estimation.clip_rate(kf.rate_radps, self._rate_bound)
         return WallEstimate(kf.theta_rad, rate, d_wall, theta_err, self.params.d_des_m - d_wall, kf.p_rad2)

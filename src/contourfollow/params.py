@@ -83,7 +83,7 @@ class FilterParams:
     r_floor_rad2: float = 1e-4
     r_init_rad2: float = 0.05
     p_init_rad2: float = 0.1
-    gate_rad: float = 0.6
+    gate_rad: float = 0.25
     rate_tau_s: float = 0.5
     predict_rate: bool = True
     first_beam_deg: int = 10

@@ -120,16 +120,6 @@ def line_residual(ranges_m: np.ndarray, alphas_rad: np.ndarray) -> tuple[float, 
     return float(s[-1] / np.sqrt(count)), count
 
 
-def centroid(ranges_m: np.ndarray, alphas_rad: np.ndarray) -> tuple[float, float, float]:
-    """Robot-frame centroid (x, y) of the valid end-points and the mean of x^2 (NaNs when fewer than 3)."""
-    ok = np.isfinite(ranges_m)
-    if int(ok.sum()) < 3:
-        return float("nan"), float("nan"), float("nan")
-    phi = alphas_rad[ok] - np.pi / 2
-    x = ranges_m[ok] * np.cos(phi)
-    return float(np.mean(x)), float(np.mean(ranges_m[ok] * np.sin(phi))), float(np.mean(x * x))
-
-
 def loss_statistic(ranges_m: np.ndarray, alphas_rad: np.ndarray, window_deg: int) -> float:
     """Normalised loss-of-wall statistic over beams 0..window: line residual / d_000 (inf when not computable)."""
     d0 = ranges_m[0]
@@ -198,12 +188,12 @@ def observe(
     lost = too_far or stat_near > loss.threshold_high
     found = (not too_far) and valid >= loss.min_valid_beams and stat_full < loss.threshold_low
     hit, bearing, rng = guard_zone(points, d_front_m + lat_margin_m, params.guard.d_lat_m + lat_margin_m)
-    cx, cy, x2 = centroid(ranges, alphas) if not lost else (float("nan"),) * 3
+    phi = alphas - np.pi / 2
+    points = np.column_stack((ranges * np.cos(phi), ranges * np.sin(phi)))
     return WallObservation(
         side=side,
         d000_m=d0,
-        centroid_xy_m=(cx, cy),
-        mean_x2_m2=x2,
+        points_xy_m=points,
         chord_m=_chords(ranges, alphas),
         beam_angles_rad=angles,
         loss_statistic=float(stat_near),

@@ -61,7 +61,9 @@ def _view_limits(out: RunOutput) -> tuple[float, float, float, float]:
     x0, y0 = xy.min(axis=0)
     x1, y1 = xy.max(axis=0)
     margin = max(2.0, 0.15 * max(x1 - x0, y1 - y0), 2.0 * out.params.d_des_m)
-    return float(x0 - margin), float(x1 + margin), float(y0 - margin), float(y1 + margin)
+    half = 0.5 * max(x1 - x0, y1 - y0) + margin  # a square window: the map axes keep their box
+    cx, cy = 0.5 * (x0 + x1), 0.5 * (y0 + y1)
+    return float(cx - half), float(cx + half), float(cy - half), float(cy + half)
 
 
 def _draw_map(ax: Any, env: Any) -> None:
@@ -118,7 +120,7 @@ def _map_axes(ax: Any, out: RunOutput, with_points: bool = True) -> tuple[float,
     lim = _view_limits(out)
     ax.set_xlim(lim[0], lim[1])
     ax.set_ylim(lim[2], lim[3])
-    ax.set_aspect("equal", adjustable="datalim")
+    ax.set_aspect("equal", adjustable="box")
     ax.set_xlabel("x (m)")
     ax.set_ylabel("y (m)")
     return lim
@@ -128,8 +130,8 @@ def _time_plots(axes: list[Any], out: RunOutput) -> None:
     r, p = out.result, out.params
     t = r.t_s
     ax = axes[0]
+    ax.plot(t, r.d_wall_est_m, color="tab:orange", lw=0.9, label="estimated distance")
     ax.plot(t, r.true_distance_m, color="tab:blue", lw=1.2, label="true distance")
-    ax.plot(t, r.d_wall_est_m, color="tab:orange", lw=1.0, ls="--", label="estimated distance")
     ax.axhline(p.d_des_m, color="black", lw=0.8, ls=":", label=f"d_des = {p.d_des_m:g} m")
     ax.set_ylabel("distance (m)")
     ax.legend(loc="upper right", fontsize=7)
@@ -195,12 +197,15 @@ def plot_run(out: RunOutput, path: str | Path, dpi: int = 110) -> Path:
 def animate_run(out: RunOutput, path_gif: str | Path, fps: int = 10, max_frames: int = 300, dpi: int = 72) -> Path:
     """Write an animated GIF of the run: the map, the robot disc with its heading and the path so far.
 
-    At most ``max_frames`` frames, evenly spaced over the run (``fps`` frames per second of GIF).
+    At most ``max_frames`` frames, evenly spaced over the run, ``fps`` frames per second of GIF. The static map
+    is rendered once and the moving artists are blitted onto it (a full redraw per frame, as
+    ``matplotlib.animation.PillowWriter`` does, costs about ten times more); frames are written with Pillow.
     """
     require_matplotlib()
-    from matplotlib.animation import PillowWriter
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
     from matplotlib.figure import Figure
     from matplotlib.patches import Circle
+    from PIL import Image
 
     if not (isinstance(fps, int) and fps > 0 and isinstance(max_frames, int) and max_frames > 0):
         raise InputError(f"fps and max_frames of animate_run must be ints > 0; got {fps!r}, {max_frames!r}")
@@ -208,27 +213,35 @@ def animate_run(out: RunOutput, path_gif: str | Path, fps: int = 10, max_frames:
     path = Path(path_gif)
     n = r.n_steps
     frames = np.unique(np.linspace(0, max(n - 1, 0), min(max_frames, max(n, 1))).round().astype(int))
-    fig = Figure(figsize=(6.0, 6.0), layout="constrained")
+    fig = Figure(figsize=(6.0, 6.0), dpi=dpi, layout="constrained")
+    canvas = FigureCanvasAgg(fig)
     ax = fig.add_subplot(1, 1, 1)
     _map_axes(ax, out, with_points=False)
     ax.set_title(out.scenario.name, fontsize=10)
+    canvas.draw()
+    fig.set_layout_engine("none")
+    background = canvas.copy_from_bbox(fig.bbox)
     xy = r.pose_true
-    (trail,) = ax.plot([], [], color="tab:blue", lw=1.5, zorder=4)
-    disc = Circle((float(out.start.x_m), float(out.start.y_m)), r.radius_m, fc="none", ec="black", lw=1.5,
-                  zorder=5)
+    (trail,) = ax.plot([], [], color="tab:blue", lw=1.5, zorder=4, animated=True)
+    disc = Circle((out.start.x_m, out.start.y_m), r.radius_m, fc="none", ec="black", lw=1.5, zorder=5, animated=True)
     ax.add_patch(disc)
-    (heading,) = ax.plot([], [], color="black", lw=1.5, zorder=5)
-    label = ax.text(0.02, 0.97, "", transform=ax.transAxes, va="top", fontsize=8)
-    writer = PillowWriter(fps=fps)
-    with writer.saving(fig, str(path), dpi):
-        for i in frames:
-            if n == 0:
-                break
-            x, y, th = (float(v) for v in xy[i])
-            trail.set_data(xy[: i + 1, 0], xy[: i + 1, 1])
-            trail.set_color(MODE_COLOURS.get(int(r.mode[i]), "grey"))
-            disc.center = (x, y)
-            heading.set_data([x, x + r.radius_m * math.cos(th)], [y, y + r.radius_m * math.sin(th)])
-            label.set_text(f"t = {r.t_s[i]:.1f} s  {MODE_LABELS.get(int(r.mode[i]), '?')}")
-            writer.grab_frame()
+    (heading,) = ax.plot([], [], color="black", lw=1.5, zorder=5, animated=True)
+    label = ax.text(0.02, 0.97, "", transform=ax.transAxes, va="top", fontsize=8, animated=True)
+    images = []
+    for i in frames if n else []:
+        x, y, th = (float(v) for v in xy[i])
+        trail.set_data(xy[: i + 1, 0], xy[: i + 1, 1])
+        trail.set_color(MODE_COLOURS.get(int(r.mode[i]), "grey"))
+        disc.center = (x, y)
+        heading.set_data([x, x + r.radius_m * math.cos(th)], [y, y + r.radius_m * math.sin(th)])
+        label.set_text(f"t = {r.t_s[i]:.1f} s  {MODE_LABELS.get(int(r.mode[i]), '?')}")
+        canvas.restore_region(background)
+        for artist in (trail, disc, heading, label):
+            ax.draw_artist(artist)
+        rgba = np.asarray(canvas.buffer_rgba())
+        images.append(Image.fromarray(rgba[..., :3].copy()))
+    if not images:
+        canvas.draw()
+        images.append(Image.fromarray(np.asarray(canvas.buffer_rgba())[..., :3].copy()))
+    images[0].save(path, format="GIF", save_all=True, append_images=images[1:], duration=int(1000 / fps), loop=0)
     return path

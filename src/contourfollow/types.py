@@ -142,8 +142,7 @@ class WallObservation:
     """What one scan says about the followed wall (perception output).
 
     ``d000_m`` is the range of the perpendicular beam (0 deg right, 180 deg left) from the robot centre;
-    ``centroid_xy_m`` the robot-frame centroid of the wall beams' end-points and ``mean_x2_m2`` the mean square
-    of their x (ahead) coordinates (NaN when the wall is lost); ``chord_m[i]`` the distance between the end-points of beam 0 and beam i;
+    ``points_xy_m[i]`` the robot-frame end-point of wall beam i (NaN where no return); ``chord_m[i]`` the distance between the end-points of beam 0 and beam i;
     ``beam_angles_rad[i]`` the world-frame wall angle of eq. 3 from beam i (index 0 unused), ``NaN`` where a beam had
     no return; ``wall_lost``/``wall_found`` the two sides of the loss-of-wall hysteresis; the impact fields give the
     world bearing and range of the nearest point inside the guard zone (NaN when it is empty).
@@ -151,8 +150,7 @@ class WallObservation:
 
     side: Side
     d000_m: float
-    centroid_xy_m: tuple[float, float]
-    mean_x2_m2: float
+    points_xy_m: np.ndarray
     chord_m: np.ndarray
     beam_angles_rad: np.ndarray
     loss_statistic: float
