@@ -103,3 +103,18 @@ def test_too_far_start_really_starts_away() -> None:
     assert st.estimate is not None
     assert st.estimate.d_err_m == pytest.approx(-0.3, abs=1e-9)
     assert cmd.omega_radps < 0.0  # right wall, too far: turn right (clockwise)
+
+
+@pytest.mark.parametrize(("side", "start"), [("right", Pose2D(0.0, 0.27, 0.0)), ("left", Pose2D(0.0, -0.27, 0.0))])
+def test_parallel_inside_the_lateral_guard_zone_does_not_deadlock(side: str, start: Pose2D) -> None:
+    """Parallel to the wall, 0.27 m from it (2 cm clearance for the 0.25 m robot the default zone is sized for).
+
+    The wall is inside the zone's lateral band (d_lat 0.28 m); its nearest point in the zone is almost straight
+    beside the robot (bearing ~ -+90 deg), so theta_d = theta_impact +- 90 deg is the current heading. Re-orienting
+    (v = 0) to the heading it already has cannot clear the zone: the robot must not stay there for ever.
+    """
+    params = _params(side, small_guard=False)
+    run = _run(params, start)
+    moving = np.abs(run["omega"]) > 1e-6
+    assert moving.any(), "stuck: zero command for 60 s"
+    assert run["mode"][-1] == int(Mode.WALL_FOLLOWING), Mode(int(run["mode"][-1])).name
