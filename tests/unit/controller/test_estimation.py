@@ -27,8 +27,9 @@ def test_n_beams_counts_the_wall_beams() -> None:
 @pytest.mark.parametrize("params", [DEFAULT, LITERAL], ids=["default-Q", "Q=0"])
 @pytest.mark.parametrize("value", [0.3, -2.0, 3.1])
 def test_constant_measurements_converge_to_them(params: FilterParams, value: float) -> None:
-    # start 0.4 rad off (inside the 0.6 rad gate), then feed the constant value on every beam
-    state = estimation.reset(np.full(N, value - 0.4), params)
+    # start off by 60 % of the innovation gate (a larger jump is a new wall: reset), then feed a constant value
+    offset = 0.6 * params.gate_rad
+    state = estimation.reset(np.full(N, value - offset), params)
     for _ in range(300):
         state = estimation.update(state, np.full(N, value), params, DT)
     assert abs(wrap_angle(state.theta_rad - value)) < 1e-3
@@ -95,7 +96,8 @@ def test_missing_beams_and_gate() -> None:
     state = estimation.reset(np.full(N, 0.0), DEFAULT)
     z = np.full(N, np.nan)
     z[0] = 0.05
-    z[1] = 2.0  # innovation 2.0 > gate 0.6 rad: skipped
+    z[1] = 2.0  # innovation 2.0 rad > gate: skipped
+    assert DEFAULT.gate_rad < 2.0
     new = estimation.update(state, z, DEFAULT, DT)
     assert 0.0 < new.theta_rad < 0.05
     assert new.local_rad[1] == pytest.approx(0.0)  # the gated beam kept its prior
