@@ -30,6 +30,7 @@ class FilterState:
     p_rad2: float  # P (eq. 10)
     rate_radps: float  # filtered theta_wall'
     initialised: bool
+    rejected_steps: int = 0  # consecutive cycles in which the gate rejected every beam
 
 
 def n_beams(params: FilterParams) -> int:
@@ -72,7 +73,8 @@ def update(state: FilterState, z_rad: np.ndarray, params: FilterParams, dt_s: fl
     """One filter cycle with the per-beam measurements ``z_rad`` (NaN = missing); returns the new state.
 
     A beam is used when its measurement is finite and its wrapped innovation against the fused prior is within
-    ``gate_rad``. With no usable beam the prediction is kept (variance grows by Q).
+    ``gate_rad``. With no usable beam the angle and rate are held and the variances grow by Q; after
+    ``max_rejected_steps`` such cycles in a row the filter restarts from the measurements (gate lock-out).
     """
     z = np.asarray(z_rad, dtype=float)
     if not state.initialised:
@@ -84,6 +86,12 @@ def update(state: FilterState, z_rad: np.ndarray, params: FilterParams, dt_s: fl
     m, big_m = float(wrap_angle(state.theta_rad + turn)), state.p_rad2 + q
     innov_master = wrap_angle(z - m)
     use = np.isfinite(z) & (np.abs(np.nan_to_num(innov_master, nan=np.inf)) <= params.gate_rad)
+    if not use.any():
+        # nothing agrees with the prior (e.g. the beams see past a corner): hold, do not extrapolate the turn;
+        # after max_rejected_steps such cycles the prior is taken to be wrong and the filter restarts (no lock-out)
+        if np.isfinite(z).any() and state.rejected_steps + 1 > params.max_rejected_steps:
+            return reset(z, params)
+        return replace(predict_only(state, params), rejected_steps=state.rejected_steps + 1)
 
     # running mean and variance of each sequence (eqs. 5-6), on wrapped innovations
     dev = np.where(use, wrap_angle(z - state.mean_rad), 0.0)

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from dataclasses import dataclass
 
@@ -23,6 +24,7 @@ class _Memory:
     sup: supervisor.SupervisorState | None = None
     kf: estimation.FilterState | None = None
     last_d_err_m: float = math.nan
+    last_d000_m: float = math.nan
     last_valid_scan_s: float = -math.inf
     last_ranges: np.ndarray | None = None
     repeats: int = 0
@@ -91,6 +93,11 @@ class ContourFollower:
         grown = perception.observe(points, heading, side, p, d_front, p.supervisor.guard_exit_margin_m).guard_hit \
             if mode_now is Mode.REORIENTATION else obs.guard_hit
 
+        jumped = math.isfinite(mem.last_d000_m) and np.isfinite(obs.d000_m) and \
+            abs(obs.d000_m - mem.last_d000_m) > p.loss.jump_m
+        mem.last_d000_m = obs.d000_m
+        if jumped and not obs.wall_lost:
+            obs = dataclasses.replace(obs, wall_lost=True, wall_found=False)
         z = self._wall_angles(obs)
         if mem.sup is None:
             visible = not obs.wall_lost
@@ -179,17 +186,17 @@ class ContourFollower:
     def _line_distance(self, obs: WallObservation, theta_wall: float, theta_err: float) -> float:
         """Distance to the line along the fused wall angle through the centroid of the wall end-points.
 
-        Uses beams 0..first-1 and those wall beams whose angle agrees with the fused one within the filter's gate
-        (past an open corner the far beams see another surface). The end-points lie on an arc of curvature kappa:
+        Uses beams 0..lost_window_deg and the further beams whose angle agrees with the fused one within the
+        filter's gate (before an open corner the far beams see another surface). The end-points lie on an arc of curvature kappa:
         their centroid sits kappa <x^2>/2 off the tangent line, which is corrected.
         """
         p = self.params
         pts = obs.points_xy_m
         n = pts.shape[0]
         agree = np.ones(n, bool)
-        first = p.kalman.first_beam_deg
-        dev = np.abs(np.asarray(wrap_angle(obs.beam_angles_rad[first:] - theta_wall), dtype=float))
-        agree[first:] = np.nan_to_num(dev, nan=np.inf) <= p.kalman.gate_rad
+        near = p.loss.lost_window_deg + 1
+        dev = np.abs(np.asarray(wrap_angle(obs.beam_angles_rad[near:] - theta_wall), dtype=float))
+        agree[near:] = np.nan_to_num(dev, nan=np.inf) <= p.kalman.gate_rad
         ok = agree & np.isfinite(pts[:, 0])
         if int(ok.sum()) < 3 or not ok[0]:
             return math.nan

@@ -86,6 +86,7 @@ class FilterParams:
     gate_rad: float = 0.25
     rate_tau_s: float = 0.5
     predict_rate: bool = True
+    max_rejected_steps: int = 5
     first_beam_deg: int = 10
     last_beam_deg: int = 30
 
@@ -94,6 +95,7 @@ class FilterParams:
         _non_negative(self, "q_rad2")
         _positive(self, "r_floor_rad2", "r_init_rad2", "p_init_rad2", "gate_rad", "rate_tau_s")
         _check(self, "first_beam_deg", 1 <= self.first_beam_deg <= 45, "in [1, 45]")
+        _check(self, "max_rejected_steps", self.max_rejected_steps >= 1, ">= 1")
         _check(self, "last_beam_deg", self.first_beam_deg <= self.last_beam_deg <= 45, "in [first_beam_deg, 45]")
 
 
@@ -124,17 +126,19 @@ class LossParams:
     corner last, so the switch to the circle happens just before it), and found again only when the statistic over
     all the wall beams 0..15 is below ``threshold_low`` with at least ``min_valid_beams`` returns (hysteresis: a
     wider window and a lower threshold). A missing perpendicular beam, or a wall farther than
-    ``max_distance_factor * d_des``, is a loss too.
+    ``max_distance_factor * d_des``, is a loss too, and so is a jump of d_000 by more than ``jump_m`` from one scan
+    to the next (a step in the contour: a door recess, the end of a cabinet).
     """
 
     threshold_high: float = 0.12
     threshold_low: float = 0.06
+    jump_m: float = 0.1
     lost_window_deg: int = 5
     max_distance_factor: float = 2.0
     min_valid_beams: int = 12
 
     def __post_init__(self) -> None:
-        _positive(self, "threshold_high", "threshold_low", "max_distance_factor")
+        _positive(self, "threshold_high", "threshold_low", "max_distance_factor", "jump_m")
         _check(self, "threshold_low", self.threshold_low <= self.threshold_high, "<= threshold_high")
         _check(self, "lost_window_deg", 2 <= self.lost_window_deg <= 45, "in [2, 45]")
         _check(self, "min_valid_beams", 3 <= self.min_valid_beams <= 46, "in [3, 46]")

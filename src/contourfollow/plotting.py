@@ -133,6 +133,9 @@ def _time_plots(axes: list[Any], out: RunOutput) -> None:
     ax.plot(t, r.d_wall_est_m, color="tab:orange", lw=0.9, label="estimated distance")
     ax.plot(t, r.true_distance_m, color="tab:blue", lw=1.2, label="true distance")
     ax.axhline(p.d_des_m, color="black", lw=0.8, ls=":", label=f"d_des = {p.d_des_m:g} m")
+    finite = r.true_distance_m[np.isfinite(r.true_distance_m)]
+    top = max(2.5 * p.d_des_m, 1.2 * float(np.percentile(finite, 99)) if finite.size else 0.0)
+    ax.set_ylim(0.0, top)  # estimate spikes at corners would otherwise flatten the interesting part
     ax.set_ylabel("distance (m)")
     ax.legend(loc="upper right", fontsize=7)
     ax = axes[1]
@@ -194,6 +197,20 @@ def plot_run(out: RunOutput, path: str | Path, dpi: int = 110) -> Path:
     return path
 
 
+def _palette_of(rgb: np.ndarray) -> Any:
+    """An image holding ``rgb`` and swatches of the mode colours blended with white (the anti-aliased edges)."""
+    from matplotlib.colors import to_rgb
+    from PIL import Image
+
+    blends = np.linspace(0.0, 1.0, 8)
+    swatch = np.array([[(1.0 - a) * np.ones(3) + a * np.array(to_rgb(c)) for a in blends]
+                       for c in MODE_COLOURS.values()])
+    tile = np.repeat(np.repeat((swatch * 255).round().astype(np.uint8), 16, axis=0), 16, axis=1)
+    strip = np.full((tile.shape[0], rgb.shape[1], 3), 255, np.uint8)
+    strip[:, : min(tile.shape[1], rgb.shape[1])] = tile[:, : rgb.shape[1]]
+    return Image.fromarray(np.concatenate((rgb, strip, strip, strip), axis=0))
+
+
 def animate_run(out: RunOutput, path_gif: str | Path, fps: int = 10, max_frames: int = 300, dpi: int = 72) -> Path:
     """Write an animated GIF of the run: the map, the robot disc with its heading and the path so far.
 
@@ -222,24 +239,27 @@ def animate_run(out: RunOutput, path_gif: str | Path, fps: int = 10, max_frames:
     fig.set_layout_engine("none")
     background = canvas.copy_from_bbox(fig.bbox)
     xy = r.pose_true
-    (trail,) = ax.plot([], [], color="tab:blue", lw=1.5, zorder=4, animated=True)
+    (trail,) = ax.plot([], [], color="0.35", lw=1.5, zorder=4, animated=True)
     disc = Circle((out.start.x_m, out.start.y_m), r.radius_m, fc="none", ec="black", lw=1.5, zorder=5, animated=True)
     ax.add_patch(disc)
     (heading,) = ax.plot([], [], color="black", lw=1.5, zorder=5, animated=True)
     label = ax.text(0.02, 0.97, "", transform=ax.transAxes, va="top", fontsize=8, animated=True)
-    images = []
+    images: list[Any] = []
+    palette: Any = None
     for i in frames if n else []:
         x, y, th = (float(v) for v in xy[i])
         trail.set_data(xy[: i + 1, 0], xy[: i + 1, 1])
-        trail.set_color(MODE_COLOURS.get(int(r.mode[i]), "grey"))
         disc.center = (x, y)
+        disc.set_edgecolor(MODE_COLOURS.get(int(r.mode[i]), "grey"))
         heading.set_data([x, x + r.radius_m * math.cos(th)], [y, y + r.radius_m * math.sin(th)])
         label.set_text(f"t = {r.t_s[i]:.1f} s  {MODE_LABELS.get(int(r.mode[i]), '?')}")
         canvas.restore_region(background)
         for artist in (trail, disc, heading, label):
             ax.draw_artist(artist)
-        rgba = np.asarray(canvas.buffer_rgba())
-        images.append(Image.fromarray(rgba[..., :3].copy()))
+        frame = Image.fromarray(np.asarray(canvas.buffer_rgba())[..., :3].copy())
+        if palette is None:  # one adaptive palette for all frames: per-frame quantizing dominates the time
+            palette = _palette_of(np.asarray(frame)).quantize(colors=256)
+        images.append(frame.quantize(palette=palette, dither=Image.Dither.NONE))
     if not images:
         canvas.draw()
         images.append(Image.fromarray(np.asarray(canvas.buffer_rgba())[..., :3].copy()))
