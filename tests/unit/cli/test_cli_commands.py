@@ -1,0 +1,115 @@
+"""`contourfollow list`, `check-gains` and `run` called in-process through ``main([...])``."""
+
+from __future__ import annotations
+
+import json
+import math
+
+import numpy as np
+import pytest
+
+from contourfollow.cli import COMMANDS, RecordingController, main
+from contourfollow.follower import ContourFollower
+from contourfollow.params import preset
+from contourfollow.saturation import analyse
+from contourfollow.scenarios import list_scenarios, load
+from contourfollow.scenarios import runner
+
+
+def test_list_prints_every_scenario_with_its_description(capsys: pytest.CaptureFixture[str]) -> None:
+    assert main(["list"]) == 0
+    out, err = capsys.readouterr()
+    lines = out.splitlines()
+    items = list_scenarios()
+    assert len(lines) == len(items) >= 4
+    for (name, description), line in zip(items, lines):
+        assert line.split()[0] == name
+        assert description.splitlines()[0] in line
+    assert err == ""
+
+
+def test_check_gains_default_prints_the_numbers_of_analyse(capsys: pytest.CaptureFixture[str]) -> None:
+    p = preset("default")
+    r = analyse(p.wall, p.limits.omega_max_radps, p.v_mps)
+    assert main(["check-gains"]) == 0
+    out = capsys.readouterr().out
+    assert "saturation-free: yes" in out
+    assert f"heading term K: {r.heading_term_radps:.3f} rad/s" in out
+    assert f"distance term k1 d_s v: {r.distance_term_radps:.3f} rad/s" in out
+    assert f"admissible |theta_wall'|: {r.admissible_wall_rate_radps:.3f} rad/s" in out
+    assert f"minimum wall radius: {r.min_wall_radius_m:.3f} m" in out
+    assert f"natural frequency: {r.natural_frequency_radps:.3f} rad/s" in out
+    assert f"damping ratio: {r.damping_ratio:.3f}" in out
+    # the default gains: 1.0 - 0.35 - (1/0.09) * 0.063 * 0.2 = 0.51 rad/s left for the wall's turn rate
+    assert math.isclose(r.admissible_wall_rate_radps, 0.51, abs_tol=1e-9)
+
+
+def test_check_gains_low_omega_max_is_not_saturation_free(capsys: pytest.CaptureFixture[str]) -> None:
+    assert main(["check-gains", "--omega-max", "0.4", "--speed", "0.5"]) == 0
+    out = capsys.readouterr().out
+    assert "saturation-free: no" in out
+    assert "omega_max: 0.400 rad/s" in out and "speed v: 0.500 m/s" in out
+    assert "minimum wall radius: inf" in out
+
+
+def test_check_gains_paper_preset_uses_its_own_limits(capsys: pytest.CaptureFixture[str]) -> None:
+    p = preset("paper-cf")
+    r = analyse(p.wall, p.limits.omega_max_radps, p.v_mps)
+    assert main(["check-gains", "--preset", "paper-cf"]) == 0
+    out = capsys.readouterr().out
+    assert f"omega_max: {p.limits.omega_max_radps:.3f} rad/s" in out
+    assert f"admissible |theta_wall'|: {r.admissible_wall_rate_radps:.3f} rad/s" in out
+
+
+def test_dispatch_table_has_the_contract_commands() -> None:
+    assert {"demo", "list", "run", "check-gains"} <= set(COMMANDS)
+
+
+def test_run_writes_outputs_and_summary(tmp_path, capsys: pytest.CaptureFixture[str]) -> None:
+    out_dir = tmp_path / "o"
+    assert main(["run", "straight-wall", "--duration", "5", "--seed", "3", "--out", str(out_dir), "--no-plot"]) == 0
+    stdout, stderr = capsys.readouterr()
+    assert stderr == ""
+    m = json.loads((out_dir / "metrics.json").read_text())
+    assert m["scenario"] == "straight-wall" and m["seed"] == 3 and m["duration_s"] == 5.0
+    rows = (out_dir / "trace.csv").read_text().splitlines()
+    assert len(rows) == 1 + 50
+    assert not (out_dir / "plot.png").exists()
+    assert not list(out_dir.glob(".*tmp*")), "no temporary files left behind"
+    for text in ("straight-wall", "min clearance", "settled error", "saturated steps", "path length",
+                 "metrics.json", "trace.csv"):
+        assert text in stdout
+
+
+def test_run_overrides_reach_the_controller(tmp_path) -> None:
+    out_dir = tmp_path / "o"
+    args = ["run", "straight-wall", "--duration", "3", "--out", str(out_dir), "--no-plot", "--distance", "0.6",
+            "--speed", "0.3", "--side", "right", "--start", "1,1.2,0"]
+    assert main(args) == 0
+    trace = np.genfromtxt(out_dir / "trace.csv", delimiter=",", names=True)
+    assert trace["x_true_m"][0] == pytest.approx(1.0) and trace["y_true_m"][0] == pytest.approx(1.2)
+    assert np.nanmax(trace["v_cmd_mps"]) == pytest.approx(0.3, abs=1e-6)
+
+
+def test_start_auto_overrides_the_scenario_start(tmp_path) -> None:
+    out_dir = tmp_path / "o"
+    assert main(["run", "straight-wall", "--duration", "1", "--out", str(out_dir), "--no-plot",
+                 "--start", "auto"]) == 0
+    trace = np.genfromtxt(out_dir / "trace.csv", delimiter=",", names=True)
+    sc = load("straight-wall")
+    assert (trace["x_true_m"][0], trace["y_true_m"][0]) != pytest.approx((sc.start.x_m, sc.start.y_m))
+
+
+def test_recording_controller_records_and_changes_nothing() -> None:
+    sc = load("straight-wall")
+    params = runner.controller_params(sc)
+    rec = RecordingController(ContourFollower(params))
+    with_rec = runner.run(sc, 1, duration_s=4, controller=rec)
+    plain = runner.run(sc, 1, duration_s=4)
+    assert len(rec.steps) == plain.result.n_steps == 40
+    assert with_rec.metrics.to_json() == plain.metrics.to_json()
+    np.testing.assert_array_equal(with_rec.result.omega_cmd_radps, plain.result.omega_cmd_radps)
+    np.testing.assert_array_equal([s.cmd.omega_radps for s in rec.steps], plain.result.omega_cmd_radps)
+    np.testing.assert_array_equal([s.odom_pose.x_m for s in rec.steps], plain.result.pose_odom[:, 0])
+    assert [s.t_s for s in rec.steps] == pytest.approx(plain.result.t_s.tolist())
+    assert json.loads(rec.steps[-1].status_json)["mode"] in ("wall_following", "reorientation", "circle")
