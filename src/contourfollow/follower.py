@@ -28,6 +28,7 @@ class _Memory:
     last_valid_scan_s: float = -math.inf
     last_ranges: np.ndarray | None = None
     repeats: int = 0
+    stamp_repeats: int = 0
     repeats_stamp_s: float = math.nan
     repeat_heading_rad: float = 0.0
     t_prev_s: float = -math.inf
@@ -144,16 +145,18 @@ class ContourFollower:
         same = mem.last_ranges is not None and mem.last_ranges.shape == scan.ranges_m.shape and np.array_equal(
             mem.last_ranges, scan.ranges_m, equal_nan=True) and int(scan.valid_mask().sum()) >= 3
         same_stamp = scan.stamp_s != 0.0 and mem.repeats_stamp_s == scan.stamp_s  # 0 = unstamped
-        if same or same_stamp:
-            mem.repeats += 1
-        else:
-            mem.repeats, mem.repeat_heading_rad = 0, odom.theta_rad
+        mem.repeats = mem.repeats + 1 if same else 0
+        mem.stamp_repeats = mem.stamp_repeats + 1 if same_stamp else 0
+        if not same:
+            mem.repeat_heading_rad = odom.theta_rad
         mem.repeats_stamp_s = scan.stamp_s
         mem.last_ranges = scan.ranges_m
+        if mem.stamp_repeats + 1 >= p.frozen_scan_count:
+            return f"scanner frozen: {mem.stamp_repeats + 1} scans with the same stamp"
         if mem.repeats + 1 >= p.frozen_scan_count:
             turned = abs(float(wrap_angle(odom.theta_rad - mem.repeat_heading_rad))) > math.radians(2.0)
-            if same_stamp or turned:
-                return f"scanner frozen: {mem.repeats + 1} identical scans"
+            if turned:
+                return f"scanner frozen: {mem.repeats + 1} identical scans while turning"
         mem.last_valid_scan_s = t_s
         return ""
 

@@ -152,7 +152,8 @@ class SupervisorParams:
     d~ must come to d~_lost to leave the circle (the paper's condition d~ = d~_lost), ``reacquire_angle_rad`` how
     nearly parallel to the wall the robot must be; ``guard_exit_margin_m``: the
     guard zone grows by this much while re-orienting, so that the robot leaves it only when it is clearly empty;
-    ``min_reorient_s``: least time spent re-orienting.
+    ``min_reorient_s``: least time spent re-orienting; ``min_turn_rad``: the least turn a re-orientation target
+    asks for (an obstacle beside the robot would otherwise ask for none).
     """
 
     min_dwell_s: float = 0.5
@@ -160,9 +161,10 @@ class SupervisorParams:
     reacquire_angle_rad: float = 0.35
     guard_exit_margin_m: float = 0.03
     min_reorient_s: float = 0.2
+    min_turn_rad: float = 0.35
 
     def __post_init__(self) -> None:
-        _non_negative(self, "min_dwell_s", "guard_exit_margin_m", "min_reorient_s")
+        _non_negative(self, "min_dwell_s", "guard_exit_margin_m", "min_reorient_s", "min_turn_rad")
         _positive(self, "reacquire_tol_m", "reacquire_angle_rad")
 
 

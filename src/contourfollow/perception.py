@@ -18,6 +18,7 @@ from contourfollow.params import FollowerParams, GuardZoneParams, LossParams
 from contourfollow.types import Pose2D, Scan, Side, WallObservation
 
 _DEG = np.pi / 180.0
+_MAX_EXTRAP_RAD = 20.0 * _DEG
 
 
 @dataclass(frozen=True)
@@ -28,6 +29,7 @@ class ScanPoints:
     bearing_rad: np.ndarray  # (n,) sorted ascending
     beam_index: np.ndarray  # (n,) index of the beam in the scan
     increment_rad: float
+    n_beams: int = 0  # beams in the scan, valid or not
 
 
 def scan_points(scan: Scan, mount: Pose2D) -> ScanPoints:
@@ -46,7 +48,7 @@ def scan_points(scan: Scan, mount: Pose2D) -> ScanPoints:
     xy = np.column_stack((mount.x_m + r * np.cos(a), mount.y_m + r * np.sin(a)))
     bearing = np.arctan2(xy[:, 1], xy[:, 0])
     order = np.argsort(bearing, kind="stable")
-    return ScanPoints(xy[order], bearing[order], idx[order], abs(scan.angle_increment_rad))
+    return ScanPoints(xy[order], bearing[order], idx[order], abs(scan.angle_increment_rad), scan.n_beams)
 
 
 def sample_ranges(points: ScanPoints, alpha_rad: np.ndarray) -> np.ndarray:
@@ -70,7 +72,12 @@ def sample_ranges(points: ScanPoints, alpha_rad: np.ndarray) -> np.ndarray:
     ra, rb = np.hypot(pa[:, 0], pa[:, 1]), np.hypot(pb[:, 0], pb[:, 1])
     tol = 1e-9
     exact_a, exact_b = np.abs(b[i] - phi) <= tol, np.abs(b[j] - phi) <= tol
-    inside = (b[i] < phi) & (phi < b[j])
+    # between two returns; or, within 20 deg beyond the scanner's first or last beam (a scanner mounted ahead of
+    # the centre does not see the point beside it), on the line through the two outermost returns
+    edge = (0, points.n_beams - 1)  # only past the scanner's first or last beam, never over missing returns
+    extrap = ((phi < b[0]) & (b[0] - phi <= _MAX_EXTRAP_RAD) & np.isin(points.beam_index[0], edge)) | (
+        (phi > b[-1]) & (phi - b[-1] <= _MAX_EXTRAP_RAD) & np.isin(points.beam_index[-1], edge))
+    inside = ((b[i] < phi) & (phi < b[j])) | extrap
     d = pb - pa
     adjacent = np.abs(points.beam_index[j] - points.beam_index[i]) == 1
     close = (b[j] - b[i]) <= 3.0 * points.increment_rad + tol

@@ -59,9 +59,18 @@ def initial_state(t_s: float, wall_visible: bool, heading_rad: float) -> Supervi
                            circle_theta0_rad=heading_rad, searching=True)
 
 
-def reorientation_target(impact_angle_rad: float, side_sign: int) -> float:
-    """theta_d = theta_impact + 90 deg for a right wall (a left turn), - 90 deg for a left wall (NOTES item 9)."""
-    return float(wrap_angle(impact_angle_rad + side_sign * math.pi / 2))
+def reorientation_target(impact_angle_rad: float, side_sign: int, heading_rad: float | None = None,
+                         min_turn_rad: float = 0.0) -> float:
+    """theta_d = theta_impact + 90 deg for a right wall (a left turn), - 90 deg for a left wall (NOTES item 9).
+
+    With ``heading_rad`` the target is at least ``min_turn_rad`` away from it, in the turning direction: an
+    obstacle almost beside the robot would otherwise give theta_d = the current heading, and re-orienting on the
+    spot to where the robot already points cannot empty the zone.
+    """
+    target = float(wrap_angle(impact_angle_rad + side_sign * math.pi / 2))
+    if heading_rad is not None and side_sign * float(wrap_angle(target - heading_rad)) < min_turn_rad:
+        target = float(wrap_angle(heading_rad + side_sign * min_turn_rad))
+    return target
 
 
 def transition(
@@ -75,14 +84,15 @@ def transition(
     if state.mode is Mode.REORIENTATION:
         if not inp.guard_hit_grown and dwell >= p.min_reorient_s:
             return SupervisorState(Mode.WALL_FOLLOWING, inp.t_s, "guard zone clear: following the wall"), True
-        if inp.guard_hit and abs(wrap_angle(state.theta_target_rad - inp.heading_rad)) < 0.05:
-            # reached theta_d but the zone is still occupied: update theta_d (the paper's "updated so as to attain
-            # an open area")
-            target = reorientation_target(inp.impact_angle_rad, side_sign)
+        if inp.guard_hit_grown and abs(wrap_angle(state.theta_target_rad - inp.heading_rad)) < 0.05:
+            # reached theta_d but the (grown) zone is still occupied: update theta_d (the paper's "updated so as to
+            # attain an open area"); turn at least min_turn further
+            impact = inp.impact_angle_rad if math.isfinite(inp.impact_angle_rad) else inp.heading_rad
+            target = reorientation_target(impact, side_sign, inp.heading_rad, p.min_turn_rad)
             return replace(state, theta_target_rad=target), False
         return state, False
     if inp.guard_hit:
-        target = reorientation_target(inp.impact_angle_rad, side_sign)
+        target = reorientation_target(inp.impact_angle_rad, side_sign, inp.heading_rad, p.min_turn_rad)
         reason = f"guard zone invaded from {state.mode.name.lower()}: possible crash"
         return SupervisorState(Mode.REORIENTATION, inp.t_s, reason, theta_target_rad=target), True
     if state.mode is Mode.WALL_FOLLOWING:
