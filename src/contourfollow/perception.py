@@ -135,7 +135,8 @@ def loss_statistic(ranges_m: np.ndarray, alphas_rad: np.ndarray, window_deg: int
     res, count = line_residual(ranges_m[: window_deg + 1], alphas_rad[: window_deg + 1])
     if count < min(3, window_deg + 1):
         return float("inf")
-    return res / d0
+    with np.errstate(over="ignore"):
+        return res / d0  # inf for a denormal d_000: a lost wall
 
 
 def _chords(ranges_m: np.ndarray, alphas_rad: np.ndarray) -> np.ndarray:
