@@ -5,6 +5,11 @@ Each function mirrors a numpy function of the Python loop on one robot (the loop
 record the same numbers. The world is an occupancy grid (``kind`` GRID: padded ``safe``/feature arrays and
 ``gf = [origin x, origin y, yaw, resolution]``) or a segment world (SEGMENTS: segments, grid index arrays and
 ``sf = [x0, y0, cell]``, ``si = [nx, ny]``); the other kind's arrays are dummies.
+
+The noise is drawn here, step by step, from each robot's own numpy Generators (numba typed lists ``gl`` for the
+range noise, ``go`` for the odometry): numba's ``standard_normal`` gives the numbers numpy gives and advances the
+same Generator, so the streams are the Python loop's. The per-step arrays (ranges, controller outputs) are rows of
+scratch arrays made once a call, one row per robot.
 """
 
 from __future__ import annotations
@@ -120,9 +125,10 @@ def cast_scan(kind, safe, gf, segs, start, items, sf, si, ox, oy, th, beam_angle
 
 @njit(cache=True)
 def robot_step(j, i, t, dt, kind, safe, feat_r, feat_c, gf, segs, start, items, sf, si,
-               lid, beam_angles, z_lidar, z_odom, rob, odo, stop_on_collision,
+               lid, beam_angles, gl, go, rob, odo, stop_on_collision,
                pf, pi, cs, ci, pose, odom, last_pose, v_prev, w_prev, in_contact, active, collisions, collision_t,
-               rec, pose_true, pose_odom, mode, side, saturated, n_rec, codes, kept, keep_slot, q, directions):
+               rec, pose_true, pose_odom, mode, side, saturated, n_rec, codes, kept, keep_slot, q, directions,
+               scratch):
     """One step of robot ``j`` at step ``i`` (``q``: the step's index in this chunk): the body of the Python loop.
 
     ``lid = [angle_min, increment, range_min, range_max, sigma, mount x, y, theta]``, ``rob = [v_max, omega_max,
@@ -152,22 +158,23 @@ def robot_step(j, i, t, dt, kind, safe, feat_r, feat_c, gf, segs, start, items, 
     # lidar.simulate_scans: laser pose, cast a little beyond range_max, noise, REP-117 coding
     c, s = math.cos(th), math.sin(th)
     lx, ly, lth = x + c * lid[5] - s * lid[6], y + s * lid[5] + c * lid[6], th + lid[7]
-    ranges = np.empty(beam_angles.size)
+    ranges, of, oi, ob = scratch[0][j], scratch[1][j], scratch[2][j], scratch[3][j]
     cast_scan(kind, safe, gf, segs, start, items, sf, si, lx, ly, lth, beam_angles, lid[3] + 4.0 * lid[4], ranges)
+    noisy = lid[4] > 0
+    gen = gl[j]  # once: an item of a typed list costs ~40 ns to take
     for b in range(beam_angles.size):
         r = ranges[b]
         too_close = r < lid[2]
-        if lid[4] > 0:
-            r = r + lid[4] * z_lidar[j, q, b]
+        if noisy:
+            r = r + lid[4] * gen.standard_normal()
         if r > lid[3]:
             r = np.inf
         if too_close or r < lid[2]:
             r = -np.inf
         ranges[b] = r
 
-    of, oi = np.empty(N_OF), np.empty(N_OI, np.int64)
     controller_step(pf[j], pi[j], cs[j], ci[j], ranges, lid[0], lid[1], lid[2], lid[3], t, odom[j, 0], odom[j, 1],
-                    odom[j, 2], t, of, oi, np.empty((N_OB, 1)), False, directions)
+                    odom[j, 2], t, of, oi, ob, False, directions)
     # robot.limit_command (non-finite requests are 0)
     v = of[O_V] if math.isfinite(of[O_V]) else 0.0
     w = of[O_OMEGA] if math.isfinite(of[O_OMEGA]) else 0.0
@@ -197,19 +204,30 @@ def robot_step(j, i, t, dt, kind, safe, feat_r, feat_c, gf, segs, start, items, 
         return
     last_pose[j, 0], last_pose[j, 1], last_pose[j, 2] = x, y, th
     pose[j, 0], pose[j, 1], pose[j, 2] = integrate_unicycle(x, y, th, v, w, dt)
-    vm = odo[2] * v * (1.0 + odo[0] * z_odom[j, q, 0])  # robot.advance_odometry
-    wm = odo[3] * w * (1.0 + odo[1] * z_odom[j, q, 1])
+    gen = go[j]
+    zv = gen.standard_normal()  # robot.advance_odometry: two draws, v then omega
+    zw = gen.standard_normal()
+    vm = odo[2] * v * (1.0 + odo[0] * zv)
+    wm = odo[3] * w * (1.0 + odo[1] * zw)
     odom[j, 0], odom[j, 1], odom[j, 2] = integrate_unicycle(odom[j, 0], odom[j, 1], odom[j, 2], vm, wm, dt)
     v_prev[j], w_prev[j] = v, w
 
 
 @njit(cache=True)
+def make_scratch(n_rob, n_beams):
+    """Per-robot rows for a step's ranges and the controller's float, int and (unused) beam outputs."""
+    return (np.empty((n_rob, n_beams)), np.empty((n_rob, N_OF)), np.empty((n_rob, N_OI), np.int64),
+            np.empty((n_rob, N_OB, 1)))
+
+
+@njit(cache=True)
 def run_steps(i0, i1, dt, every, kind, safe, feat_r, feat_c, gf, segs, start, items, sf, si,
-              lid, beam_angles, z_lidar, z_odom, rob, odo, stop_on_collision, pf, pi, cs, ci, pose, odom,
+              lid, beam_angles, gl, go, rob, odo, stop_on_collision, pf, pi, cs, ci, pose, odom,
               last_pose, v_prev, w_prev, in_contact, active, collisions, collision_t, rec, pose_true, pose_odom,
               mode, side, saturated, n_rec, codes, kept):
     """Steps ``i0 .. i1 - 1`` for every active robot; returns the next step (earlier when none is active)."""
     directions = shared_directions(pf, np.arange(pose.shape[0]), beam_angles.size, lid[0], lid[1])
+    scratch = make_scratch(pose.shape[0], beam_angles.size)
     slot = 0
     for i in range(i0, i1):
         keep_slot = -1
@@ -220,9 +238,10 @@ def run_steps(i0, i1, dt, every, kind, safe, feat_r, feat_c, gf, segs, start, it
             if active[j]:
                 any_active = True
                 robot_step(j, i, i * dt, dt, kind, safe, feat_r, feat_c, gf, segs, start, items, sf, si, lid,
-                           beam_angles, z_lidar, z_odom, rob, odo, stop_on_collision, pf, pi, cs, ci, pose, odom,
+                           beam_angles, gl, go, rob, odo, stop_on_collision, pf, pi, cs, ci, pose, odom,
                            last_pose, v_prev, w_prev, in_contact, active, collisions, collision_t, rec, pose_true,
-                           pose_odom, mode, side, saturated, n_rec, codes, kept, keep_slot, i - i0, directions)
+                           pose_odom, mode, side, saturated, n_rec, codes, kept, keep_slot, i - i0, directions,
+                           scratch)
         if not any_active:
             return i
     return i1
@@ -230,11 +249,12 @@ def run_steps(i0, i1, dt, every, kind, safe, feat_r, feat_c, gf, segs, start, it
 
 @njit(cache=True, parallel=True)
 def run_steps_parallel(i0, i1, dt, every, kind, safe, feat_r, feat_c, gf, segs, start, items, sf, si,
-                       lid, beam_angles, z_lidar, z_odom, rob, odo, stop_on_collision, pf, pi, cs, ci, pose, odom,
+                       lid, beam_angles, gl, go, rob, odo, stop_on_collision, pf, pi, cs, ci, pose, odom,
                        last_pose, v_prev, w_prev, in_contact, active, collisions, collision_t, rec, pose_true,
                        pose_odom, mode, side, saturated, n_rec, codes, kept):
     """:func:`run_steps` with the robots of each step spread over numba's threads."""
     directions = shared_directions(pf, np.arange(pose.shape[0]), beam_angles.size, lid[0], lid[1])
+    scratch = make_scratch(pose.shape[0], beam_angles.size)
     slot = 0
     for i in range(i0, i1):
         keep_slot = -1
@@ -245,7 +265,8 @@ def run_steps_parallel(i0, i1, dt, every, kind, safe, feat_r, feat_c, gf, segs, 
         for j in prange(pose.shape[0]):
             if active[j]:
                 robot_step(j, i, i * dt, dt, kind, safe, feat_r, feat_c, gf, segs, start, items, sf, si, lid,
-                           beam_angles, z_lidar, z_odom, rob, odo, stop_on_collision, pf, pi, cs, ci, pose, odom,
+                           beam_angles, gl, go, rob, odo, stop_on_collision, pf, pi, cs, ci, pose, odom,
                            last_pose, v_prev, w_prev, in_contact, active, collisions, collision_t, rec, pose_true,
-                           pose_odom, mode, side, saturated, n_rec, codes, kept, keep_slot, i - i0, directions)
+                           pose_odom, mode, side, saturated, n_rec, codes, kept, keep_slot, i - i0, directions,
+                           scratch)
     return i1

@@ -4,9 +4,9 @@ The Python loop in ``simulator.py`` is the reference. This module runs the same 
 (:mod:`._loopjit`) when the world is a plain :class:`~contourfollow.sim.grid.OccupancyGrid` or a non-empty
 :class:`~contourfollow.sim.world.SegmentWorld` and every robot's controller is a
 :class:`~contourfollow.fast.FastContourFollower` (joined in a :class:`~contourfollow.fast.FollowerBatch`). It works
-in chunks of steps: before a chunk each robot draws the chunk's noise from its own streams (the values the Python
-loop would draw one step at a time), after it the switch events and kept laser end-points are taken from the
-recorded modes, reason codes and ranges, and progress is reported. Anything else the loop should do per step
+in chunks of steps; the kernel draws each robot's noise from its own Generators step by step (numba's
+``standard_normal`` is numpy's: the same numbers, the same streams), and after a chunk the switch events and kept
+laser end-points are taken from the recorded modes, reason codes and ranges, and progress is reported. Anything else the loop should do per step
 (for instance faults injected into the scans) must make :func:`supports` say no.
 """
 
@@ -25,7 +25,7 @@ from contourfollow.sim.robot import OdometryModel, RobotParams
 REC_NAMES = ("v_cmd_mps", "omega_cmd_radps", "v_applied_mps", "omega_applied_radps", "d_wall_est_m",
              "theta_err_rad", "d_err_m", "theta_wall_rad", "true_distance_m", "clearance_m")
 _MIN_CHUNK = 64
-_NOISE_BLOCK = 250_000  # range-noise values drawn per chunk, at most (2 MB)
+_CHUNK_ROBOT_STEPS = 32_768  # robot-steps per chunk, at most (bounds the kept ranges and reason codes of a chunk)
 
 
 def _kernels() -> Any:
@@ -87,26 +87,22 @@ def run(env: Any, batch: Any, *, lidar: LidarParams, robot: RobotParams, odometr
     world = _world(env)
     rec = tuple(loop["rec"][name] for name in REC_NAMES)
     kernel = k.run_steps_parallel if parallel else k.run_steps
-    # long enough to amortise the Python work per chunk, short enough for the noise block to stay in cache
-    chunk = max(1, min(max(_MIN_CHUNK, n_steps // 100), _NOISE_BLOCK // (n_rob * n_beams)))
+    from numba.typed import List
+
+    gl, go = List(rng_lidar), List(rng_odom)  # the Generators themselves: the kernel advances their streams
+    # long enough to amortise the Python work per chunk, short enough to keep its records small
+    chunk = max(1, min(max(_MIN_CHUNK, n_steps // 100), _CHUNK_ROBOT_STEPS // n_rob))
     every = scan_points_every
     i = 0
     while i < n_steps:
-        live = np.flatnonzero(loop["active"])
-        if live.size == 0:
+        if not loop["active"].any():
             break
         i1 = min(n_steps, i + chunk)
         m = i1 - i
-        z_lidar = np.empty((n_rob, m, n_beams) if lidar.sigma_m > 0 else (1, 1, 1))  # rows of live robots only
-        z_odom = np.empty((n_rob, m, 2))
-        for j in live:
-            if lidar.sigma_m > 0:
-                z_lidar[j] = rng_lidar[j].standard_normal((m, n_beams))
-            z_odom[j] = rng_odom[j].standard_normal((m, 2))
         kept_steps = [s for s in range(i, i1) if every and s % every == 0]
         codes = np.zeros((2, n_rob, m), np.int64)
         kept = np.empty((len(kept_steps), n_rob, n_beams))
-        nxt = kernel(i, i1, dt_s, every, *world, lid, lidar.beam_angles_rad(), z_lidar, z_odom, rob, odo,
+        nxt = kernel(i, i1, dt_s, every, *world, lid, lidar.beam_angles_rad(), gl, go, rob, odo,
                      stop_on_collision, bank.pf, bank.pi, bank.sf, bank.si, loop["pose"], loop["odom"],
                      loop["last_pose"], loop["v_prev"], loop["w_prev"], loop["in_contact"], loop["active"],
                      loop["collisions"], loop["collision_t"], rec, loop["pose_true"], loop["pose_odom"],

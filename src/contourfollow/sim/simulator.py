@@ -396,11 +396,15 @@ class _Threaded:
 
 def _keep_points(points: list[list[np.ndarray]], idx: np.ndarray, ranges: np.ndarray, p: np.ndarray,
                  lidar: LidarParams) -> None:
+    """Append the laser end-points of scans ``ranges`` (row q: robot ``idx[q]`` at pose ``p[q]``) to ``points``:
+    one array per robot, its rows in the given order (a robot may have several rows, for several steps)."""
     lp = laser_poses(p, lidar)
     a = lp[:, 2:3] + lidar.beam_angles_rad()[None, :]
     ok = np.isfinite(ranges)
     x = lp[:, 0:1] + np.where(ok, ranges, 0.0) * np.cos(a)
     y = lp[:, 1:2] + np.where(ok, ranges, 0.0) * np.sin(a)
-    for q, j in enumerate(idx):
-        m = ok[q]
-        points[j].append(np.column_stack((x[q, m], y[q, m])))
+    order = np.argsort(idx, kind="stable")
+    robots, first = np.unique(idx[order], return_index=True)
+    for j, rows in zip(robots, np.split(order, first[1:])):
+        m = ok[rows]
+        points[j].append(np.column_stack((x[rows][m], y[rows][m])))
