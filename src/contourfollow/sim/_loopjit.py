@@ -23,7 +23,7 @@ from contourfollow.fast._kfollower import shared_directions
 from contourfollow.fast._kfollower import step as controller_step
 from contourfollow.fast.layout import O_D_ERR, O_D_WALL, O_OMEGA, O_THETA_ERR, O_THETA_WALL, O_V, R_MODE, \
     R_REASON, R_REASON_ARG, R_SATURATED, R_SIDE, N_OB, N_OF, N_OI
-from contourfollow.sim._gridjit import _cast_one as grid_ray
+from contourfollow.sim._gridjit import cast_scan as grid_scan
 from contourfollow.sim._gridjit import side_distance_one
 from contourfollow.sim._numba_kernels import _cast_one as segment_ray
 from contourfollow.sim._numba_kernels import nearest_grid
@@ -108,9 +108,9 @@ def side_distance(kind, safe, gf, segs, start, items, sf, si, x, y, th, sign, ma
 
 
 @njit(cache=True)
-def cast_scan(kind, safe, gf, segs, start, items, sf, si, ox, oy, th, beam_angles, range_max, out):
+def cast_scan(kind, safe, gf, segs, start, items, sf, si, ox, oy, th, beam_angles, range_max, out, dx, dy):
     """env.cast of one scan from ``(ox, oy)`` at world angles ``th + beam_angles`` (OccupancyGrid.cast: in cells
-    and back; SegmentWorld.cast: raycast.cast_fast)."""
+    and back; SegmentWorld.cast: raycast.cast_fast); ``dx``, ``dy``: scratch for the grid's ray directions."""
     if kind == SEGMENTS:
         for b in range(beam_angles.size):
             out[b] = segment_ray(segs, start, items, sf[0], sf[1], sf[2], si[0], si[1], ox, oy, th + beam_angles[b],
@@ -120,7 +120,10 @@ def cast_scan(kind, safe, gf, segs, start, items, sf, si, ox, oy, th, beam_angle
     tmax = range_max / gf[3]
     for b in range(beam_angles.size):
         a = (th + beam_angles[b]) - gf[2]
-        out[b] = grid_ray(safe, u, v, math.cos(a), math.sin(a), tmax, True) * gf[3]
+        dx[b], dy[b] = math.cos(a), math.sin(a)
+    grid_scan(safe, u, v, dx, dy, tmax, out)
+    for b in range(beam_angles.size):
+        out[b] *= gf[3]
 
 
 @njit(cache=True)
@@ -159,7 +162,8 @@ def robot_step(j, i, t, dt, kind, safe, feat_r, feat_c, gf, segs, start, items, 
     c, s = math.cos(th), math.sin(th)
     lx, ly, lth = x + c * lid[5] - s * lid[6], y + s * lid[5] + c * lid[6], th + lid[7]
     ranges, of, oi, ob = scratch[0][j], scratch[1][j], scratch[2][j], scratch[3][j]
-    cast_scan(kind, safe, gf, segs, start, items, sf, si, lx, ly, lth, beam_angles, lid[3] + 4.0 * lid[4], ranges)
+    cast_scan(kind, safe, gf, segs, start, items, sf, si, lx, ly, lth, beam_angles, lid[3] + 4.0 * lid[4], ranges,
+              scratch[4][j], scratch[5][j])
     noisy = lid[4] > 0
     gen = gl[j]  # once: an item of a typed list costs ~40 ns to take
     for b in range(beam_angles.size):
@@ -215,9 +219,10 @@ def robot_step(j, i, t, dt, kind, safe, feat_r, feat_c, gf, segs, start, items, 
 
 @njit(cache=True)
 def make_scratch(n_rob, n_beams):
-    """Per-robot rows for a step's ranges and the controller's float, int and (unused) beam outputs."""
+    """Per-robot rows for a step's ranges, the controller's float, int and (unused) beam outputs, and the ray
+    directions of the cast."""
     return (np.empty((n_rob, n_beams)), np.empty((n_rob, N_OF)), np.empty((n_rob, N_OI), np.int64),
-            np.empty((n_rob, N_OB, 1)))
+            np.empty((n_rob, N_OB, 1)), np.empty((n_rob, n_beams)), np.empty((n_rob, n_beams)))
 
 
 @njit(cache=True)

@@ -10,7 +10,8 @@ Two ray casters, both returning the distance from the origin to the *entry point
 
 * :func:`cast_exact_cells` — the plain reference: an Amanatides-Woo cell walk (DDA), vectorised over rays in numpy;
 * :func:`cast_fast_cells` — numba: sphere tracing on a distance transform (jumps by the cell's safe radius,
-  which can never step over an occupied cell) and the same exact DDA as soon as the safe radius is under one cell. Because
+  which can never step over an occupied cell) and the same exact DDA as soon as the safe radius is under one cell;
+  neighbouring rays of a scan first jump together, by the radius less their spread around their mean ray. Because
   a jump never passes an occupied cell, the first occupied cell found is the reference's, and the entry distance
   is computed by the same formula from the origin: the two agree to floating-point rounding (about 1e-12 cells),
   not merely to a cell.
@@ -194,7 +195,7 @@ def cast_fast_cells(safe: np.ndarray, u0: np.ndarray, v0: np.ndarray, ang: np.nd
     out = np.empty(ang.shape)
     kernel = jit.cast_batch_parallel if parallel else jit.cast_batch
     kernel(safe, np.ascontiguousarray(u0, dtype=np.float64), np.ascontiguousarray(v0, dtype=np.float64),
-           np.cos(ang), np.sin(ang), float(tmax), True, out)
+           np.cos(ang), np.sin(ang), float(tmax), out)
     return out
 
 

@@ -96,6 +96,28 @@ def test_fast_equals_exact_on_real_maps(folder: str, name: str) -> None:
     assert 0.5 < np.median(exact[finite]) < 8.0
 
 
+@pytest.mark.parametrize("increment_deg", [0.25, 1.0, 7.0, 45.0])
+def test_scans_of_consecutive_beams_equal_the_exact_walk(increment_deg: float) -> None:
+    # The fast caster marches packets of neighbouring beams together before each goes on alone: fine and coarse
+    # layouts (45 deg: a packet of 8 points every way), origins close to walls and in the open.
+    rng = np.random.default_rng(int(increment_deg * 4))
+    occ = rng.random((80, 90)) < 0.01
+    occ[30:50, 40] = occ[20, 10:70] = True
+    grid = OccupancyGrid(occ, 0.1)
+    centres = grid.cell_centres().reshape(-1, 2)
+    clear = grid.clearance(centres)
+    origins = np.vstack((centres[(clear > 0.0) & (clear < 0.3)][:100], centres[clear > 1.0][:100]))
+    origins += rng.uniform(-0.04, 0.04, origins.shape)
+    n_beams = min(361, int(round(360 / increment_deg)))
+    angles = rng.uniform(-math.pi, math.pi, (origins.shape[0], 1)) + np.deg2rad(increment_deg * np.arange(n_beams))
+    exact = grid.cast(origins, angles, 6.0, exact=True)
+    fast = grid.cast(origins, angles, 6.0)
+    assert np.array_equal(np.isinf(exact), np.isinf(fast))
+    finite = np.isfinite(exact)
+    assert np.max(np.abs(exact[finite] - fast[finite])) < 1e-9
+    assert 0.2 < finite.mean() < 1.0
+
+
 def test_rays_along_cell_edges_terminate_and_equal_the_exact_walk() -> None:
     # Regression: from (17.45, 55.7) on Willow, an origin on a cell edge, the ray at -pi (sin = -1.2e-16) once
     # looped for ever: a jump landed by rounding in the row above the edge and the DDA stepped back to t = 0.
