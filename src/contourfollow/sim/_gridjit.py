@@ -154,9 +154,10 @@ def _packet_march(safe: np.ndarray, u0: float, v0: float, dx: np.ndarray, dy: np
     if norm <= 1e-9:
         return 0.0
     cx, cy = cx / norm, cy / norm
-    spread = 0.0
+    spread2 = 0.0
     for j in range(j0, j1):
-        spread = max(spread, math.hypot(dx[j] - cx, dy[j] - cy))
+        spread2 = max(spread2, (dx[j] - cx) * (dx[j] - cx) + (dy[j] - cy) * (dy[j] - cy))
+    spread = math.sqrt(spread2) * (1.0 + 1e-12)  # rounding can only make the bound larger
     t = 0.0
     while True:  # the centre point stays inside the last free disk, so inside the grid
         step = safe[int(math.floor(v0 + t * cy)), int(math.floor(u0 + t * cx))] - t * spread
