@@ -200,8 +200,15 @@ def robot_step(j, i, t, dt, kind, safe, feat_r, feat_c, gf, segs, start, items, 
     mode[j, i], side[j, i], saturated[j, i] = oi[R_MODE], oi[R_SIDE], oi[R_SATURATED] != 0
     codes[0, j, q], codes[1, j, q] = oi[R_REASON], oi[R_REASON_ARG]
     n_rec[j] = i + 1
-    if keep_slot >= 0:
-        kept[keep_slot, j, :] = ranges
+    if keep_slot >= 0:  # simulator._keep_points: the laser end-points in the world frame, NaN for no return
+        for b in range(beam_angles.size):
+            r = ranges[b]
+            if math.isfinite(r):
+                a = lth + beam_angles[b]
+                kept[0, keep_slot, j, b] = lx + r * math.cos(a)
+                kept[1, keep_slot, j, b] = ly + r * math.sin(a)
+            else:
+                kept[0, keep_slot, j, b] = np.nan
 
     if stop_on_collision and contact:
         active[j] = False
@@ -267,9 +274,9 @@ def run_steps_parallel(i0, i1, dt, every, kind, safe, feat_r, feat_c, gf, segs, 
             keep_slot, slot = slot, slot + 1
         if not active.any():
             return i
-        for j in prange(pose.shape[0]):
+        for j in prange(pose.shape[0]):  # an unsigned index: made int64 for the typed lists
             if active[j]:
-                robot_step(j, i, i * dt, dt, kind, safe, feat_r, feat_c, gf, segs, start, items, sf, si, lid,
+                robot_step(np.int64(j), i, i * dt, dt, kind, safe, feat_r, feat_c, gf, segs, start, items, sf, si, lid,
                            beam_angles, gl, go, rob, odo, stop_on_collision, pf, pi, cs, ci, pose, odom,
                            last_pose, v_prev, w_prev, in_contact, active, collisions, collision_t, rec, pose_true,
                            pose_odom, mode, side, saturated, n_rec, codes, kept, keep_slot, i - i0, directions,

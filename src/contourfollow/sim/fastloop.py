@@ -70,7 +70,7 @@ def _world(env: Any) -> tuple[Any, ...]:
 def run(env: Any, batch: Any, *, lidar: LidarParams, robot: RobotParams, odometry: OdometryModel, dt_s: float,
         n_steps: int, stop_on_collision: bool, scan_points_every: int, rng_lidar: list[np.random.Generator],
         rng_odom: list[np.random.Generator], parallel: bool, progress: Callable[[float], None] | None,
-        keep_points: Callable[..., None], loop: dict[str, Any]) -> int:
+        loop: dict[str, Any]) -> int:
     """Run the simulator's steps in numba, filling the simulator's arrays in ``loop`` (its local variables of
     the same names); returns the first step not run (``n_steps``, or earlier when every robot has stopped)."""
     k = _kernels()
@@ -101,14 +101,14 @@ def run(env: Any, batch: Any, *, lidar: LidarParams, robot: RobotParams, odometr
         m = i1 - i
         kept_steps = [s for s in range(i, i1) if every and s % every == 0]
         codes = np.zeros((2, n_rob, m), np.int64)
-        kept = np.empty((len(kept_steps), n_rob, n_beams))
+        kept = np.empty((2, len(kept_steps), n_rob, n_beams))  # x, y of the laser end-points
         nxt = kernel(i, i1, dt_s, every, *world, lid, lidar.beam_angles_rad(), gl, go, rob, odo,
                      stop_on_collision, bank.pf, bank.pi, bank.sf, bank.si, loop["pose"], loop["odom"],
                      loop["last_pose"], loop["v_prev"], loop["w_prev"], loop["in_contact"], loop["active"],
                      loop["collisions"], loop["collision_t"], rec, loop["pose_true"], loop["pose_odom"],
                      loop["mode"], loop["side"], loop["saturated"], loop["n_rec"], codes, kept)
         _events(batch, loop, codes, i, nxt, dt_s)
-        _keep(keep_points, loop, lidar, kept, [s for s in kept_steps if s < nxt])
+        _keep(loop, kept, [s for s in kept_steps if s < nxt])
         if progress is not None and nxt == i1:
             progress(i1 / n_steps)
         if nxt < i1:
@@ -132,14 +132,14 @@ def _events(batch: Any, loop: dict[str, Any], codes: np.ndarray, i0: int, i1: in
         prev_mode[j] = md[j, q]
 
 
-def _keep(keep_points: Callable[..., None], loop: dict[str, Any], lidar: LidarParams, kept: np.ndarray,
-          steps: list[int]) -> None:
-    """The laser end-points of the kept steps, in one call of the simulator's ``_keep_points`` (rows ordered by
-    step, then robot: each robot's list grows in step order, as with one call per step)."""
+def _keep(loop: dict[str, Any], kept: np.ndarray, steps: list[int]) -> None:
+    """Append the kept laser end-points of steps ``steps`` (slots 0, 1, ... of ``kept``) to each robot's list, one
+    array per robot in step order, as the simulator's ``_keep_points`` does (the lists are joined at the end)."""
     if not steps:
         return
-    rows = [(slot, np.flatnonzero(loop["n_rec"] > s), s) for slot, s in enumerate(steps)]
-    idx = np.concatenate([r for _, r, _ in rows])
-    ranges = np.concatenate([kept[slot, r] for slot, r, _ in rows])
-    poses = np.concatenate([loop["pose_true"][r, s] for _, r, s in rows])
-    keep_points(loop["points"], idx, ranges, poses, lidar)
+    n_rec = loop["n_rec"]
+    recorded = np.array(steps)[:, None] < n_rec[None, :]  # (slot, robot)
+    for j in np.flatnonzero(recorded.any(axis=0)):
+        x, y = kept[0, :len(steps), j][recorded[:, j]], kept[1, :len(steps), j][recorded[:, j]]
+        hit = ~np.isnan(x)
+        loop["points"][j].append(np.column_stack((x[hit], y[hit])))

@@ -243,7 +243,7 @@ def simulate_batch(
         first_step = fastloop.run(
             env, batch, lidar=lidar, robot=robot, odometry=odometry, dt_s=dt_s, n_steps=n_steps,
             stop_on_collision=stop_on_collision, scan_points_every=scan_points_every, rng_lidar=rng_lidar,
-            rng_odom=rng_odom, parallel=parallel, progress=progress, keep_points=_keep_points, loop=dict(
+            rng_odom=rng_odom, parallel=parallel, progress=progress, loop=dict(
                 rec=rec, pose=pose, odom=odom, last_pose=last_pose, v_prev=v_prev, w_prev=w_prev,
                 in_contact=in_contact, active=active, collisions=collisions, collision_t=collision_t,
                 pose_true=pose_true, pose_odom=pose_odom, mode=mode, side=side, saturated=saturated, n_rec=n_rec,
@@ -396,15 +396,11 @@ class _Threaded:
 
 def _keep_points(points: list[list[np.ndarray]], idx: np.ndarray, ranges: np.ndarray, p: np.ndarray,
                  lidar: LidarParams) -> None:
-    """Append the laser end-points of scans ``ranges`` (row q: robot ``idx[q]`` at pose ``p[q]``) to ``points``:
-    one array per robot, its rows in the given order (a robot may have several rows, for several steps)."""
     lp = laser_poses(p, lidar)
     a = lp[:, 2:3] + lidar.beam_angles_rad()[None, :]
     ok = np.isfinite(ranges)
     x = lp[:, 0:1] + np.where(ok, ranges, 0.0) * np.cos(a)
     y = lp[:, 1:2] + np.where(ok, ranges, 0.0) * np.sin(a)
-    order = np.argsort(idx, kind="stable")
-    robots, first = np.unique(idx[order], return_index=True)
-    for j, rows in zip(robots, np.split(order, first[1:])):
-        m = ok[rows]
-        points[j].append(np.column_stack((x[rows][m], y[rows][m])))
+    for q, j in enumerate(idx):
+        m = ok[q]
+        points[j].append(np.column_stack((x[q, m], y[q, m])))
