@@ -233,30 +233,59 @@ def make_scratch(n_rob, n_beams):
 
 
 @njit(cache=True)
+def keep_slots(i0, i1, every):
+    """The slot of ``kept`` of each step ``i0 .. i1 - 1`` (-1: its end-points are not kept)."""
+    slots = np.full(i1 - i0, -1, np.int64)
+    slot = 0
+    for i in range(i0, i1):
+        if every > 0 and i % every == 0:
+            slots[i - i0], slot = slot, slot + 1
+    return slots
+
+
+@njit(cache=True)
+def run_robot(j, i0, i1, dt, kind, safe, feat_r, feat_c, gf, segs, start, items, sf, si,
+              lid, beam_angles, gl, go, rob, odo, stop_on_collision, pf, pi, cs, ci, pose, odom,
+              last_pose, v_prev, w_prev, in_contact, active, collisions, collision_t, rec, pose_true, pose_odom,
+              mode, side, saturated, n_rec, codes, kept, slots, directions, scratch):
+    """Steps ``i0 .. i1 - 1`` of robot ``j`` while it is active."""
+    for i in range(i0, i1):
+        if not active[j]:
+            return
+        robot_step(j, i, i * dt, dt, kind, safe, feat_r, feat_c, gf, segs, start, items, sf, si, lid,
+                   beam_angles, gl, go, rob, odo, stop_on_collision, pf, pi, cs, ci, pose, odom,
+                   last_pose, v_prev, w_prev, in_contact, active, collisions, collision_t, rec, pose_true,
+                   pose_odom, mode, side, saturated, n_rec, codes, kept, slots[i - i0], i - i0, directions,
+                   scratch)
+
+
+@njit(cache=True)
+def chunk_end(i0, i1, active, n_rec):
+    """The step the Python loop would stop at: ``i1``, or, when every robot has stopped, the step after the last
+    one any robot recorded (``i0`` at least)."""
+    if active.any():
+        return i1
+    return max(i0, n_rec.max())
+
+
+@njit(cache=True)
 def run_steps(i0, i1, dt, every, kind, safe, feat_r, feat_c, gf, segs, start, items, sf, si,
               lid, beam_angles, gl, go, rob, odo, stop_on_collision, pf, pi, cs, ci, pose, odom,
               last_pose, v_prev, w_prev, in_contact, active, collisions, collision_t, rec, pose_true, pose_odom,
               mode, side, saturated, n_rec, codes, kept):
-    """Steps ``i0 .. i1 - 1`` for every active robot; returns the next step (earlier when none is active)."""
+    """Steps ``i0 .. i1 - 1`` for every active robot; returns the next step (earlier when none is active).
+
+    The robots are independent, so each runs all the chunk's steps in turn (its map neighbourhood and controller
+    state stay in cache): the records are those of stepping all robots step by step."""
     directions = shared_directions(pf, np.arange(pose.shape[0]), beam_angles.size, lid[0], lid[1])
     scratch = make_scratch(pose.shape[0], beam_angles.size)
-    slot = 0
-    for i in range(i0, i1):
-        keep_slot = -1
-        if every > 0 and i % every == 0:
-            keep_slot, slot = slot, slot + 1
-        any_active = False
-        for j in range(pose.shape[0]):
-            if active[j]:
-                any_active = True
-                robot_step(j, i, i * dt, dt, kind, safe, feat_r, feat_c, gf, segs, start, items, sf, si, lid,
-                           beam_angles, gl, go, rob, odo, stop_on_collision, pf, pi, cs, ci, pose, odom,
-                           last_pose, v_prev, w_prev, in_contact, active, collisions, collision_t, rec, pose_true,
-                           pose_odom, mode, side, saturated, n_rec, codes, kept, keep_slot, i - i0, directions,
-                           scratch)
-        if not any_active:
-            return i
-    return i1
+    slots = keep_slots(i0, i1, every)
+    for j in range(pose.shape[0]):
+        run_robot(j, i0, i1, dt, kind, safe, feat_r, feat_c, gf, segs, start, items, sf, si, lid, beam_angles, gl,
+                  go, rob, odo, stop_on_collision, pf, pi, cs, ci, pose, odom, last_pose, v_prev, w_prev, in_contact,
+                  active, collisions, collision_t, rec, pose_true, pose_odom, mode, side, saturated, n_rec, codes,
+                  kept, slots, directions, scratch)
+    return chunk_end(i0, i1, active, n_rec)
 
 
 @njit(cache=True, parallel=True)
@@ -264,21 +293,13 @@ def run_steps_parallel(i0, i1, dt, every, kind, safe, feat_r, feat_c, gf, segs, 
                        lid, beam_angles, gl, go, rob, odo, stop_on_collision, pf, pi, cs, ci, pose, odom,
                        last_pose, v_prev, w_prev, in_contact, active, collisions, collision_t, rec, pose_true,
                        pose_odom, mode, side, saturated, n_rec, codes, kept):
-    """:func:`run_steps` with the robots of each step spread over numba's threads."""
+    """:func:`run_steps` with the robots spread over numba's threads."""
     directions = shared_directions(pf, np.arange(pose.shape[0]), beam_angles.size, lid[0], lid[1])
     scratch = make_scratch(pose.shape[0], beam_angles.size)
-    slot = 0
-    for i in range(i0, i1):
-        keep_slot = -1
-        if every > 0 and i % every == 0:
-            keep_slot, slot = slot, slot + 1
-        if not active.any():
-            return i
-        for j in prange(pose.shape[0]):  # an unsigned index: made int64 for the typed lists
-            if active[j]:
-                robot_step(np.int64(j), i, i * dt, dt, kind, safe, feat_r, feat_c, gf, segs, start, items, sf, si, lid,
-                           beam_angles, gl, go, rob, odo, stop_on_collision, pf, pi, cs, ci, pose, odom,
-                           last_pose, v_prev, w_prev, in_contact, active, collisions, collision_t, rec, pose_true,
-                           pose_odom, mode, side, saturated, n_rec, codes, kept, keep_slot, i - i0, directions,
-                           scratch)
-    return i1
+    slots = keep_slots(i0, i1, every)
+    for j in prange(pose.shape[0]):  # an unsigned index: made int64 for the typed lists
+        run_robot(np.int64(j), i0, i1, dt, kind, safe, feat_r, feat_c, gf, segs, start, items, sf, si, lid,
+                  beam_angles, gl, go, rob, odo, stop_on_collision, pf, pi, cs, ci, pose, odom, last_pose, v_prev,
+                  w_prev, in_contact, active, collisions, collision_t, rec, pose_true, pose_odom, mode, side,
+                  saturated, n_rec, codes, kept, slots, directions, scratch)
+    return chunk_end(i0, i1, active, n_rec)
