@@ -196,6 +196,7 @@ def print_tables(report: dict[str, Any], stream: IO[str] | None = None) -> None:
             f"numba threads {m['numba_threads_available']}, {m['date']}")
     try:
         from rich.console import Console
+        from rich.markup import escape
         from rich.table import Table
     except ImportError:
         stream.write(head + "\n")
@@ -212,7 +213,7 @@ def print_tables(report: dict[str, Any], stream: IO[str] | None = None) -> None:
         for i, h in enumerate(header):
             t.add_column(h, justify="right" if i and h not in ("caster", "controller", "note") else "left")
         for r in rows:
-            t.add_row(*r)
+            t.add_row(*(escape(c) for c in r))  # "[irsim]" in an install hint is text, not markup
         console.print(t)
 
 

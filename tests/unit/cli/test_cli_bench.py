@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import importlib.util
 import json
 import math
 from pathlib import Path
@@ -21,6 +22,8 @@ def test_bench_quick_writes_the_json_and_prints_the_tables(tmp_path: Path, capsy
     for title in ("Ray casting", "Closed loop on Willow", "One controller step()", "How the cost grows",
                   "IR-SIM", "Targets of issue 4"):
         assert title in out
+    if importlib.util.find_spec("irsim") is None:
+        assert "contourfollow[irsim]" in out  # the install hint whole (rich once took "[irsim]" for markup)
     report = json.loads(path.read_text())
     assert report["complete"] is True and report["quick"] is True
     assert report["command"] == f"contourfollow bench --json {path} --quick"
