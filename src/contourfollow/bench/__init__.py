@@ -32,11 +32,13 @@ SIZES: dict[str, dict[str, Any]] = {
     "full": {"segments": [50, 200, 1000], "scans": 2000, "reference_scans": 40, "repeats": 5, "min_time_s": 0.2,
              "beams": [91, 181, 361, 720], "map_factors": [1, 2, 4], "robots": [1, 10, 100, 1000],
              "single_steps": {"ContourFollower": 600, "other": 6000},
-             "batch_steps": {"ContourFollower": 30_000, "other": 100_000}, "scaling_steps": 10_000,
+             "batch_steps": {"ContourFollower": 30_000, "other": 100_000},
+             "batch_repeats": {"ContourFollower": 1, "other": 3}, "scaling_steps": 10_000,
              "willow_steps": 600, "wall_steps": 3000, "irsim_sim_s": 60.0},
     "quick": {"segments": [50, 200], "scans": 64, "reference_scans": 4, "repeats": 2, "min_time_s": 0.005,
               "beams": [91, 181], "map_factors": [1], "robots": [1, 8],
               "single_steps": {"ContourFollower": 20, "other": 20}, "batch_steps": {"ContourFollower": 40, "other": 40},
+              "batch_repeats": {"ContourFollower": 1, "other": 1},
               "scaling_steps": 40, "willow_steps": 40, "wall_steps": 100, "irsim_sim_s": None},
 }
 TARGETS = {"willow_scans_per_s": 40_000.0, "single_robot_sim_s_per_wall_s": 2_000.0,
@@ -76,7 +78,8 @@ def run(quick: bool, *, stage: Callable[[str, dict[str, Any]], None] | None = No
     report["single_robot"] = [loop.batch_rate(grid, poses[:1], steps("single_steps", c), controller=c, threads=1,
                                               repeats=3) for c in names]
     done("one robot")
-    report["batch"] = [loop.batch_rate(grid, poses, steps("batch_steps", c), controller=c, threads=t, repeats=1)
+    report["batch"] = [loop.batch_rate(grid, poses, steps("batch_steps", c), controller=c, threads=t,
+                                       repeats=steps("batch_repeats", c))
                        for t in ((1, 2) if two else (1,)) for c in names]
     done("batch")
     report["controller_step"] = loop.controller_step(grid, poses[0], size["willow_steps"], size["wall_steps"])
@@ -156,9 +159,11 @@ def tables(report: dict[str, Any]) -> list[tuple[str, list[str], list[list[str]]
     out.append(("Ray casting, 181 beams, 8 m", ["world", "caster", "threads", "scans/s (median)", "best",
                                                 "max |diff| vs project"], rows))
     rows = [[f"{b['robots']}", b["controller"], str(b["threads"]), _fmt(b["sim_s_per_wall_s"]),
-             _fmt(b["robot_steps_per_s"])] for b in report["single_robot"] + report["batch"]]
+             _fmt(b["robot_steps_per_s"]), f"{b['cpu_us_per_robot_step']:.1f}"]
+            for b in report["single_robot"] + report["batch"]]
     out.append(("Closed loop on Willow (scan + controller + robot)", ["robots", "controller", "threads",
-                                                                      "sim-s per wall-s", "robot-steps/s"], rows))
+                                                                      "sim-s per wall-s", "robot-steps/s",
+                                                                      "CPU us per robot-step"], rows))
     rows = [[c["controller"], c["inputs"], str(c["calls"]), f"{c['median_us']:.1f}", f"{c['p90_us']:.1f}"]
             for c in report["controller_step"]]
     out.append(("One controller step()", ["controller", "inputs", "calls", "median us", "p90 us"], rows))

@@ -95,8 +95,9 @@ def starts(grid: OccupancyGrid, n: int, seed: int = 0) -> list[Pose2D]:
 
 def batch_rate(grid: OccupancyGrid, poses: list[Pose2D], robot_steps: int, *, controller: str, threads: int,
                repeats: int) -> dict[str, Any]:
-    """Median robot-steps per wall second (and simulated seconds per wall second) of ``simulate_batch`` running
-    about ``robot_steps`` in all (at least 2 steps); ``controller`` is a name of :func:`controllers` or :data:`NONE`.
+    """Median robot-steps per wall second (and simulated seconds per wall second, and CPU microseconds of this
+    process, all threads, per robot-step) of ``simulate_batch`` running about ``robot_steps`` in all (at least 2
+    steps); ``controller`` is a name of :func:`controllers` or :data:`NONE`.
     """
     duration_s = max(2, round(robot_steps / len(poses))) * DT_S
     params = map_params()
@@ -105,22 +106,24 @@ def batch_rate(grid: OccupancyGrid, poses: list[Pose2D], robot_steps: int, *, co
         warm = poses[:2]
         simulate_batch(grid, [make(params) for _ in warm], warm, duration_s=2 * DT_S, dt_s=DT_S, seed=0,
                        parallel=threads > 1)
-    rates, sims, stepped, path = [], [], 0, 0.0
+    rates, sims, cpu_us, stepped, path = [], [], [], 0, 0.0
     used = 1
     for _ in range(repeats):
         ctrls = [make(params) for _ in poses]
         with numba_threads(threads) as used:
-            t0 = time.perf_counter()
+            t0, c0 = time.perf_counter(), time.process_time()
             results = simulate_batch(grid, ctrls, poses, duration_s=duration_s, dt_s=DT_S, seed=0,
                                      parallel=threads > 1)
-            wall = time.perf_counter() - t0
+            wall, cpu = time.perf_counter() - t0, time.process_time() - c0
         stepped = sum(r.n_steps for r in results)
         path = statistics.mean(float(np.sum(np.hypot(*np.diff(r.pose_true[:, :2], axis=0).T))) for r in results)
         rates.append(stepped / wall)
         sims.append(stepped * DT_S / len(poses) / wall)
+        cpu_us.append(cpu / stepped * 1e6)
     return {"robots": len(poses), "controller": controller,
             "threads": used, "sim_s": duration_s, "robot_steps": stepped, "robot_steps_per_s": statistics.median(rates),
-            "sim_s_per_wall_s": statistics.median(sims), "repeats": repeats, "mean_path_length_m": path}
+            "sim_s_per_wall_s": statistics.median(sims), "cpu_us_per_robot_step": statistics.median(cpu_us),
+            "repeats": repeats, "mean_path_length_m": path}
 
 
 def step_times_us(inputs: list[tuple[Scan, Pose2D, float]], params: FollowerParams,
