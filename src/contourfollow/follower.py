@@ -39,6 +39,7 @@ class _Memory:
 
     side: Side | None = None
     sup: supervisor.SupervisorState | None = None
+    orbit: supervisor.OrbitState = dataclasses.field(default_factory=supervisor.OrbitState)
     kf: estimation.FilterState | None = None
     last_d_err_m: float = math.nan
     last_d000_m: float = math.nan
@@ -129,11 +130,15 @@ class ContourFollower:
             # the fused distance jumped: the beams moved to another surface (an open corner seen at a grazing angle)
             obs = dataclasses.replace(obs, wall_lost=True, wall_found=False)
         mem.last_d_wall_m = d_wall
+        radius = p.supervisor.small_orbit_m
+        mem.orbit = supervisor.OrbitState() if mem.sup.searching else \
+            supervisor.track_orbit(mem.orbit, odom_pose.x_m, odom_pose.y_m, heading, radius)
         inp = supervisor.SupervisorInputs(
             t_s=t_s, heading_rad=heading, guard_hit=obs.guard_hit, guard_hit_grown=grown,
             impact_angle_rad=obs.impact_angle_rad, wall_lost=obs.wall_lost, wall_found=obs.wall_found,
             d_err_m=estimate.d_err_m if estimate else math.nan,
             theta_err_raw_rad=float(wrap_angle(circular_mean(z) - heading)) if np.isfinite(z).any() else math.nan,
+            x_m=odom_pose.x_m, y_m=odom_pose.y_m, small_object=supervisor.orbit_closed(mem.orbit, radius),
         )
         mem.sup, switched = supervisor.transition(mem.sup, inp, sign, mem.last_d_err_m, p.supervisor)
         if switched and mem.sup.mode is Mode.WALL_FOLLOWING:
@@ -187,7 +192,7 @@ class ContourFollower:
         mem = self._mem
         side = mem.side or Side.RIGHT
         # a stop ends the current behaviour: following starts afresh when valid scans return
-        mem.sup, mem.kf = None, None
+        mem.sup, mem.kf, mem.orbit = None, None, supervisor.OrbitState()
         return Status(Mode.STOPPED, side, None, None, reason, t_s, False)
 
     def _choose_side(self, points: perception.ScanPoints, heading: float) -> Side:

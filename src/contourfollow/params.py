@@ -86,9 +86,14 @@ class WallLawParams:
 
 @dataclass(frozen=True)
 class TurnLawParams:
-    """Heading regulator shared by re-orientation (eq. 38) and the circle performer (eq. 35)."""
+    """Heading regulator shared by re-orientation (eq. 38) and the circle performer (eq. 35).
 
-    K_theta_radps: float = 0.5
+    ``K_theta_radps`` defaults to the default turn-rate limit (1 rad/s): re-orientation is a turn on the spot
+    (v = 0), so every second it takes is lost progress, and with K <= omega_max the law stays saturation-free. At
+    0.5 rad/s re-orientation took 30-45 % of the time on the real maps (docs/theory.md).
+    """
+
+    K_theta_radps: float = 1.0
     k_theta_per_rad: float = 3.0
 
     def __post_init__(self) -> None:
@@ -136,16 +141,20 @@ class GuardZoneParams:
     """Guard zone (Fig. 2): a rectangle ahead of the robot centre, ``d_front`` long and ``2 d_lat`` wide.
 
     ``d_front`` follows the current wall distance (the paper's choice), clipped to ``[d_front_min_m,
-    d_front_max_m]``. ``d_lat_m`` must exceed the robot's half-width and stay below ``d_des``.
+    d_front_max_m]``. ``d_lat_m`` must exceed the robot's half-width and stay below ``d_des``. The zone counts as
+    invaded when at least ``min_points`` end-points lie in it: a single return is what a spike (a false short
+    beam) gives, while anything solid 5 mm wide at 0.3 m spans two beams 1 degree apart.
     """
 
     d_lat_m: float = 0.28
     d_front_min_m: float = 0.32
     d_front_max_m: float = 0.6
+    min_points: int = 2
 
     def __post_init__(self) -> None:
         _typed(self)
         _positive(self, "d_lat_m", "d_front_min_m", "d_front_max_m")
+        _check(self, "min_points", self.min_points >= 1, ">= 1")
         _check(self, "d_front_max_m", self.d_front_max_m >= self.d_front_min_m, ">= d_front_min_m")
 
 
@@ -187,7 +196,10 @@ class SupervisorParams:
     nearly parallel to the wall the robot must be; ``guard_exit_margin_m``: the
     guard zone grows by this much while re-orienting, so that the robot leaves it only when it is clearly empty;
     ``min_reorient_s``: least time spent re-orienting; ``min_turn_rad``: the least turn a re-orientation target
-    asks for (an obstacle beside the robot would otherwise ask for none).
+    asks for (an obstacle beside the robot would otherwise ask for none); ``small_orbit_m``: when the robot turns
+    once round (a net turn of 2 pi either way) without getting farther than this from where the turn began, it is
+    going round an object too small to be a wall (a post, a speck in a map) or round a pocket of clutter: it
+    leaves, drives straight and takes up a wall only once this far from where it left (0 turns the rule off).
     """
 
     min_dwell_s: float = 0.5
@@ -196,10 +208,11 @@ class SupervisorParams:
     guard_exit_margin_m: float = 0.03
     min_reorient_s: float = 0.2
     min_turn_rad: float = 0.35
+    small_orbit_m: float = 1.5
 
     def __post_init__(self) -> None:
         _typed(self)
-        _non_negative(self, "min_dwell_s", "guard_exit_margin_m", "min_reorient_s", "min_turn_rad")
+        _non_negative(self, "min_dwell_s", "guard_exit_margin_m", "min_reorient_s", "min_turn_rad", "small_orbit_m")
         _positive(self, "reacquire_tol_m", "reacquire_angle_rad")
 
 

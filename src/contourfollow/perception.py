@@ -148,15 +148,16 @@ def _chords(ranges_m: np.ndarray, alphas_rad: np.ndarray) -> np.ndarray:
 
 
 def guard_zone(
-    points: ScanPoints, d_front_m: float, d_lat_m: float
+    points: ScanPoints, d_front_m: float, d_lat_m: float, min_points: int = 1
 ) -> tuple[bool, float, float]:
-    """Whether any end-point lies in the rectangle ``0 < x <= d_front``, ``|y| <= d_lat`` (robot frame).
+    """Whether at least ``min_points`` end-points lie in the rectangle ``0 < x <= d_front``, ``|y| <= d_lat``
+    (robot frame).
 
-    Returns (hit, bearing of the nearest point in the zone in the robot frame, its range); NaNs when empty.
+    Returns (hit, bearing of the nearest point in the zone in the robot frame, its range); NaNs when not hit.
     """
     xy = points.xy_m
     inside = (xy[:, 0] > 0.0) & (xy[:, 0] <= d_front_m) & (np.abs(xy[:, 1]) <= d_lat_m)
-    if not inside.any():
+    if np.count_nonzero(inside) < max(1, min_points):
         return False, float("nan"), float("nan")
     pts = xy[inside]
     r = np.hypot(pts[:, 0], pts[:, 1])
@@ -196,7 +197,8 @@ def observe(
     valid = int(np.isfinite(ranges).sum())
     lost = too_far or stat_near > loss.threshold_high
     found = (not too_far) and valid >= loss.min_valid_beams and stat_full < loss.threshold_low
-    hit, bearing, rng = guard_zone(points, d_front_m + lat_margin_m, params.guard.d_lat_m + lat_margin_m)
+    hit, bearing, rng = guard_zone(points, d_front_m + lat_margin_m, params.guard.d_lat_m + lat_margin_m,
+                                   params.guard.min_points)
     phi = alphas - np.pi / 2
     points = np.column_stack((ranges * np.cos(phi), ranges * np.sin(phi)))
     return WallObservation(

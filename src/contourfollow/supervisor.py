@@ -9,7 +9,8 @@
   ``min_dwell_s`` in the circle (round a convex corner the circle of radius d_des keeps the robot at d_des from
   the corner until it is parallel to the next face).
 At start with no wall in sight the circle runs with an infinite radius (straight ahead) until a wall is found or the
-guard zone is hit. Lost and found use different windows and thresholds (hysteresis), so that a scan that sits on a
+guard zone is hit. The same search starts when the robot has gone once round an object too small to be a wall
+or has gone round in a pocket of clutter (:func:`track_orbit`); a wall is then taken up only ``small_orbit_m`` away from where the robot left it. Lost and found use different windows and thresholds (hysteresis), so that a scan that sits on a
 threshold cannot make the supervisor chatter. Every switch carries its reason.
 """
 
@@ -36,6 +37,9 @@ class SupervisorInputs:
     wall_found: bool
     d_err_m: float  # current d~ (NaN when the wall is not seen)
     theta_err_raw_rad: float = 0.0  # heading error against the raw (unfiltered) wall angle of this scan
+    x_m: float = 0.0  # odometry position
+    y_m: float = 0.0
+    small_object: bool = False  # a full turn round the followed contour within small_orbit_m (track_orbit)
 
 
 @dataclass(frozen=True)
@@ -49,6 +53,36 @@ class SupervisorState:
     theta_target_rad: float = math.nan  # theta_d of re-orientation
     circle_theta0_rad: float = math.nan  # heading at the switch into the circle
     searching: bool = False  # circle with an infinite radius: no wall seen yet
+    left_x_m: float = math.nan  # where the robot left a small object (searching only)
+    left_y_m: float = math.nan
+
+
+@dataclass(frozen=True)
+class OrbitState:
+    """Net turn since the anchor point (odometry), for :func:`track_orbit`."""
+
+    anchor_x_m: float = math.nan
+    anchor_y_m: float = math.nan
+    heading_rad: float = math.nan  # heading at the previous step
+    turned_rad: float = 0.0
+
+
+def track_orbit(orbit: OrbitState, x_m: float, y_m: float, heading_rad: float, radius_m: float) -> OrbitState:
+    """Accumulate the robot's net turn while it stays within ``radius_m`` of the anchor.
+
+    Going once round a small object turns the robot by 2 pi (one way round it); so does going round inside a
+    pocket of clutter (the other way). Leaving the disc moves the anchor to the current position and starts
+    again from zero, so a wall, a room, or an object larger than the disc, never completes the turn.
+    """
+    if not math.isfinite(orbit.anchor_x_m) or math.hypot(x_m - orbit.anchor_x_m, y_m - orbit.anchor_y_m) > radius_m:
+        return OrbitState(x_m, y_m, heading_rad, 0.0)
+    turned = orbit.turned_rad + float(wrap_angle(heading_rad - orbit.heading_rad))
+    return OrbitState(orbit.anchor_x_m, orbit.anchor_y_m, heading_rad, turned)
+
+
+def orbit_closed(orbit: OrbitState, radius_m: float) -> bool:
+    """Whether ``orbit`` has gone once round (and the rule is on)."""
+    return radius_m > 0.0 and abs(orbit.turned_rad) >= 2.0 * math.pi
 
 
 def initial_state(t_s: float, wall_visible: bool, heading_rad: float) -> SupervisorState:
@@ -95,6 +129,10 @@ def transition(
         target = reorientation_target(inp.impact_angle_rad, side_sign, inp.heading_rad, p.min_turn_rad)
         reason = f"guard zone invaded from {state.mode.name.lower()}: possible crash"
         return SupervisorState(Mode.REORIENTATION, inp.t_s, reason, theta_target_rad=target), True
+    if inp.small_object and not state.searching:
+        reason = f"went once round within {p.small_orbit_m:g} m: a contour too small to follow, driving on"
+        return SupervisorState(Mode.CIRCLE, inp.t_s, reason, circle_theta0_rad=inp.heading_rad, searching=True,
+                               left_x_m=inp.x_m, left_y_m=inp.y_m), True
     if state.mode is Mode.WALL_FOLLOWING:
         if inp.wall_lost:
             lost = last_d_err_m if math.isfinite(last_d_err_m) else 0.0
@@ -104,7 +142,11 @@ def transition(
     aligned = math.isfinite(inp.theta_err_raw_rad) and abs(inp.theta_err_raw_rad) <= p.reacquire_angle_rad
     if state.mode is Mode.CIRCLE and inp.wall_found and aligned and dwell >= p.min_dwell_s:
         if state.searching:
-            return SupervisorState(Mode.WALL_FOLLOWING, inp.t_s, "wall found: following it"), True
+            away = not math.isfinite(state.left_x_m) or \
+                math.hypot(inp.x_m - state.left_x_m, inp.y_m - state.left_y_m) >= p.small_orbit_m
+            if away:
+                return SupervisorState(Mode.WALL_FOLLOWING, inp.t_s, "wall found: following it"), True
+            return state, False
         if math.isfinite(inp.d_err_m) and abs(inp.d_err_m - state.d_err_lost_m) <= p.reacquire_tol_m:
             return SupervisorState(Mode.WALL_FOLLOWING, inp.t_s, "wall found again with d~ close to d~_lost"), True
     return state, False

@@ -17,7 +17,7 @@ from contourfollow.fast._kgeom import circular_mean, count_finite, pairwise_sum,
 from contourfollow.fast._klaws import circle_rate, heading_regulator, lyapunov, wall_following
 from contourfollow.fast._kperception import beam_directions, front_distance, guard_zone, is_valid, observe, \
     scan_points
-from contourfollow.fast._ksupervisor import initial_state, transition
+from contourfollow.fast._ksupervisor import initial_state, track_orbit, transition
 from contourfollow.fast.layout import *  # noqa: F403 (the column names)
 
 _TWO_DEG = math.radians(2.0)
@@ -75,6 +75,7 @@ def stopped_status(sf, si, reason, arg, t, of, oi):
     """ContourFollower._stopped_status: the current behaviour ends (supervisor and filter forgotten)."""
     si[T_SUP_SET] = 0
     si[T_KF_INIT] = 0
+    sf[S_ORBIT_X] = math.nan
     of[:] = math.nan
     of[O_V] = 0.0
     of[O_OMEGA] = 0.0
@@ -96,7 +97,8 @@ def choose_side(pf, pi, n, xy, b, beam, inc, n_beams, heading):
     d = np.empty(2)
     for q, s in enumerate((RIGHT, LEFT)):
         d0, _, lost, _, _, _, _ = observe(
-            n, xy, b, beam, inc, n_beams, heading, s, pf[P_D_DES], pf[P_D_DES], pf[P_GUARD_LAT], pi[Q_LAST_BEAM],
+            n, xy, b, beam, inc, n_beams, heading, s, pf[P_D_DES], pf[P_D_DES], pf[P_GUARD_LAT],
+            pi[Q_GUARD_MIN_POINTS], pi[Q_LAST_BEAM],
             pi[Q_LOST_WINDOW], pi[Q_MIN_VALID], pf[P_LOSS_HIGH], pf[P_LOSS_LOW], pf[P_LOSS_MAX_FACTOR],
             r, px, py, chord, ang)
         d[q] = d0 if (math.isfinite(d0) and not lost) else math.inf
@@ -235,13 +237,14 @@ def step(pf, pi, sf, si, ranges, angle_min, inc, range_min, range_max, stamp, ox
     nl = pi[Q_LAST_BEAM] + 1
     r, px, py, chord, angles = np.empty(nl), np.empty(nl), np.empty(nl), np.empty(nl), np.empty(nl)
     d0, stat, lost, found, hit, impact, impact_r = observe(
-        n, xy, b, beam, inc_abs, n_beams, heading, sign, pf[P_D_DES], d_front, pf[P_GUARD_LAT], pi[Q_LAST_BEAM],
+        n, xy, b, beam, inc_abs, n_beams, heading, sign, pf[P_D_DES], d_front, pf[P_GUARD_LAT],
+        pi[Q_GUARD_MIN_POINTS], pi[Q_LAST_BEAM],
         pi[Q_LOST_WINDOW], pi[Q_MIN_VALID], pf[P_LOSS_HIGH], pf[P_LOSS_LOW], pf[P_LOSS_MAX_FACTOR],
         r, px, py, chord, angles)
     grown = hit
     if mode_now == REORIENT:
         margin = pf[P_SUP_MARGIN]
-        grown = guard_zone(n, xy, d_front + margin, pf[P_GUARD_LAT] + margin)[0]
+        grown = guard_zone(n, xy, d_front + margin, pf[P_GUARD_LAT] + margin, pi[Q_GUARD_MIN_POINTS])[0]
 
     last_d000 = sf[S_LAST_D000]
     jumped = math.isfinite(last_d000) and math.isfinite(d0) and abs(d0 - last_d000) > pf[P_LOSS_JUMP]
@@ -266,9 +269,15 @@ def step(pf, pi, sf, si, ranges, angle_min, inc, range_min, range_max, stamp, ox
             abs(d_wall - last_d_wall) > pf[P_LOSS_JUMP] and not lost:
         lost, found = True, False  # the fused distance jumped (follower.step)
     sf[S_LAST_D_WALL] = d_wall
+    radius = pf[P_SUP_SMALL_ORBIT]
+    if si[T_SUP_SEARCHING]:
+        sf[S_ORBIT_X] = math.nan
+    else:
+        track_orbit(sf, ox, oy, heading, radius)
+    small = radius > 0.0 and abs(sf[S_ORBIT_TURNED]) >= 2.0 * math.pi
     raw = wrap_angle(circular_mean(z, z.size) - heading) if count_finite(z, z.size) > 0 else math.nan
     switched = transition(pf, sf, si, t, heading, hit, grown, impact, lost, found,
-                          est[E_D_ERR] if has_est else math.nan, raw, sign, sf[S_LAST_D_ERR])
+                          est[E_D_ERR] if has_est else math.nan, raw, sign, sf[S_LAST_D_ERR], ox, oy, small)
     if switched and si[T_SUP_MODE] == WF:
         kf.reset(pf, sf, si, z, z.size)
         est[:] = math.nan

@@ -188,18 +188,21 @@ def loss_statistic(r: np.ndarray, px: np.ndarray, py: np.ndarray, window: int) -
 
 
 @njit(cache=True)
-def guard_zone(n: int, xy: np.ndarray, d_front: float, d_lat: float) -> tuple[bool, float, float]:
-    """perception.guard_zone: (hit, bearing, range) of the nearest end-point in ``0 < x <= d_front, |y| <= d_lat``."""
+def guard_zone(n: int, xy: np.ndarray, d_front: float, d_lat: float, min_points: int
+               ) -> tuple[bool, float, float]:
+    """perception.guard_zone: (hit, bearing, range) of the nearest end-point in ``0 < x <= d_front, |y| <= d_lat``,
+    hit when at least ``min_points`` lie there."""
     best = math.inf
     bx = by = 0.0
-    hit = False
+    inside = 0
     for q in range(n):
         x, y = xy[q, 0], xy[q, 1]
         if x > 0.0 and x <= d_front and abs(y) <= d_lat:
             rq = math.hypot(x, y)
-            if not hit or rq < best:
-                best, bx, by, hit = rq, x, y, True
-    if not hit:
+            if inside == 0 or rq < best:
+                best, bx, by = rq, x, y
+            inside += 1
+    if inside < max(1, min_points):
         return False, math.nan, math.nan
     return True, math.atan2(by, bx), best
 
@@ -224,7 +227,7 @@ def sample_side(n: int, xy: np.ndarray, b: np.ndarray, beam: np.ndarray, inc: fl
 
 @njit(cache=True)
 def observe(n: int, xy: np.ndarray, b: np.ndarray, beam: np.ndarray, inc: float, n_beams: int, heading: float,
-            side: int, d_des: float, d_front: float, d_lat: float, last_beam: int, lost_window: int,
+            side: int, d_des: float, d_front: float, d_lat: float, min_points: int, last_beam: int, lost_window: int,
             min_valid: int, th_high: float, th_low: float, max_factor: float,
             r: np.ndarray, px: np.ndarray, py: np.ndarray, chord: np.ndarray, angles: np.ndarray
             ) -> tuple[float, float, bool, bool, bool, float, float]:
@@ -244,6 +247,6 @@ def observe(n: int, xy: np.ndarray, b: np.ndarray, beam: np.ndarray, inc: float,
         chord[k] = math.hypot(px[k] - px[0], py[k] - py[0])
     lost = too_far or stat_near > th_high
     found = (not too_far) and valid >= min_valid and stat_full < th_low
-    hit, bearing, rng = guard_zone(n, xy, d_front, d_lat)
+    hit, bearing, rng = guard_zone(n, xy, d_front, d_lat, min_points)
     impact = wrap_angle(bearing + heading) if hit else math.nan
     return d0, stat_near, lost, found, hit, impact, rng

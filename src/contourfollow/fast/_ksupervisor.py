@@ -1,7 +1,8 @@
 """Compiled counterpart of :mod:`contourfollow.supervisor` (imports numba at the top).
 
 The supervisor state is held in the controller's state rows: ``si`` (set flag, mode, reason code and argument,
-searching flag) and ``sf`` (entry time, d~_lost, theta_d, circle start heading). ``set_state`` is the
+searching flag) and ``sf`` (entry time, d~_lost, theta_d, circle start heading, where a small object was left),
+and the orbit tracker in ``sf`` (anchor, previous heading, net turn; NaN anchor = none). ``set_state`` is the
 ``SupervisorState(...)`` constructor: fields not given take their defaults (NaN, not searching).
 """
 
@@ -19,10 +20,17 @@ from contourfollow.fast.layout import (
     P_SUP_DWELL,
     P_SUP_MIN_REORIENT,
     P_SUP_MIN_TURN,
+    P_SUP_SMALL_ORBIT,
     P_SUP_TOL,
     REORIENT,
     S_SUP_D_ERR_LOST,
+    S_ORBIT_HEADING,
+    S_ORBIT_TURNED,
+    S_ORBIT_X,
+    S_ORBIT_Y,
     S_SUP_ENTERED,
+    S_SUP_LEFT_X,
+    S_SUP_LEFT_Y,
     S_SUP_TARGET,
     S_SUP_THETA0,
     T_SUP_MODE,
@@ -32,6 +40,7 @@ from contourfollow.fast.layout import (
     T_SUP_SET,
     W_GUARD_CLEAR,
     W_GUARD_INVADED,
+    W_SMALL_OBJECT,
     W_START_NO_WALL,
     W_START_WALL,
     W_WALL_FOUND,
@@ -56,6 +65,18 @@ def set_state(sf: np.ndarray, si: np.ndarray, mode: int, entered_s: float, reaso
     sf[S_SUP_D_ERR_LOST] = d_err_lost
     sf[S_SUP_TARGET] = target
     sf[S_SUP_THETA0] = theta0
+    sf[S_SUP_LEFT_X] = _NAN
+    sf[S_SUP_LEFT_Y] = _NAN
+
+
+@njit(cache=True)
+def track_orbit(sf: np.ndarray, x: float, y: float, heading: float, radius: float) -> None:
+    """supervisor.track_orbit in place."""
+    if not math.isfinite(sf[S_ORBIT_X]) or math.hypot(x - sf[S_ORBIT_X], y - sf[S_ORBIT_Y]) > radius:
+        sf[S_ORBIT_X], sf[S_ORBIT_Y], sf[S_ORBIT_HEADING], sf[S_ORBIT_TURNED] = x, y, heading, 0.0
+        return
+    sf[S_ORBIT_TURNED] = sf[S_ORBIT_TURNED] + wrap_angle(heading - sf[S_ORBIT_HEADING])
+    sf[S_ORBIT_HEADING] = heading
 
 
 @njit(cache=True)
@@ -79,7 +100,7 @@ def reorientation_target(impact: float, sign: int, heading: float, min_turn: flo
 @njit(cache=True)
 def transition(pf: np.ndarray, sf: np.ndarray, si: np.ndarray, t_s: float, heading: float, guard_hit: bool,
                guard_hit_grown: bool, impact: float, wall_lost: bool, wall_found: bool, d_err: float,
-               theta_err_raw: float, sign: int, last_d_err: float) -> bool:
+               theta_err_raw: float, sign: int, last_d_err: float, x: float, y: float, small_object: bool) -> bool:
     """supervisor.transition: one step of the switching logic in place; returns whether the mode changed."""
     mode = si[T_SUP_MODE]
     dwell = t_s - sf[S_SUP_ENTERED]
@@ -95,6 +116,10 @@ def transition(pf: np.ndarray, sf: np.ndarray, si: np.ndarray, t_s: float, headi
         target = reorientation_target(impact, sign, heading, pf[P_SUP_MIN_TURN])
         set_state(sf, si, REORIENT, t_s, W_GUARD_INVADED, mode, _NAN, target, _NAN, False)
         return True
+    if small_object and not si[T_SUP_SEARCHING]:
+        set_state(sf, si, CIRCLE, t_s, W_SMALL_OBJECT, 0, _NAN, _NAN, heading, True)
+        sf[S_SUP_LEFT_X], sf[S_SUP_LEFT_Y] = x, y
+        return True
     if mode == WF:
         if wall_lost:
             lost = last_d_err if math.isfinite(last_d_err) else 0.0
@@ -104,8 +129,11 @@ def transition(pf: np.ndarray, sf: np.ndarray, si: np.ndarray, t_s: float, headi
     aligned = math.isfinite(theta_err_raw) and abs(theta_err_raw) <= pf[P_SUP_ANGLE]
     if mode == CIRCLE and wall_found and aligned and dwell >= pf[P_SUP_DWELL]:
         if si[T_SUP_SEARCHING]:
-            set_state(sf, si, WF, t_s, W_WALL_FOUND, 0, _NAN, _NAN, _NAN, False)
-            return True
+            left_x, left_y = sf[S_SUP_LEFT_X], sf[S_SUP_LEFT_Y]
+            if not math.isfinite(left_x) or math.hypot(x - left_x, y - left_y) >= pf[P_SUP_SMALL_ORBIT]:
+                set_state(sf, si, WF, t_s, W_WALL_FOUND, 0, _NAN, _NAN, _NAN, False)
+                return True
+            return False
         if math.isfinite(d_err) and abs(d_err - sf[S_SUP_D_ERR_LOST]) <= pf[P_SUP_TOL]:
             set_state(sf, si, WF, t_s, W_WALL_FOUND_AGAIN, 0, _NAN, _NAN, _NAN, False)
             return True

@@ -32,18 +32,18 @@ NL_MAX = 46
  P_KF_MU, P_KF_Q, P_KF_R_FLOOR, P_KF_R_INIT, P_KF_P_INIT, P_KF_GATE, P_KF_TAU,
  P_GUARD_LAT, P_GUARD_FRONT_MIN, P_GUARD_FRONT_MAX,
  P_LOSS_HIGH, P_LOSS_LOW, P_LOSS_JUMP, P_LOSS_MAX_FACTOR,
- P_SUP_DWELL, P_SUP_TOL, P_SUP_ANGLE, P_SUP_MARGIN, P_SUP_MIN_REORIENT, P_SUP_MIN_TURN,
- P_V_MAX, P_OMEGA_MAX, P_RADIUS, P_RATE_BOUND, N_PF) = range(38)
+ P_SUP_DWELL, P_SUP_TOL, P_SUP_ANGLE, P_SUP_MARGIN, P_SUP_MIN_REORIENT, P_SUP_MIN_TURN, P_SUP_SMALL_ORBIT,
+ P_V_MAX, P_OMEGA_MAX, P_RADIUS, P_RATE_BOUND, N_PF) = range(39)
 
 # -------------------------------------------------------------------------------------------- integer parameters
 (Q_FIRST_BEAM, Q_LAST_BEAM, Q_LOST_WINDOW, Q_MIN_VALID, Q_MAX_REJECTED, Q_FROZEN_COUNT, Q_SIDE,
- Q_LINE_ESTIMATOR, Q_CURVATURE, Q_PREDICT_RATE, N_PI) = range(11)
+ Q_LINE_ESTIMATOR, Q_CURVATURE, Q_PREDICT_RATE, Q_GUARD_MIN_POINTS, N_PI) = range(12)
 
 # ------------------------------------------------------------------------------------------------- float state
-(S_SUP_ENTERED, S_SUP_D_ERR_LOST, S_SUP_TARGET, S_SUP_THETA0,
+(S_SUP_ENTERED, S_SUP_D_ERR_LOST, S_SUP_TARGET, S_SUP_THETA0, S_SUP_LEFT_X, S_SUP_LEFT_Y,
  S_KF_THETA, S_KF_P, S_KF_RATE,
- S_LAST_D_ERR, S_LAST_D000, S_LAST_VALID_S, S_REPEATS_STAMP, S_REPEAT_HEADING, S_T_PREV, S_LAST_D_WALL) = range(14)
-S_KF_MEAN = 14
+ S_LAST_D_ERR, S_LAST_D000, S_LAST_VALID_S, S_REPEATS_STAMP, S_REPEAT_HEADING, S_T_PREV, S_LAST_D_WALL,
+ S_ORBIT_X, S_ORBIT_Y, S_ORBIT_HEADING, S_ORBIT_TURNED, S_KF_MEAN) = range(21)
 S_KF_R = S_KF_MEAN + NK_MAX
 S_KF_LOCAL = S_KF_R + NK_MAX
 S_KF_LOCAL_P = S_KF_LOCAL + NK_MAX
@@ -70,7 +70,7 @@ RIGHT, LEFT = 1, -1
 
 # ----------------------------------------------------------------------------------------------- switch reasons
 (W_NONE, W_START_WALL, W_START_NO_WALL, W_GUARD_CLEAR, W_GUARD_INVADED, W_WALL_LOST, W_WALL_FOUND,
- W_WALL_FOUND_AGAIN, W_ODOMETRY, W_NO_SCAN, W_FROZEN_STAMP, W_FROZEN_TURNING) = range(12)
+ W_WALL_FOUND_AGAIN, W_ODOMETRY, W_NO_SCAN, W_FROZEN_STAMP, W_FROZEN_TURNING, W_SMALL_OBJECT) = range(13)
 
 _REASONS = {
     W_NONE: "",
@@ -85,13 +85,15 @@ _REASONS = {
     W_NO_SCAN: "no usable scan for more than {timeout} s",
     W_FROZEN_STAMP: "scanner frozen: {count} scans with the same stamp",  # arg: the count
     W_FROZEN_TURNING: "scanner frozen: {count} identical scans while turning",  # arg: the count
+    W_SMALL_OBJECT: "went once round within {orbit:g} m: a contour too small to follow, driving on",
 }
 
 
 def reason_text(code: int, arg: int, params: FollowerParams) -> str:
     """The reference controller's switch reason for a (code, argument) pair written by the kernel."""
     return _REASONS[int(code)].format(mode=Mode(int(arg)).name.lower() if code == W_GUARD_INVADED else "",
-                                      timeout=params.scan_timeout_s, count=int(arg))
+                                      timeout=params.scan_timeout_s, count=int(arg),
+                                      orbit=params.supervisor.small_orbit_m)
 
 
 # -------------------------------------------------------------------------------------------------- packing
@@ -109,6 +111,7 @@ _FLOAT_FIELDS: dict[str, int] = {
     "supervisor.min_dwell_s": P_SUP_DWELL, "supervisor.reacquire_tol_m": P_SUP_TOL,
     "supervisor.reacquire_angle_rad": P_SUP_ANGLE, "supervisor.guard_exit_margin_m": P_SUP_MARGIN,
     "supervisor.min_reorient_s": P_SUP_MIN_REORIENT, "supervisor.min_turn_rad": P_SUP_MIN_TURN,
+    "supervisor.small_orbit_m": P_SUP_SMALL_ORBIT,
     "limits.v_max_mps": P_V_MAX, "limits.omega_max_radps": P_OMEGA_MAX,
 }
 _INT_FIELDS: dict[str, int] = {
@@ -116,6 +119,7 @@ _INT_FIELDS: dict[str, int] = {
     "loss.lost_window_deg": Q_LOST_WINDOW, "loss.min_valid_beams": Q_MIN_VALID,
     "kalman.max_rejected_steps": Q_MAX_REJECTED, "frozen_scan_count": Q_FROZEN_COUNT,
     "kalman.predict_rate": Q_PREDICT_RATE, "curvature_correction": Q_CURVATURE,
+    "guard.min_points": Q_GUARD_MIN_POINTS,
 }
 # leaves encoded by hand below
 _ENCODED = ("side", "distance_estimator", "circle_radius_m")

@@ -51,6 +51,7 @@ def test_parameters_off_their_defaults_give_the_references_answers() -> None:
         p, laser_mount=Pose2D(0.05, 0.01, 0.02), circle_radius_m=0.45, frozen_scan_count=4,
         kalman=dataclasses.replace(p.kalman, first_beam_deg=8, last_beam_deg=27, max_rejected_steps=4),
         loss=dataclasses.replace(p.loss, lost_window_deg=6, min_valid_beams=11),
+        guard=dataclasses.replace(p.guard, min_points=3),
         limits=dataclasses.replace(p.limits, v_max_mps=max(p.limits.v_max_mps, p.v_mps)))
     changed = [n for n in layout.leaf_names(p) if layout._get(p, n) != layout._get(base, n)]
     assert len(changed) >= len(layout.leaf_names(p)) - 4  # side, estimator, curvature, predict_rate stay
