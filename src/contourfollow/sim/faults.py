@@ -56,6 +56,10 @@ def _hint(key: str, known: Iterable[str]) -> str:
     return f" (did you mean {close[0]!r}?)" if close else ""
 
 
+#: the range of a probability or a fraction: [0, 1]
+_UNIT = (0.0, 1.0, True, True)
+
+
 class _Fault:
     """Shared validation: numeric fields in ``RANGES`` must be finite numbers inside their interval."""
 
@@ -72,10 +76,13 @@ class _Fault:
             ok = isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v)
             ok = ok and (v >= lo if lo_in else v > lo) and (v <= hi if hi_in else v < hi)
             if not ok:
-                interval = f"{'[' if lo_in else '('}{lo:g}, {hi:g}{']' if hi_in else ')'}"
-                raise InputError(f"{name} of {type(self).__name__} (fault {self.NAME!r}) must be a number in "
-                                 f"{interval}; got {v!r}")
+                raise self._error(name, f"a number in {'[' if lo_in else '('}{lo:g}, {hi:g}{']' if hi_in else ')'}")
             object.__setattr__(self, name, float(v))
+
+    def _error(self, name: str, allowed: str) -> InputError:
+        """The InputError naming the field, the fault, the allowed values and the value got."""
+        return InputError(f"{name} of {type(self).__name__} (fault {self.NAME!r}) must be {allowed}; "
+                          f"got {getattr(self, name)!r}")
 
     @property
     def level(self) -> float:
@@ -89,7 +96,7 @@ class RangeNoise(_Fault):
 
     NAME = "noise"
     LEVEL = "sigma_m"
-    RANGES = {"sigma_m": (0.0, 1.0, True, True)}
+    RANGES = {"sigma_m": _UNIT}
     sigma_m: float = 0.01
 
 
@@ -99,14 +106,14 @@ class Dropout(_Fault):
 
     NAME = "dropout"
     LEVEL = "prob"
-    RANGES = {"prob": (0.0, 1.0, True, True)}
+    RANGES = {"prob": _UNIT}
     prob: float = 0.1
     value: str = "mixed"
 
     def __post_init__(self) -> None:
         super().__post_init__()
         if self.value not in ("inf", "nan", "mixed"):
-            raise InputError(f"value of Dropout (fault 'dropout') must be 'inf', 'nan' or 'mixed'; got {self.value!r}")
+            raise self._error("value", "'inf', 'nan' or 'mixed'")
 
 
 @dataclass(frozen=True)
@@ -115,7 +122,7 @@ class Spikes(_Fault):
 
     NAME = "spikes"
     LEVEL = "prob"
-    RANGES = {"prob": (0.0, 1.0, True, True)}
+    RANGES = {"prob": _UNIT}
     prob: float = 0.05
 
 
@@ -125,13 +132,30 @@ class MixedPixels(_Fault):
 
     NAME = "mixed_pixels"
     LEVEL = "prob"
-    RANGES = {"prob": (0.0, 1.0, True, True), "jump_m": (0.0, 100.0, False, True)}
+    RANGES = {"prob": _UNIT, "jump_m": (0.0, 100.0, False, True)}
     prob: float = 0.5
     jump_m: float = 0.2
 
 
 @dataclass(frozen=True)
-class FrozenScanner(_Fault):
+class _Episodes(_Fault):
+    """Episodes of ``duration_s`` every ``every_s`` (first at ``start_s``, or a random phase; ``every_s=None``: one
+    episode only)."""
+
+    RANGES = {"duration_s": (0.0, 1e6, False, True), "every_s": (0.0, 1e6, False, True),
+              "start_s": (0.0, 1e6, True, True)}
+    duration_s: float = 1.0
+    every_s: float | None = 20.0
+    start_s: float | None = None
+
+    def __post_init__(self) -> None:
+        super().__post_init__()
+        if self.every_s is not None and self.duration_s >= self.every_s:
+            raise self._error("duration_s", f"< every_s ({self.every_s:g})")
+
+
+@dataclass(frozen=True)
+class FrozenScanner(_Episodes):
     """Every ``every_s`` (first at ``start_s``, or a random phase) the scanner repeats its last scan for ``duration_s``.
 
     ``restamp=False``: the same message again (same stamp); ``True``: the same ranges with new stamps.
@@ -140,40 +164,20 @@ class FrozenScanner(_Fault):
 
     NAME = "frozen"
     LEVEL = "duration_s"
-    RANGES = {"duration_s": (0.0, 1e6, False, True), "every_s": (0.0, 1e6, False, True),
-              "start_s": (0.0, 1e6, True, True)}
-    duration_s: float = 1.0
-    every_s: float | None = 20.0
-    start_s: float | None = None
     restamp: bool = False
 
     def __post_init__(self) -> None:
         super().__post_init__()
-        _episodes_ok(self)
         if not isinstance(self.restamp, bool):
-            raise InputError(f"restamp of FrozenScanner (fault 'frozen') must be true or false; got {self.restamp!r}")
+            raise self._error("restamp", "true or false")
 
 
 @dataclass(frozen=True)
-class Blackout(_Fault):
+class Blackout(_Episodes):
     """Every ``every_s`` (first at ``start_s``, or a random phase) the scanner sees nothing (all NaN) for ``duration_s``."""
 
     NAME = "blackout"
     LEVEL = "duration_s"
-    RANGES = FrozenScanner.RANGES
-    duration_s: float = 1.0
-    every_s: float | None = 20.0
-    start_s: float | None = None
-
-    def __post_init__(self) -> None:
-        super().__post_init__()
-        _episodes_ok(self)
-
-
-def _episodes_ok(f: Any) -> None:
-    if f.every_s is not None and f.duration_s >= f.every_s:
-        raise InputError(f"duration_s of {type(f).__name__} (fault {f.NAME!r}) must be < every_s ({f.every_s:g}); "
-                         f"got {f.duration_s!r}")
 
 
 @dataclass(frozen=True)
@@ -202,7 +206,7 @@ class Slip(_Fault):
 
     NAME = "slip"
     LEVEL = "prob"
-    RANGES = {"prob": (0.0, 1.0, True, True), "frac": (0.0, 1.0, True, True)}
+    RANGES = {"prob": _UNIT, "frac": _UNIT}
     prob: float = 0.05
     frac: float = 0.5
 
@@ -233,7 +237,7 @@ class Glass(_Fault):
 
     NAME = "glass"
     LEVEL = "fraction"
-    RANGES = {"fraction": (0.0, 1.0, True, True), "pane_m": (0.0, 1e3, False, True)}
+    RANGES = {"fraction": _UNIT, "pane_m": (0.0, 1e3, False, True)}
     fraction: float = 0.1
     pane_m: float = 1.0
 
@@ -265,11 +269,9 @@ class MovingObstacle(_Fault):
         try:
             (x0, y0), (x1, y1) = ((float(a), float(b)) for a, b in self.path)
         except (TypeError, ValueError):
-            raise InputError(f"path of MovingObstacle (fault 'moving_obstacle') must be [[x0, y0], [x1, y1]]; "
-                             f"got {self.path!r}") from None
+            raise self._error("path", "[[x0, y0], [x1, y1]]") from None
         if not all(math.isfinite(v) for v in (x0, y0, x1, y1)) or (x0, y0) == (x1, y1):
-            raise InputError(f"path of MovingObstacle (fault 'moving_obstacle') must be two distinct finite points; "
-                             f"got {self.path!r}")
+            raise self._error("path", "two distinct finite points")
         object.__setattr__(self, "path", ((x0, y0), (x1, y1)))
 
 
