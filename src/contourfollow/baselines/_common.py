@@ -1,12 +1,13 @@
-"""Pieces shared by the baselines: parameter checks, ranges at a bearing, the two-beam wall geometry, the side, the
-clip to the robot's limits, and the Status they report."""
+"""Pieces shared by the baselines: parameter checks and the parameters they all have, the start of a step (input
+checks, scan points, the side) and the time since the last one, ranges at a bearing, the two-beam wall geometry,
+the clip to the robot's limits, and the Status they report."""
 
 from __future__ import annotations
 
 import dataclasses
 import difflib
 import math
-from dataclasses import fields
+from dataclasses import dataclass, field, fields
 from typing import Any, TypeVar
 
 import numpy as np
@@ -41,15 +42,25 @@ def check_non_negative(owner: object, *names: str) -> None:
         check(owner, n, is_number(v) and v >= 0, ">= 0")  # type: ignore[operator]
 
 
-def check_common(owner: object) -> None:
-    """The fields every baseline shares: d_des_m, v_mps, side, dt_s, laser_mount, limits."""
-    check_positive(owner, "d_des_m", "v_mps", "dt_s")
-    check(owner, "side", getattr(owner, "side") in ("right", "left", "auto"), "'right', 'left' or 'auto'")
-    limits = getattr(owner, "limits")
-    check(owner, "limits", isinstance(limits, RobotLimits), "a RobotLimits")
-    check(owner, "v_mps", getattr(owner, "v_mps") <= limits.v_max_mps, f"<= limits.v_max_mps ({limits.v_max_mps})")
-    mount = getattr(owner, "laser_mount")
-    check(owner, "laser_mount", isinstance(mount, Pose2D) and mount.is_finite(), "a finite Pose2D")
+@dataclass(frozen=True)
+class BaselineParams:
+    """The parameters every baseline has (its own follow, with their defaults): the distance, the speed, the side
+    (``right``, ``left`` or ``auto``), the control period, the laser mount and the robot's limits."""
+
+    d_des_m: float = 0.5
+    v_mps: float = 0.2
+    side: str = "auto"
+    dt_s: float = 0.1
+    laser_mount: Pose2D = field(default_factory=lambda: Pose2D(0.0, 0.0, 0.0))
+    limits: RobotLimits = field(default_factory=RobotLimits)
+
+    def __post_init__(self) -> None:
+        check_positive(self, "d_des_m", "v_mps", "dt_s")
+        check(self, "side", self.side in ("right", "left", "auto"), "'right', 'left' or 'auto'")
+        check(self, "limits", isinstance(self.limits, RobotLimits), "a RobotLimits")
+        check(self, "v_mps", self.v_mps <= self.limits.v_max_mps, f"<= limits.v_max_mps ({self.limits.v_max_mps})")
+        check(self, "laser_mount", isinstance(self.laser_mount, Pose2D) and self.laser_mount.is_finite(),
+              "a finite Pose2D")
 
 
 def common_from(base: FollowerParams) -> dict[str, object]:
@@ -67,6 +78,34 @@ def replace_checked(obj: T, changes: dict[str, Any]) -> T:
             hint = f" (did you mean {close[0]!r}?)" if close else ""
             raise InputError(f"unknown parameter {key!r} of {type(obj).__name__}{hint}")
     return dataclasses.replace(obj, **changes)  # type: ignore[type-var]
+
+
+class Baseline:
+    """What the baseline controllers share: the side, chosen at the first scan, and the time since the last step.
+
+    ``params`` has ``laser_mount``, ``side`` and ``dt_s`` (a :class:`BaselineParams` or a ``FollowerParams``).
+    """
+
+    params: Any
+
+    def reset(self) -> None:
+        """Forget the side and the time of the last step."""
+        self._side: Side | None = None
+        self._t_prev = -math.inf
+
+    def _start_step(self, scan: Scan, odom_pose: Pose2D, t_s: float) -> tuple[perception.ScanPoints, Side]:
+        """The input checks of the controller contract, then the scan's points and the side (chosen now if not yet)."""
+        check_scan_inputs(scan, odom_pose, t_s)
+        points = perception.scan_points(scan, self.params.laser_mount)
+        if self._side is None:
+            self._side = choose_side(points, self.params.side)
+        return points, self._side
+
+    def _elapsed_s(self, t_s: float) -> float:
+        """Time since the last call (the control period at the first one, or when time did not advance)."""
+        dt = t_s - self._t_prev if math.isfinite(self._t_prev) and t_s > self._t_prev else self.params.dt_s
+        self._t_prev = t_s
+        return dt
 
 
 def check_scan_inputs(scan: object, odom_pose: object, t_s: float) -> None:

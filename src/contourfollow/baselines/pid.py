@@ -15,21 +15,21 @@ distance reads far and the PID turns towards the wall at its limit: the PID has 
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 import numpy as np
 
-from contourfollow import perception
 from contourfollow.baselines import _common as c
-from contourfollow.params import FollowerParams, RobotLimits
-from contourfollow.types import Command, Mode, Pose2D, Scan, Side, Status
+from contourfollow.params import FollowerParams
+from contourfollow.types import Command, Mode, Pose2D, Scan, Status
 
 _DEG = math.pi / 180.0
 
 
 @dataclass(frozen=True)
-class TwoBeamPIDParams:
-    """Gains and geometry of :class:`TwoBeamPID` (defaults: the grid search of docs/baselines.md).
+class TwoBeamPIDParams(c.BaselineParams):
+    """Gains and geometry of :class:`TwoBeamPID` (defaults: the grid search of docs/baselines.md), after the fields
+    of :class:`~contourfollow.baselines._common.BaselineParams`.
 
     Parameters
     ----------
@@ -47,10 +47,6 @@ class TwoBeamPIDParams:
         Fractions of v_mps used below, between and above the two thresholds.
     """
 
-    d_des_m: float = 0.5
-    v_mps: float = 0.2
-    side: str = "auto"
-    dt_s: float = 0.1
     kp_radps_per_m: float = 8.0
     ki_radps2_per_m: float = 0.2
     kd_rad_per_m: float = 0.0
@@ -59,11 +55,9 @@ class TwoBeamPIDParams:
     integral_limit_m_s: float = 0.5
     slow_fractions: tuple[float, float] = (10.0 / 24.0, 20.0 / 24.0)
     speed_factors: tuple[float, float, float] = (1.0, 1.0 / 1.5, 0.5 / 1.5)
-    laser_mount: Pose2D = field(default_factory=lambda: Pose2D(0.0, 0.0, 0.0))
-    limits: RobotLimits = field(default_factory=RobotLimits)
 
     def __post_init__(self) -> None:
-        c.check_common(self)
+        super().__post_init__()
         c.check_positive(self, "kp_radps_per_m", "lookahead_m", "integral_limit_m_s")
         c.check_non_negative(self, "ki_radps2_per_m", "kd_rad_per_m")
         c.check(self, "theta_deg", c.is_number(self.theta_deg) and 0.0 < self.theta_deg < 90.0, "in (0, 90)")
@@ -80,7 +74,7 @@ class TwoBeamPIDParams:
         return c.replace_checked(cls(), {**c.common_from(base), **changes})
 
 
-class TwoBeamPID:
+class TwoBeamPID(c.Baseline):
     """The F1TENTH two-beam PID wall follower behind the controller interface (module docstring).
 
     Examples
@@ -97,28 +91,23 @@ class TwoBeamPID:
         self.reset()
 
     def reset(self) -> None:
-        """Forget the side, the integral and the last error."""
-        self._side: Side | None = None
+        """Forget the side, the integral, the last error and its time."""
+        super().reset()
         self._integral = 0.0
         self._last_e = math.nan
-        self._t_prev = -math.inf
 
     def step(self, scan: Scan, odom_pose: Pose2D, t_s: float) -> tuple[Command, Status]:
         """One control step (the ContourFollower contract)."""
-        c.check_scan_inputs(scan, odom_pose, t_s)
+        points, side = self._start_step(scan, odom_pose, t_s)
         p = self.params
-        points = perception.scan_points(scan, p.laser_mount)
-        if self._side is None:
-            self._side = c.choose_side(points, p.side)
-        side = self._side
         theta = p.theta_deg * _DEG
         b, a = np.nan_to_num(c.ranges_at(points, c.side_beams(side, theta)), nan=scan.range_max_m)
         alpha, dist = c.two_beam_wall(float(a), float(b), theta)
         e = p.d_des_m - (dist + p.lookahead_m * math.sin(alpha))
-        dt = t_s - self._t_prev if t_s > self._t_prev and math.isfinite(self._t_prev) else p.dt_s
+        dt = self._elapsed_s(t_s)
         self._integral = float(np.clip(self._integral + e * dt, -p.integral_limit_m_s, p.integral_limit_m_s))
         de = (e - self._last_e) / dt if math.isfinite(self._last_e) else 0.0
-        self._last_e, self._t_prev = e, t_s
+        self._last_e = e
         u = p.kp_radps_per_m * e + p.ki_radps2_per_m * self._integral + p.kd_rad_per_m * de
         demand = abs(u) / p.limits.omega_max_radps
         factor = p.speed_factors[int(demand > p.slow_fractions[0]) + int(demand > p.slow_fractions[1])]

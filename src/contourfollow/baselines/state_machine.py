@@ -16,14 +16,14 @@ from __future__ import annotations
 
 import enum
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 import numpy as np
 
 from contourfollow import perception
 from contourfollow.baselines import _common as c
 from contourfollow.geometry import wrap_angle
-from contourfollow.params import FollowerParams, RobotLimits
+from contourfollow.params import FollowerParams
 from contourfollow.types import Command, Mode, Pose2D, Scan, Side, Status
 
 _DEG = math.pi / 180.0
@@ -44,8 +44,9 @@ MODE_OF = {State.FORWARD: Mode.CIRCLE, State.FIND_WALL: Mode.REORIENTATION, Stat
 
 
 @dataclass(frozen=True)
-class StateMachineParams:
-    """Gains and thresholds of :class:`StateMachineFollower` (defaults: the grid search of docs/baselines.md).
+class StateMachineParams(c.BaselineParams):
+    """Gains and thresholds of :class:`StateMachineFollower` (defaults: the grid search of docs/baselines.md), after
+    the fields of :class:`~contourfollow.baselines._common.BaselineParams`.
 
     Parameters
     ----------
@@ -68,10 +69,6 @@ class StateMachineParams:
         Radius R of the arc round open corners; None means d_des.
     """
 
-    d_des_m: float = 0.5
-    v_mps: float = 0.2
-    side: str = "auto"
-    dt_s: float = 0.1
     kp_radps_per_m: float = 8.0
     ka_radps_per_rad: float = 4.0
     turn_rate_radps: float = 0.5
@@ -82,11 +79,9 @@ class StateMachineParams:
     found_margin_m: float = 0.1
     align_tol_deg: float = 10.0
     arc_radius_m: float | None = None
-    laser_mount: Pose2D = field(default_factory=lambda: Pose2D(0.0, 0.0, 0.0))
-    limits: RobotLimits = field(default_factory=RobotLimits)
 
     def __post_init__(self) -> None:
-        c.check_common(self)
+        super().__post_init__()
         c.check_positive(self, "kp_radps_per_m", "ka_radps_per_rad", "turn_rate_radps", "front_half_width_m",
                          "lost_margin_m", "found_margin_m", "align_tol_deg")
         c.check_non_negative(self, "front_margin_m")
@@ -116,7 +111,7 @@ class _Seen:
     front_m: float
 
 
-class StateMachineFollower:
+class StateMachineFollower(c.Baseline):
     """The Crazyflie / bug-algorithm state machine behind the controller interface (module docstring).
 
     Examples
@@ -134,7 +129,7 @@ class StateMachineFollower:
 
     def reset(self) -> None:
         """Back to FORWARD with no side chosen."""
-        self._side: Side | None = None
+        super().reset()
         self._state = State.FORWARD
         self._entered_s = 0.0
         self._turned_rad = 0.0
@@ -201,14 +196,11 @@ class StateMachineFollower:
 
     def step(self, scan: Scan, odom_pose: Pose2D, t_s: float) -> tuple[Command, Status]:
         """One control step (the ContourFollower contract)."""
-        c.check_scan_inputs(scan, odom_pose, t_s)
-        p = self.params
-        points = perception.scan_points(scan, p.laser_mount)
-        if self._side is None:
-            self._side = c.choose_side(points, p.side)
+        first = self._side is None
+        points, side = self._start_step(scan, odom_pose, t_s)
+        if first:
             self._entered_s = t_s
-        side = self._side
-        heading = odom_pose.theta_rad
+        p, heading = self.params, odom_pose.theta_rad
         if math.isfinite(self._last_heading):
             self._turned_rad += abs(float(wrap_angle(heading - self._last_heading)))
         self._last_heading = heading

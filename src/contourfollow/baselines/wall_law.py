@@ -24,7 +24,7 @@ from contourfollow.baselines import _common as c
 from contourfollow.geometry import wrap_angle
 from contourfollow.params import FollowerParams, WallLawParams
 from contourfollow.saturation import analyse
-from contourfollow.types import Command, Mode, Pose2D, Scan, Side, Status, WallEstimate
+from contourfollow.types import Command, Mode, Pose2D, Scan, Status, WallEstimate
 
 #: the gains chosen by the grid search of docs/baselines.md (d_s is the controller's default)
 TUNED_WALL = WallLawParams(K_theta_radps=0.7, k_theta_per_rad=2.0, k1_per_m2=40.0)
@@ -35,7 +35,7 @@ def wall_law_params(base: FollowerParams, **wall: float) -> FollowerParams:
     return dataclasses.replace(base, wall=c.replace_checked(TUNED_WALL, wall))
 
 
-class WallLawOnly:
+class WallLawOnly(c.Baseline):
     """Perception -> filter -> wall-following law, no supervisor (module docstring).
 
     Examples
@@ -56,22 +56,16 @@ class WallLawOnly:
 
     def reset(self) -> None:
         """Forget the side, the filter and the time."""
-        self._side: Side | None = None
+        super().reset()
         self._kf = estimation.empty_state(self.params.kalman)
-        self._t_prev = -math.inf
 
     def step(self, scan: Scan, odom_pose: Pose2D, t_s: float) -> tuple[Command, Status]:
         """One control step (the ContourFollower contract)."""
-        c.check_scan_inputs(scan, odom_pose, t_s)
-        p = self.params
-        points = perception.scan_points(scan, p.laser_mount)
-        if self._side is None:
-            self._side = c.choose_side(points, p.side)
-        side, heading = self._side, odom_pose.theta_rad
+        points, side = self._start_step(scan, odom_pose, t_s)
+        p, heading = self.params, odom_pose.theta_rad
         obs = perception.observe(points, heading, side, p, perception.front_distance(p.d_des_m, p.guard))
         z = obs.beam_angles_rad[p.kalman.first_beam_deg: p.kalman.last_beam_deg + 1]
-        dt = t_s - self._t_prev if math.isfinite(self._t_prev) and t_s > self._t_prev else p.dt_s
-        self._t_prev = t_s
+        dt = self._elapsed_s(t_s)
         if np.isfinite(z).any():
             self._kf = estimation.update(self._kf, z, p.kalman, dt)
         else:
