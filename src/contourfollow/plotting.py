@@ -142,23 +142,52 @@ def _time_plots(axes: list[Any], out: RunOutput) -> None:
     ax.plot(t, np.degrees(r.theta_err_rad), color="tab:purple", lw=1.0)
     ax.axhline(0.0, color="black", lw=0.6, ls=":")
     ax.set_ylabel("theta~ (deg)")
-    ax = axes[2]
-    w_max = p.limits.omega_max_radps
-    ax.plot(t, r.omega_cmd_radps, color="tab:green", lw=1.0, label="omega command")
+    omega_panel(axes[2], t, r.omega_cmd_radps, p.limits.omega_max_radps, "omega (rad/s)", lw=1.0,
+                label="omega command")
+    mode_panel(axes, t, r.mode, "t (s)")
+
+
+def omega_panel(ax: Any, t: np.ndarray, omega_radps: np.ndarray, omega_max_radps: float, ylabel: str,
+                **style: Any) -> None:
+    """The turn-rate command (green, ``style``: line keywords) between dashed red lines at +-omega_max."""
+    ax.plot(t, omega_radps, color="tab:green", **style)
     for sign in (1.0, -1.0):
-        ax.axhline(sign * w_max, color="tab:red", lw=0.8, ls="--")
-    ax.set_ylabel("omega (rad/s)")
-    ax.set_ylim(-1.15 * w_max, 1.15 * w_max)
-    ax = axes[3]
-    ax.step(t, r.mode, where="post", color="black", lw=1.0)
+        ax.axhline(sign * omega_max_radps, color="tab:red", lw=0.8, ls="--")
+    ax.set_ylabel(ylabel)
+    ax.set_ylim(-1.15 * omega_max_radps, 1.15 * omega_max_radps)
+
+
+def mode_panel(axes: list[Any], t: np.ndarray, mode: np.ndarray, xlabel: str) -> None:
+    """The mode as a step line in the last of the time panels ``axes``; a grid on all, time labels on the last."""
+    ax = axes[-1]
+    ax.step(t, mode, where="post", color="black", lw=1.0)
     ax.set_yticks(list(MODE_LABELS))
     ax.set_yticklabels([MODE_LABELS[m] for m in MODE_LABELS], fontsize=7)
     ax.set_ylim(-0.4, 3.4)
-    ax.set_xlabel("t (s)")
+    ax.set_xlabel(xlabel)
     for a in axes:
         a.grid(True, lw=0.3, alpha=0.6)
     for a in axes[:-1]:
         a.tick_params(labelbottom=False)
+
+
+def map_and_time_figure() -> tuple[Any, Any, list[Any]]:
+    """A summary figure (matplotlib already loaded): the map axes on the left, four time panels sharing the time
+    axis on the right. Returns ``(figure, map axes, time axes)``."""
+    from matplotlib.figure import Figure
+
+    fig = Figure(figsize=(14.0, 8.0), layout="constrained")
+    grid = fig.add_gridspec(4, 2, width_ratios=(1.15, 1.0))
+    ax_map = fig.add_subplot(grid[:, 0])
+    first = fig.add_subplot(grid[0, 1])
+    return fig, ax_map, [first] + [fig.add_subplot(grid[i, 1], sharex=first) for i in range(1, 4)]
+
+
+def save_figure(fig: Any, path: str | Path, dpi: int) -> Path:
+    """Write ``fig`` to ``path`` in the format of its suffix (PNG when it has none) and return the path."""
+    path = Path(path)
+    fig.savefig(path, dpi=dpi, format=path.suffix.lstrip(".") or "png")
+    return path
 
 
 def plot_run(out: RunOutput, path: str | Path, dpi: int = 110) -> Path:
@@ -179,22 +208,14 @@ def plot_run(out: RunOutput, path: str | Path, dpi: int = 110) -> Path:
         The file written.
     """
     require_matplotlib()
-    from matplotlib.figure import Figure
-
-    path = Path(path)
-    fig = Figure(figsize=(14.0, 8.0), layout="constrained")
-    grid = fig.add_gridspec(4, 2, width_ratios=(1.15, 1.0))
-    ax_map = fig.add_subplot(grid[:, 0])
+    fig, ax_map, axes = map_and_time_figure()
     _map_axes(ax_map, out)
     _draw_path(ax_map, out)
     m = out.metrics
     ax_map.set_title(f"{out.scenario.name}, seed {m.seed}: {m.duration_s:g} s, {m.side} side, "
                      f"{'collided' if m.collided else 'no collision'}", fontsize=10)
-    first = fig.add_subplot(grid[0, 1])
-    axes = [first] + [fig.add_subplot(grid[i, 1], sharex=first) for i in range(1, 4)]
     _time_plots(axes, out)
-    fig.savefig(path, dpi=dpi, format=path.suffix.lstrip(".") or "png")
-    return path
+    return save_figure(fig, path, dpi)
 
 
 def _palette_of(rgb: np.ndarray) -> Any:
@@ -297,8 +318,7 @@ def plot_metric_vs_level(series: dict[str, dict[str, tuple[list[float], list[flo
             handles, labels = ax.get_legend_handles_labels()
     if faults:
         fig.legend(handles, labels, fontsize=7, loc="lower right", ncol=2)
-    fig.savefig(path, dpi=dpi, format=path.suffix.lstrip(".") or "png")
-    return path
+    return save_figure(fig, path, dpi)
 
 
 def plot_path_overlay(env: Any, panels: list[tuple[str, dict[str, tuple[np.ndarray, bool]]]], path: str | Path,
@@ -363,6 +383,4 @@ def plot_path_overlay(env: Any, panels: list[tuple[str, dict[str, tuple[np.ndarr
     fig.legend(handles=handles, loc="outside lower center", ncol=min(len(handles), 6), fontsize=8)
     if title:
         fig.suptitle(title, fontsize=11)
-    out = Path(path)
-    fig.savefig(out, dpi=dpi, format=out.suffix.lstrip(".") or "png")
-    return out
+    return save_figure(fig, path, dpi)

@@ -12,7 +12,8 @@ from typing import Any
 
 import numpy as np
 
-from contourfollow.plotting import MODE_COLOURS, MODE_LABELS, require_matplotlib
+from contourfollow.plotting import (MODE_COLOURS, MODE_LABELS, map_and_time_figure, mode_panel, omega_panel,
+                                    require_matplotlib, save_figure)
 from contourfollow.replay import ReplayResult
 
 MAX_POINTS = 200_000
@@ -72,23 +73,8 @@ def _time_plots(axes: list[Any], res: ReplayResult) -> None:
     ax.set_yticks([-180, -90, 0, 90, 180])
     ax.set_ylabel("wall angle (deg)")
     ax.legend(loc="upper right", fontsize=7)
-    ax = axes[2]
-    w_max = p.limits.omega_max_radps
-    ax.plot(t, res.omega_cmd_radps[used], color="tab:green", **kw)
-    for sign in (1.0, -1.0):
-        ax.axhline(sign * w_max, color="tab:red", lw=0.8, ls="--")
-    ax.set_ylim(-1.15 * w_max, 1.15 * w_max)
-    ax.set_ylabel("omega cmd (rad/s)")
-    ax = axes[3]
-    ax.step(t, mode, where="post", color="black", lw=1.0)
-    ax.set_yticks(list(MODE_LABELS))
-    ax.set_yticklabels([MODE_LABELS[m] for m in MODE_LABELS], fontsize=7)
-    ax.set_ylim(-0.4, 3.4)
-    ax.set_xlabel("t since the first scan (s)")
-    for a in axes:
-        a.grid(True, lw=0.3, alpha=0.6)
-    for a in axes[:-1]:
-        a.tick_params(labelbottom=False)
+    omega_panel(axes[2], t, res.omega_cmd_radps[used], p.limits.omega_max_radps, "omega cmd (rad/s)", **kw)
+    mode_panel(axes, t, mode, "t since the first scan (s)")
 
 
 def plot_replay(res: ReplayResult, path: str | Path, dpi: int = 110) -> Path:
@@ -99,18 +85,10 @@ def plot_replay(res: ReplayResult, path: str | Path, dpi: int = 110) -> Path:
     >>> plot_replay(result, "plot.png")  # doctest: +SKIP
     """
     require_matplotlib()
-    from matplotlib.figure import Figure
-
-    path = Path(path)
-    fig = Figure(figsize=(14.0, 8.0), layout="constrained")
-    grid = fig.add_gridspec(4, 2, width_ratios=(1.15, 1.0))
-    ax_map = fig.add_subplot(grid[:, 0])
+    fig, ax_map, axes = map_and_time_figure()
     _map(ax_map, res)
     side = {1: "right", -1: "left"}.get(int(res.side_sign[res.used][0]) if res.used.any() else 0, "no")
     ax_map.set_title(f"replay of {res.name}: {int(res.used.sum())} of {res.n_scans} scans, {side} side, "
                      f"d_des {res.params.d_des_m:.2f} m (open loop: the robot moves as recorded)", fontsize=10)
-    first = fig.add_subplot(grid[0, 1])
-    axes = [first] + [fig.add_subplot(grid[i, 1], sharex=first) for i in range(1, 4)]
     _time_plots(axes, res)
-    fig.savefig(path, dpi=dpi, format=path.suffix.lstrip(".") or "png")
-    return path
+    return save_figure(fig, path, dpi)
