@@ -16,12 +16,12 @@ Examples
 
 from __future__ import annotations
 
-import difflib
 from collections.abc import Callable
 from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any
 
 from contourfollow.errors import InputError
+from contourfollow.inputs import did_you_mean
 from contourfollow.params import FollowerParams
 
 if TYPE_CHECKING:  # the controllers do not import the simulator
@@ -87,9 +87,7 @@ def spec(name: str) -> ControllerSpec:
     try:
         return CONTROLLERS[name]
     except KeyError:
-        close = difflib.get_close_matches(name, list(CONTROLLERS), n=1)
-        hint = f" (did you mean {close[0]!r}?)" if close else ""
-        raise InputError(f"unknown controller {name!r}{hint}; known: {', '.join(CONTROLLERS)}") from None
+        raise InputError(f"unknown controller {name!r}{did_you_mean(name, CONTROLLERS)}; known: {', '.join(CONTROLLERS)}") from None
 
 
 def make_controller(name: str, base: FollowerParams, **changes: Any) -> Controller:

@@ -5,7 +5,6 @@ the clip to the robot's limits, and the Status they report."""
 from __future__ import annotations
 
 import dataclasses
-import difflib
 import math
 from dataclasses import dataclass, field, fields
 from typing import Any, TypeVar
@@ -14,6 +13,7 @@ import numpy as np
 
 from contourfollow import perception
 from contourfollow.errors import InputError
+from contourfollow.inputs import did_you_mean
 from contourfollow.params import FollowerParams, RobotLimits
 from contourfollow.types import Command, Mode, Pose2D, Scan, Side, Status, WallEstimate
 
@@ -74,9 +74,7 @@ def replace_checked(obj: T, changes: dict[str, Any]) -> T:
     names = [f.name for f in fields(obj)]  # type: ignore[arg-type]
     for key in changes:
         if key not in names:
-            close = difflib.get_close_matches(key, names, n=1)
-            hint = f" (did you mean {close[0]!r}?)" if close else ""
-            raise InputError(f"unknown parameter {key!r} of {type(obj).__name__}{hint}")
+            raise InputError(f"unknown parameter {key!r} of {type(obj).__name__}{did_you_mean(key, names)}")
     return dataclasses.replace(obj, **changes)  # type: ignore[type-var]
 
 

@@ -14,7 +14,6 @@ At a speed v the factor is k = v / v0 and
 from __future__ import annotations
 
 import dataclasses
-import difflib
 import math
 from dataclasses import dataclass
 from pathlib import Path
@@ -24,6 +23,7 @@ import numpy as np
 
 from contourfollow.baselines import make_controller
 from contourfollow.errors import InputError
+from contourfollow.inputs import did_you_mean
 from contourfollow.metrics import ErrorStats
 from contourfollow.scenarios import Scenario, build_dataclass, builtin_names, load
 from contourfollow.scenarios import runner
@@ -72,9 +72,7 @@ def resolve_scenario(token: str) -> ScenarioRef:
         load(token)  # fails here, with its own message, when the file is bad
         return ScenarioRef(path.stem, token, token)
     known = builtin_names() + list(SHIPPED_MAPS)
-    close = difflib.get_close_matches(token, known, n=1)
-    hint = f" (did you mean {close[0]!r}?)" if close else ""
-    raise InputError(f"unknown scenario {token!r}{hint}; known: {', '.join(known)}, or a scenario / map YAML path")
+    raise InputError(f"unknown scenario {token!r}{did_you_mean(token, known)}; known: {', '.join(known)}, or a scenario / map YAML path")
 
 
 def parse_speed(text: str) -> str:

@@ -24,7 +24,6 @@ Unknown keys are errors that name the file and the key and suggest the closest k
 from __future__ import annotations
 
 import dataclasses
-import difflib
 import math
 import os
 from dataclasses import dataclass, field
@@ -32,9 +31,8 @@ from importlib import resources
 from pathlib import Path
 from typing import Any
 
-import yaml
-
 from contourfollow.errors import InputError
+from contourfollow.inputs import check_keys, did_you_mean, read_yaml
 from contourfollow.params import FollowerParams, from_dict, preset
 from contourfollow.sim.faults import FaultSet
 from contourfollow.types import Pose2D
@@ -80,11 +78,6 @@ class Scenario:
     unavailable: str | None = None  # why the scenario cannot run here (its map is not on this machine)
     seeds: int = 10
     faults: FaultSet = field(default_factory=FaultSet)
-
-
-def _did_you_mean(key: str, known: tuple[str, ...] | list[str]) -> str:
-    close = difflib.get_close_matches(str(key), list(known), n=1)
-    return f" (did you mean {close[0]!r}?)" if close else ""
 
 
 #: Environment variable naming the folder of data the package does not ship (default: ``../shared`` next to the
@@ -139,18 +132,11 @@ def load(name_or_path: str | Path) -> Scenario:
     if not (text.endswith((".yaml", ".yml")) or path.exists()):
         names = builtin_names()
         if text not in names:
-            raise InputError(f"unknown scenario {text!r}{_did_you_mean(text, names)}; see `contourfollow list`")
+            raise InputError(f"unknown scenario {text!r}{did_you_mean(text, names)}; see `contourfollow list`")
         path = builtin_dir() / f"{text}.yaml"
     if not path.is_file():
         raise InputError(f"scenario file not found: {path}")
-    try:
-        data = yaml.safe_load(path.read_text())
-    except yaml.YAMLError as exc:
-        mark = getattr(exc, "problem_mark", None)
-        where = f" at line {mark.line + 1}" if mark is not None else ""
-        raise InputError(f"malformed YAML in {path}{where}: {getattr(exc, 'problem', exc)}") from None
-    except (OSError, UnicodeDecodeError) as exc:
-        raise InputError(f"cannot read {path}: {exc}") from None
+    data = read_yaml(path)
     if not isinstance(data, dict):
         raise InputError(f"{path} must hold a mapping of keys; got {type(data).__name__}")
     if "image" in data and "resolution" in data:
@@ -190,18 +176,14 @@ def parse_start(value: Any, source: str = "start") -> Pose2D | None:
 
 
 def _from_dict(data: dict[str, Any], path: Path) -> Scenario:
-    for key in data:
-        if key not in _KEYS:
-            raise InputError(f"unknown key {key!r} in {path}{_did_you_mean(key, _KEYS)}")
+    check_keys(data, _KEYS, str(path))
     if ("world" in data) == ("map" in data):
         raise InputError(f"{path} needs exactly one of 'world' and 'map'")
     ctrl = dict(data.get("controller") or {})
     base = preset(str(ctrl.pop("preset", "default")))
     params = from_dict(ctrl, base, f"{path}: controller")
     acc_data = data.get("acceptance") or {}
-    for key in acc_data:
-        if key not in _ACCEPT_KEYS:
-            raise InputError(f"unknown key {key!r} in {path}: acceptance{_did_you_mean(key, _ACCEPT_KEYS)}")
+    check_keys(acc_data, _ACCEPT_KEYS, f"{path}: acceptance")
     acc_kw: dict[str, Any] = {}
     for key, value in acc_data.items():
         if key in ("reach", "return_to"):
@@ -265,10 +247,7 @@ def _resolve_map(text: str, scenario_path: Path) -> tuple[Path, str | None]:
 
 def build_dataclass(cls: type, data: dict[str, Any], where: str) -> Any:
     """``cls(**data)`` with unknown keys reported as errors that suggest the closest field."""
-    names = [f.name for f in dataclasses.fields(cls)]
-    for key in data:
-        if key not in names:
-            raise InputError(f"unknown key {key!r} in {where}{_did_you_mean(key, names)}")
+    check_keys(data, [f.name for f in dataclasses.fields(cls)], where)
     kw = dict(data)
     if "mount" in kw:
         kw["mount"] = Pose2D(*_tuple(kw["mount"], 3, f"{where}.mount", Path(where)))

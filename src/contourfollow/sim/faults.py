@@ -40,20 +40,15 @@ True
 from __future__ import annotations
 
 import dataclasses
-import difflib
 import math
-from collections.abc import Iterable, Mapping, Sequence
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from typing import Any, ClassVar
 
 import yaml
 
 from contourfollow.errors import InputError
-
-
-def _hint(key: str, known: Iterable[str]) -> str:
-    close = difflib.get_close_matches(str(key), list(known), n=1)
-    return f" (did you mean {close[0]!r}?)" if close else ""
+from contourfollow.inputs import check_keys, did_you_mean
 
 
 #: the range of a probability or a fraction: [0, 1]
@@ -282,7 +277,7 @@ FAULTS: dict[str, type[_Fault]] = {c.NAME: c for c in (
 
 def _build(name: str, value: Any, where: str) -> _Fault:
     if name not in FAULTS:
-        raise InputError(f"unknown fault {name!r} in {where}{_hint(name, FAULTS)}; known: {', '.join(FAULTS)}")
+        raise InputError(f"unknown fault {name!r} in {where}{did_you_mean(name, FAULTS)}; known: {', '.join(FAULTS)}")
     cls = FAULTS[name]
     if isinstance(value, Mapping):
         kw = dict(value)
@@ -290,10 +285,7 @@ def _build(name: str, value: Any, where: str) -> _Fault:
         kw = {}
     else:
         kw = {cls.LEVEL: value}
-    names = [f.name for f in dataclasses.fields(cls)]
-    for key in kw:
-        if key not in names:
-            raise InputError(f"unknown key {key!r} in {where}: {name}{_hint(key, names)}; known: {', '.join(names)}")
+    check_keys(kw, [f.name for f in dataclasses.fields(cls)], f"{where}: {name}", list_known=True)
     try:
         return cls(**kw)
     except TypeError as exc:

@@ -14,7 +14,6 @@ Examples
 
 from __future__ import annotations
 
-import difflib
 import math
 from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import dataclass, field
@@ -23,6 +22,7 @@ from typing import Any
 import numpy as np
 
 from contourfollow.errors import InputError
+from contourfollow.inputs import check_keys, did_you_mean
 from contourfollow.sim import raycast
 from contourfollow.sim.raycast import GridIndex
 
@@ -316,12 +316,6 @@ _OBSTACLE_KEYS: dict[str, tuple[set[str], set[str]]] = {  # type -> (required, o
 _TOP_KEYS = ("obstacles", "name", "description", "chord_tolerance_m", "cell_m")
 
 
-def _unknown(key: str, known: Iterable[str], where: str) -> InputError:
-    close = difflib.get_close_matches(str(key), list(known), n=1)
-    hint = f" (did you mean {close[0]!r}?)" if close else ""
-    return InputError(f"unknown key {key!r} in {where}{hint}")
-
-
 def _num(value: Any, what: str) -> float:
     if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
         raise InputError(f"{what} must be a finite number; got {value!r}")
@@ -342,13 +336,12 @@ def shape_from_dict(item: Mapping[str, Any], where: str) -> Shape:
         raise InputError(f"{where} needs a 'type' ({', '.join(_OBSTACLE_KEYS)})")
     kind = item["type"]
     if kind not in _OBSTACLE_KEYS:
-        close = difflib.get_close_matches(str(kind), list(_OBSTACLE_KEYS), n=1)
-        hint = f" (did you mean {close[0]!r}?)" if close else ""
-        raise InputError(f"unknown obstacle type {kind!r} in {where}{hint}")
+        raise InputError(f"unknown obstacle type {kind!r} in {where}{did_you_mean(kind, _OBSTACLE_KEYS)}")
     required, optional = _OBSTACLE_KEYS[kind]
     for key in item:
         if key != "type" and key not in required | optional:
-            raise _unknown(key, sorted(required | optional | {"type", "glass"}), f"{where} ({kind})")
+            known = sorted(required | optional | {"type", "glass"})
+            raise InputError(f"unknown key {key!r} in {where} ({kind}){did_you_mean(key, known)}")
     missing = sorted(required - set(item))
     if missing:
         raise InputError(f"{where} ({kind}) is missing {', '.join(repr(m) for m in missing)}")
@@ -391,9 +384,7 @@ def world_from_dict(data: Mapping[str, Any], source: str = "world") -> SegmentWo
     """
     if not isinstance(data, Mapping):
         raise InputError(f"{source} must be a mapping; got {type(data).__name__}")
-    for key in data:
-        if key not in _TOP_KEYS:
-            raise _unknown(key, _TOP_KEYS, source)
+    check_keys(data, _TOP_KEYS, source)
     obstacles = data.get("obstacles", [])
     if not isinstance(obstacles, Sequence) or isinstance(obstacles, str):
         raise InputError(f"obstacles in {source} must be a list; got {type(obstacles).__name__}")

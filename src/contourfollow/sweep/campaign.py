@@ -21,7 +21,6 @@ campaign into :class:`RunSpec` s, each with a unique ``key`` (the primary key of
 
 from __future__ import annotations
 
-import difflib
 import json
 import math
 from collections.abc import Mapping, Sequence
@@ -29,19 +28,13 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-import yaml
-
 from contourfollow.errors import InputError
+from contourfollow.inputs import check_keys, did_you_mean, read_yaml
 from contourfollow.sim.faults import FAULTS, FaultSet
 
 _KEYS = ("name", "description", "scenarios", "seeds", "duration_s", "baseline", "faults", "variants")
 _FAULT_KEYS = ("default", "ladder", "fields")
 _VARIANT_KEYS = ("preset", "speed_mps", "distance_m", "side")
-
-
-def _hint(key: str, known: Sequence[str]) -> str:
-    close = difflib.get_close_matches(str(key), list(known), n=1)
-    return f" (did you mean {close[0]!r}?)" if close else ""
 
 
 @dataclass(frozen=True)
@@ -104,11 +97,9 @@ def _settings(data: Any, where: str) -> list[FaultSetting]:
     out = []
     for name, spec in data.items():
         if name not in FAULTS:
-            raise InputError(f"unknown fault {name!r} in {where}: faults{_hint(name, list(FAULTS))}")
+            raise InputError(f"unknown fault {name!r} in {where}: faults{did_you_mean(name, FAULTS)}")
         spec = {"default": spec} if not isinstance(spec, Mapping) else dict(spec)
-        for key in spec:
-            if key not in _FAULT_KEYS:
-                raise InputError(f"unknown key {key!r} in {where}: faults.{name}{_hint(key, _FAULT_KEYS)}")
+        check_keys(spec, _FAULT_KEYS, f"{where}: faults.{name}")
         fields = spec.get("fields") or {}
         if not isinstance(fields, Mapping):
             raise InputError(f"faults.{name}.fields in {where} must be a mapping")
@@ -138,9 +129,7 @@ def parse(data: Any, source: str = "campaign") -> Campaign:
 
     if not isinstance(data, Mapping):
         raise InputError(f"{source} must hold a mapping of keys; got {type(data).__name__}")
-    for key in data:
-        if key not in _KEYS:
-            raise InputError(f"unknown key {key!r} in {source}{_hint(key, _KEYS)}")
+    check_keys(data, _KEYS, source)
     sc = data.get("scenarios", "all")
     names = builtin_names() if sc == "all" else sc
     if isinstance(names, str) or not isinstance(names, Sequence) or not names:
@@ -178,9 +167,7 @@ def parse(data: Any, source: str = "campaign") -> Campaign:
         ov = ov or {}
         if not isinstance(ov, Mapping):
             raise InputError(f"variants.{vname} in {source} must be a mapping")
-        for key in ov:
-            if key not in _VARIANT_KEYS:
-                raise InputError(f"unknown key {key!r} in {source}: variants.{vname}{_hint(key, _VARIANT_KEYS)}")
+        check_keys(ov, _VARIANT_KEYS, f"{source}: variants.{vname}")
         variants[str(vname)] = {("preset_name" if k == "preset" else k): v for k, v in ov.items()}
     return Campaign(str(data.get("name", Path(source).stem)), str(data.get("description", "")), source,
                     tuple(scenarios), seeds, duration, tuple(settings), variants)
@@ -191,13 +178,7 @@ def load(path: str | Path) -> Campaign:
     p = Path(path)
     if not p.is_file():
         raise InputError(f"campaign file not found: {p}")
-    try:
-        data = yaml.safe_load(p.read_text())
-    except yaml.YAMLError as exc:
-        mark = getattr(exc, "problem_mark", None)
-        where = f" at line {mark.line + 1}" if mark is not None else ""
-        raise InputError(f"malformed YAML in {p}{where}: {getattr(exc, 'problem', exc)}") from None
-    return parse(data, str(p))
+    return parse(read_yaml(p), str(p))
 
 
 def expand(c: Campaign, *, seeds: int | None = None, ladder_seeds: int | None = None,
