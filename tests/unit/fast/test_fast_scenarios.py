@@ -11,6 +11,9 @@ following) the free-running replay is compared too.
 
 from __future__ import annotations
 
+import functools
+from collections.abc import Callable
+
 import pytest
 from helpers_fast import Recorder, replay_differences, stepwise_differences
 
@@ -27,7 +30,6 @@ PAPER = ["straight-wall", "smooth-wall", "near-circle", "box", "office", "door-t
 DURATION_S = {"straight-wall": 30.0, "smooth-wall": 40.0, "near-circle": 40.0, "box": 70.0, "office": 80.0,
               "door-trap": 70.0, "corridor-obstacles": 70.0, "blocked-corridor": 70.0}
 SEEDS = (0, 1)
-_SEEN: dict[str, set] = {"modes": set(), "reasons": set()}
 
 
 def _recorded_run(name: str, seed: int) -> tuple[object, list]:
@@ -38,15 +40,20 @@ def _recorded_run(name: str, seed: int) -> tuple[object, list]:
     return params, rec.log
 
 
+@pytest.fixture(scope="module")
+def recorded_run() -> Callable[[str, int], tuple[object, list]]:
+    """:func:`_recorded_run`, each (scenario, seed) run once per module whichever tests ask for it, in any order."""
+    return functools.cache(_recorded_run)
+
+
 @pytest.mark.parametrize("seed", SEEDS)
 @pytest.mark.parametrize("name", PAPER)
-def test_fast_step_equals_the_reference_step_on_every_input_of_a_scenario_run(name: str, seed: int) -> None:
-    params, log = _recorded_run(name, seed)
+def test_fast_step_equals_the_reference_step_on_every_input_of_a_scenario_run(recorded_run, name: str,
+                                                                            seed: int) -> None:
+    params, log = recorded_run(name, seed)
     assert len(log) >= 0.9 * 10 * DURATION_S[name]  # the run went (nearly) the whole way: no early collision
     inputs = [(scan, odom, t) for scan, odom, t, _ in log]
     assert stepwise_differences(FastContourFollower(params), ContourFollower(params), inputs) == []
-    _SEEN["modes"].update(st.mode for *_, (_, st) in log)
-    _SEEN["reasons"].update(st.switch_reason for *_, (_, st) in log)
 
 
 @pytest.mark.parametrize("name", ["straight-wall", "smooth-wall", "near-circle"])
@@ -55,10 +62,10 @@ def test_free_running_fast_controller_repeats_a_wall_following_run(name: str) ->
     assert replay_differences(FastContourFollower(params), log) == []
 
 
-def test_the_scenario_runs_exercised_every_behaviour_and_switch() -> None:
+def test_the_scenario_runs_exercised_every_behaviour_and_switch(recorded_run) -> None:
     """Guards the comparisons above against passing on runs that never left wall following."""
-    if not _SEEN["reasons"]:
-        pytest.skip("runs after the scenario comparisons in this file")
-    assert {Mode.WALL_FOLLOWING, Mode.REORIENTATION, Mode.CIRCLE} <= _SEEN["modes"]
+    statuses = [st for name in PAPER for seed in SEEDS for *_, (_, st) in recorded_run(name, seed)[1]]
+    assert {Mode.WALL_FOLLOWING, Mode.REORIENTATION, Mode.CIRCLE} <= {st.mode for st in statuses}
     assert {"guard zone invaded from wall_following: possible crash", "guard zone clear: following the wall",
-            "wall lost: performing the circle", "wall found again with d~ close to d~_lost"} <= _SEEN["reasons"]
+            "wall lost: performing the circle", "wall found again with d~ close to d~_lost"} <= {
+        st.switch_reason for st in statuses}
