@@ -79,20 +79,12 @@ def test_beam_wall_angle_hand_worked_right() -> None:
 
 @pytest.mark.parametrize("beta_deg", [-30.0, -10.0, 0.0, 10.0, 25.0])
 @pytest.mark.parametrize("heading", [0.0, 0.2, -3.0])
-def test_beam_wall_angles_right_wall_at_known_angle(beta_deg: float, heading: float) -> None:
+@pytest.mark.parametrize(("side", "ranges"), [(Side.RIGHT, _ranges_right), (Side.LEFT, _ranges_left)],
+                         ids=["right", "left"])
+def test_beam_wall_angles_wall_at_known_angle(side: Side, ranges, beta_deg: float, heading: float) -> None:
     beta = beta_deg * DEG
-    r = _ranges_right(0.5, beta)
-    ang = perception.beam_wall_angles(r, perception.side_alphas_rad(Side.RIGHT, 15), heading)
-    assert math.isnan(ang[0])
-    np.testing.assert_allclose(wrap_angle(ang[1:] - (heading + beta)), 0.0, atol=1e-12)
-
-
-@pytest.mark.parametrize("beta_deg", [-30.0, -10.0, 0.0, 10.0, 25.0])
-@pytest.mark.parametrize("heading", [0.0, 0.2, -3.0])
-def test_beam_wall_angles_left_wall_at_known_angle(beta_deg: float, heading: float) -> None:
-    beta = beta_deg * DEG
-    r = _ranges_left(0.5, beta)
-    ang = perception.beam_wall_angles(r, perception.side_alphas_rad(Side.LEFT, 15), heading)
+    r = ranges(0.5, beta)
+    ang = perception.beam_wall_angles(r, perception.side_alphas_rad(side, 15), heading)
     assert math.isnan(ang[0])
     np.testing.assert_allclose(wrap_angle(ang[1:] - (heading + beta)), 0.0, atol=1e-12)
 
