@@ -44,7 +44,7 @@ def check_non_negative(owner: object, *names: str) -> None:
 
 @dataclass(frozen=True)
 class BaselineParams:
-    """The parameters every baseline has (its own follow, with their defaults): the distance, the speed, the side
+    """The parameters every baseline has, with their defaults, before its own: the distance, the speed, the side
     (``right``, ``left`` or ``auto``), the control period, the laser mount and the robot's limits."""
 
     d_des_m: float = 0.5
