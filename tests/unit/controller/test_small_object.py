@@ -1,0 +1,132 @@
+"""A contour too small to be a wall (supervisor.track_orbit, SupervisorParams.small_orbit_m) and the two-point guard
+zone (GuardZoneParams.min_points)."""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+
+import numpy as np
+import pytest
+from helpers_wall import make_scan, scan_of_circle, unicycle
+
+from contourfollow import perception, supervisor
+from contourfollow.fast import FastContourFollower
+from contourfollow.fast.follower import has_numba
+from contourfollow.follower import ContourFollower
+from contourfollow.params import SupervisorParams, preset
+from contourfollow.supervisor import OrbitState, SupervisorInputs, SupervisorState
+from contourfollow.types import Mode, Pose2D
+
+DEG = math.pi / 180.0
+ANG181 = -math.pi / 2 + DEG * np.arange(181)
+P = SupervisorParams()  # small_orbit_m 1.5
+
+
+def _orbit_after(points: list[tuple[float, float, float]], radius_m: float = P.small_orbit_m) -> OrbitState:
+    o = OrbitState()
+    for x, y, th in points:
+        o = supervisor.track_orbit(o, x, y, th, radius_m)
+    return o
+
+
+def test_one_turn_round_a_post_closes_the_orbit_either_way() -> None:
+    for direction in (+1, -1):
+        # 0.45 m round a point, 5 degree steps: the heading turns by 2 pi in 72 steps
+        pts = [(0.45 * math.sin(direction * k * 5 * DEG), 0.45 * math.cos(k * 5 * DEG), -direction * k * 5 * DEG)
+               for k in range(74)]
+        assert not supervisor.orbit_closed(_orbit_after(pts[:70]), P.small_orbit_m)
+        o = _orbit_after(pts)
+        assert abs(o.turned_rad) == pytest.approx(73 * 5 * DEG)
+        assert supervisor.orbit_closed(o, P.small_orbit_m)
+        assert not supervisor.orbit_closed(o, 0.0)  # the rule switched off
+
+
+def test_a_wall_or_a_large_contour_never_closes_it() -> None:
+    straight = [(0.03 * k, 0.0, 0.0) for k in range(2000)]
+    assert _orbit_after(straight).turned_rad == 0.0
+    # 3 laps round a 2 m circle: every point of it is within 4 m of the anchor, but the robot leaves the 1.5 m disc
+    big = [(2.0 * math.sin(k * DEG), 2.0 * math.cos(k * DEG), -k * DEG) for k in range(3 * 360)]
+    worst = 0.0
+    o = OrbitState()
+    for x, y, th in big:
+        o = supervisor.track_orbit(o, x, y, th, P.small_orbit_m)
+        worst = max(worst, abs(o.turned_rad))
+    assert worst < math.pi / 2
+
+
+def _inp(small: bool, x: float = 0.0, found: bool = False, t: float = 20.0) -> SupervisorInputs:
+    return SupervisorInputs(t, 0.0, False, False, math.nan, False, found, 0.0, 0.0, x, 0.0, small)
+
+
+def test_small_object_starts_a_search_that_ignores_walls_near_where_it_left() -> None:
+    wf = SupervisorState(Mode.WALL_FOLLOWING, 9.0, "start: wall in sight")
+    s, switched = supervisor.transition(wf, _inp(True, x=2.0), +1, 0.0, P)
+    assert switched and s.mode is Mode.CIRCLE and s.searching and "once round" in s.reason
+    assert (s.left_x_m, s.left_y_m) == (2.0, 0.0)
+    near, switched = supervisor.transition(s, _inp(False, x=2.0 + 1.49, found=True, t=21.0), +1, 0.0, P)
+    assert not switched and near is s
+    far, switched = supervisor.transition(s, _inp(False, x=2.0 + 1.5, found=True, t=21.0), +1, 0.0, P)
+    assert switched and far.mode is Mode.WALL_FOLLOWING
+    # re-orientation finishes first; a search does not restart itself
+    ro = SupervisorState(Mode.REORIENTATION, 9.0, "guard", theta_target_rad=1.0)
+    occupied = dataclasses.replace(_inp(True), guard_hit=True, guard_hit_grown=True, impact_angle_rad=0.0)
+    assert supervisor.transition(ro, occupied, +1, 0.0, P)[0].mode is Mode.REORIENTATION
+    assert supervisor.transition(s, _inp(True, t=21.0), +1, 0.0, P) == (s, False)
+
+
+def _post_run(controller: object, seconds: float = 60.0) -> tuple[list[str], float]:
+    """A 0.1 m post alone in open space, the robot beside it at 0.45 m: the switch reasons and the final distance."""
+    pose = Pose2D(0.0, 0.45, 0.0)
+    reasons: list[str] = []
+    last = None
+    for k in range(int(seconds / 0.1)):
+        t = 0.1 * k
+        r = scan_of_circle(pose, (0.0, 0.0), 0.05, ANG181, inside=False)
+        cmd, st = controller.step(make_scan(r, -math.pi / 2, DEG, stamp_s=t), pose, t)  # type: ignore[attr-defined]
+        if st.switch_reason != last:
+            reasons.append(st.switch_reason)
+            last = st.switch_reason
+        for _ in range(10):
+            pose = unicycle(pose, cmd.v_mps, cmd.omega_radps, 0.01)
+    return reasons, math.hypot(pose.x_m, pose.y_m)
+
+
+def _post_params(small_orbit_m: float) -> object:
+    p = preset("default").with_overrides(v_mps=0.2, d_des_m=0.45, side="right")
+    return p.with_overrides(supervisor=dataclasses.replace(p.supervisor, small_orbit_m=small_orbit_m))
+
+
+def test_the_robot_leaves_a_post_after_one_round_and_orbits_it_without_the_rule() -> None:
+    reasons, dist = _post_run(ContourFollower(_post_params(1.5)))  # type: ignore[arg-type]
+    assert any("once round" in r for r in reasons)
+    assert dist > 5.0  # drove off: 60 s at 0.2 m/s after one lap of ~3 m
+    reasons_off, dist_off = _post_run(ContourFollower(_post_params(0.0)))  # type: ignore[arg-type]
+    assert not any("once round" in r for r in reasons_off)
+    assert dist_off < 1.0  # still going round the post
+
+
+@pytest.mark.skipif(not has_numba(), reason="numba (the sim extra) is not installed")
+def test_compiled_controller_leaves_the_post_the_same_way() -> None:
+    ref = _post_run(ContourFollower(_post_params(1.5)))  # type: ignore[arg-type]
+    fast = _post_run(FastContourFollower(_post_params(1.5)))  # type: ignore[arg-type]
+    assert fast[0] == ref[0]
+    assert fast[1] == pytest.approx(ref[1], abs=1e-6)
+
+
+def _points(xy: list[tuple[float, float]]) -> perception.ScanPoints:
+    a = np.array(xy, float)
+    b = np.arctan2(a[:, 1], a[:, 0])
+    o = np.argsort(b)
+    return perception.ScanPoints(a[o], b[o], np.arange(len(xy))[o], DEG, len(xy))
+
+
+def test_one_return_in_the_guard_zone_is_not_enough() -> None:
+    far = [(2.0, -1.0), (2.0, 1.0)]
+    one = _points(far + [(0.3, 0.0)])
+    two = _points(far + [(0.3, 0.0), (0.3, 0.006)])
+    assert perception.guard_zone(one, 0.4, 0.28, 2) == (False, pytest.approx(math.nan, nan_ok=True),
+                                                        pytest.approx(math.nan, nan_ok=True))
+    assert perception.guard_zone(one, 0.4, 0.28, 1)[0]
+    hit, bearing, rng = perception.guard_zone(two, 0.4, 0.28, 2)
+    assert hit and bearing == pytest.approx(0.0) and rng == pytest.approx(0.3)
