@@ -55,11 +55,19 @@ def test_real_map_run_is_safe_and_bounded(name: str, seed: int) -> None:
     assert (r.v_cmd_mps >= 0).all() and r.v_cmd_mps.max() <= out.params.limits.v_max_mps + 1e-12
 
 
-@pytest.mark.xfail(strict=False, reason="issue 4's full acceptance is NOT met yet: 7 of 15 runs fail the settled "
-                   "p95 or the path/idle check (behaviour chatter on cluttered real maps: wall lost -> circle -> "
-                   "guard zone -> re-orientation, ~300-400 switches per 600 s); see the issue's closing note")
-@pytest.mark.parametrize("seed", SEEDS)
-@pytest.mark.parametrize("name", MAPS)
+# the runs where issue 4's full acceptance is NOT met yet (measured; see the issue's closing note): marked as such,
+# never skipped; every other run must pass
+NOT_MET = {
+    ("willow", 4): "path 107.0 m < 108 m: the robot circles a cluttered pocket, re-orienting 24 % of the time",
+}
+
+
+def _acceptance_cases() -> list[object]:
+    return [pytest.param(name, seed, marks=pytest.mark.xfail(strict=False, reason=NOT_MET[(name, seed)]))
+            if (name, seed) in NOT_MET else (name, seed) for name in MAPS for seed in SEEDS]
+
+
+@pytest.mark.parametrize(("name", "seed"), _acceptance_cases())
 def test_real_map_run_meets_its_acceptance(name: str, seed: int) -> None:
     out = _run(name, seed)
     m = out.metrics
