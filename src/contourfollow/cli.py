@@ -31,7 +31,7 @@ from collections.abc import Callable, Sequence
 from pathlib import Path
 from typing import NoReturn
 
-from contourfollow import bench, cli_compare, cli_output, cli_replay
+from contourfollow import bench, cli_compare, cli_mapping, cli_output, cli_replay
 from contourfollow.errors import InputError
 from contourfollow.sweep import cli as sweep_cli
 from contourfollow.types import Command, Pose2D, Scan, Status
@@ -300,6 +300,8 @@ COMMANDS: dict[str, tuple[str, Callable[[argparse.ArgumentParser], None], Handle
     "bench": ("measure ray casting, the closed loop and the controller step", bench.add_arguments, bench.cmd_bench),
     "compare": ("run every controller on every scenario and speed; a table and COMPARISON.md",
                 cli_compare.add_arguments, cli_compare.handler),
+    "map-from-log": ("build a ROS map_server map from a log with corrected poses", cli_mapping.add_arguments,
+                     cli_mapping.handler),
 }
 
 
