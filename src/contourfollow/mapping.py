@@ -24,6 +24,7 @@ from __future__ import annotations
 import math
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
 
@@ -31,6 +32,9 @@ from contourfollow.errors import InputError
 from contourfollow.geometry import compose
 from contourfollow.params import _check, _positive, _typed
 from contourfollow.types import Pose2D, Scan
+
+if TYPE_CHECKING:
+    from contourfollow.io.recording import Recording
 
 FREE, OCCUPIED, UNKNOWN = 0, 1, 2
 #: Grey values that ``map_saver`` writes (trinary), by label.
@@ -286,11 +290,10 @@ def classify(hits: np.ndarray, misses: np.ndarray, params: MappingParams) -> np.
     return labels
 
 
-def map_from_recording(recording: object, params: MappingParams | None = None,
+def map_from_recording(recording: Recording, params: MappingParams | None = None,
                        progress: Callable[[float], None] | None = None) -> GridMap:
     """:func:`map_from_scans` of a :class:`contourfollow.io.recording.Recording` (its scans, poses and mount)."""
-    return map_from_scans(recording.scans, recording.poses, recording.laser_mount,  # type: ignore[attr-defined]
-                          params, progress)
+    return map_from_scans(recording.scans, recording.poses, recording.laser_mount, params, progress)
 
 
 def map_pgm(grid: GridMap) -> bytes:
