@@ -220,7 +220,7 @@ def clip(pf, v, omega):
 def step(pf, pi, sf, si, ranges, angle_min, inc, range_min, range_max, stamp, ox, oy, oth, t,
          of, oi, ob, want_obs, directions):
     """ContourFollower.step: perception -> estimation -> supervisor -> law for one robot (``directions``: the
-    scan layout's beam_directions table, or an empty (2, 0) array)."""
+    scan layout's beam_directions table, or an empty (3, 0) array)."""
     reason, arg = watchdog(pf, pi, sf, si, ranges, range_min, range_max, stamp, ox, oy, oth, t)
     if reason != W_NONE:
         stopped_status(sf, si, reason, arg, t, of, oi)
@@ -306,10 +306,10 @@ def step(pf, pi, sf, si, ranges, angle_min, inc, range_min, range_max, stamp, ox
 def shared_directions(pf, rows, n_beams, angle_min, inc):
     """The beam_directions table of a batch when every robot has the same mount angle, else an empty table."""
     if rows.size == 0:
-        return np.empty((2, 0))
+        return np.empty((3, 0))
     for q in range(rows.size):
         if pf[rows[q], P_MOUNT_TH] != pf[rows[0], P_MOUNT_TH]:
-            return np.empty((2, 0))
+            return np.empty((3, 0))
     return beam_directions(n_beams, angle_min, inc, pf[rows[0], P_MOUNT_TH])
 
 

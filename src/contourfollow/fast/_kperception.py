@@ -28,13 +28,14 @@ def is_valid(r: float, range_min: float, range_max: float) -> bool:
 
 @njit(cache=True)
 def beam_directions(n_beams: int, angle_min: float, inc: float, mount_th: float) -> np.ndarray:
-    """``(2, n_beams)``: cos and sin of each beam's angle in the robot frame, as :func:`scan_points` computes
-    them (a layout's table, computed once, gives the same numbers)."""
-    out = np.empty((2, n_beams))
+    """``(3, n_beams)``: cos, sin and bearing (atan2 of the two) of each beam's angle in the robot frame, as
+    :func:`scan_points` computes them (a layout's table, computed once, gives the same numbers)."""
+    out = np.empty((3, n_beams))
     a0 = mount_th + angle_min
     for k in range(n_beams):
         a = a0 + inc * k
         out[0, k], out[1, k] = math.cos(a), math.sin(a)
+        out[2, k] = math.atan2(out[1, k], out[0, k])
     return out
 
 
@@ -44,7 +45,10 @@ def scan_points(ranges: np.ndarray, angle_min: float, inc: float, range_min: flo
                 ) -> tuple[int, np.ndarray, np.ndarray, np.ndarray]:
     """perception.scan_points: ``(n, xy, bearing, beam)`` of the valid returns, sorted (stably) by bearing.
 
-    ``directions`` is the layout's :func:`beam_directions` table, or an empty array (computed here)."""
+    ``directions`` is the layout's :func:`beam_directions` table, or an empty array (computed here). With the
+    laser at the robot centre the bearing of a return is its beam's (the table's atan2, equal to the point's to
+    the last bit or two; ``perception.scan_points`` takes the point's): an atan2 a beam was a quarter of the
+    controller's step."""
     nb = ranges.size
     if directions.shape[1] != nb:
         directions = beam_directions(nb, angle_min, inc, mount_th)
@@ -57,6 +61,9 @@ def scan_points(ranges: np.ndarray, angle_min: float, inc: float, range_min: flo
     beam = np.empty(n, np.int64)
     q = 0
     in_order = True
+    # the table's bearings where rounding cannot change the order of the points (beams at least 1e-6 rad apart,
+    # the controllers' beam tolerance) and r cos, r sin cannot underflow
+    centred = mount_x == 0.0 and mount_y == 0.0 and abs(inc) >= 1e-6
     for k in range(nb):
         r = ranges[k]
         if not is_valid(r, range_min, range_max):
@@ -65,7 +72,7 @@ def scan_points(ranges: np.ndarray, angle_min: float, inc: float, range_min: flo
         y = mount_y + r * directions[1, k]
         xy[q, 0] = x
         xy[q, 1] = y
-        bearing[q] = math.atan2(y, x)
+        bearing[q] = directions[2, k] if centred and r >= 1e-200 else math.atan2(y, x)
         beam[q] = k
         if q > 0 and bearing[q] < bearing[q - 1]:
             in_order = False
