@@ -71,13 +71,14 @@ class WallLawParams:
     k_d(d~) = k1 / (1 + |d~|/d_s).
     """
 
-    # defaults: saturation.design_gains(v_max=0.5 m/s, omega_max=1.0 rad/s, damping_ratio=0.7 at v_design=0.3 m/s,
-    # settling length 0.3 m, heading and distance shares 0.35 each): saturation-free up to 0.5 m/s with 0.3 rad/s
-    # left for theta_wall'.
+    # defaults: saturation.design_gains(v_max=0.3 m/s, omega_max=1.0 rad/s, damping_ratio=0.7 at 0.3 m/s,
+    # settling length 0.3 m, heading and distance shares 0.35 each): saturation-free at 0.3 m/s (the real-map
+    # speed) with 0.3 rad/s left for theta_wall', and up to 0.5 m/s with 0.07 rad/s left (docs/theory.md section 6:
+    # the design for 0.5 m/s, d_s = 0.063 m, gave the distance term only 0.21 rad/s at 0.3 m/s).
     K_theta_radps: float = 0.35
     k_theta_per_rad: float = 4.0
     k1_per_m2: float = 1.0 / 0.09
-    d_s_m: float = 0.063
+    d_s_m: float = 0.105
 
     def __post_init__(self) -> None:
         _typed(self)

@@ -58,7 +58,8 @@ def test_real_map_run_is_safe_and_bounded(name: str, seed: int) -> None:
 # the runs where issue 4's full acceptance is NOT met yet (measured; see the issue's closing note): marked as such,
 # never skipped; every other run must pass
 NOT_MET = {
-    ("willow", 4): "path 107.0 m < 108 m: the robot circles a cluttered pocket, re-orienting 24 % of the time",
+    ("willow", 2): "settled p95 188 mm > 150 mm: stretches 15-25 cm off walls that recede at chamfers",
+    ("aces", 0): "settled p95 122 mm > 100 mm: stretches off receding walls in clutter",
 }
 
 

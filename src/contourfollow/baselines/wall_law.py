@@ -26,8 +26,8 @@ from contourfollow.params import FollowerParams, WallLawParams
 from contourfollow.saturation import analyse
 from contourfollow.types import Command, Mode, Pose2D, Scan, Status, WallEstimate
 
-#: the gains chosen by the grid search of docs/baselines.md (d_s is the controller's default)
-TUNED_WALL = WallLawParams(K_theta_radps=0.7, k_theta_per_rad=2.0, k1_per_m2=40.0)
+#: the gains chosen by the grid search of docs/baselines.md (d_s: the controller's default when it was searched)
+TUNED_WALL = WallLawParams(K_theta_radps=0.7, k_theta_per_rad=2.0, k1_per_m2=40.0, d_s_m=0.063)
 
 
 def wall_law_params(base: FollowerParams, **wall: float) -> FollowerParams:

@@ -27,12 +27,13 @@ from typing import IO, Any
 from contourfollow import cli_output
 
 # Work per closed-loop measurement in robot-steps (10 a simulated second): the reference controller costs about
-# 0.5 ms a step, the others 0.02-0.5 ms, so each gets enough steps to swamp the fixed cost of a run.
+# 0.5 ms a step, the others 0.02-0.5 ms, so each gets enough steps to swamp the fixed cost of a run (seeding a
+# batch of 1000 robots, its results: about 0.2 s; 300 steps a robot make it 5 %).
 SIZES: dict[str, dict[str, Any]] = {
     "full": {"segments": [50, 200, 1000], "scans": 2000, "reference_scans": 40, "repeats": 5, "min_time_s": 0.2,
              "beams": [91, 181, 361, 720], "map_factors": [1, 2, 4], "robots": [1, 10, 100, 1000],
              "single_steps": {"ContourFollower": 600, "other": 6000},
-             "batch_steps": {"ContourFollower": 30_000, "other": 100_000},
+             "batch_steps": {"ContourFollower": 30_000, "other": 300_000},
              "batch_repeats": {"ContourFollower": 1, "other": 3}, "scaling_steps": 10_000,
              "willow_steps": 600, "wall_steps": 3000, "irsim_sim_s": 60.0},
     "quick": {"segments": [50, 200], "scans": 64, "reference_scans": 4, "repeats": 2, "min_time_s": 0.005,

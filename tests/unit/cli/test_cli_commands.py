@@ -40,8 +40,8 @@ def test_check_gains_default_prints_the_numbers_of_analyse(capsys: pytest.Captur
     assert f"minimum wall radius: {r.min_wall_radius_m:.3f} m" in out
     assert f"natural frequency: {r.natural_frequency_radps:.3f} rad/s" in out
     assert f"damping ratio: {r.damping_ratio:.3f}" in out
-    # the default gains: 1.0 - 0.35 - (1/0.09) * 0.063 * 0.2 = 0.51 rad/s left for the wall's turn rate
-    assert math.isclose(r.admissible_wall_rate_radps, 0.51, abs_tol=1e-9)
+    # the default gains: 1.0 - 0.35 - (1/0.09) * 0.105 * 0.2 = 0.41667 rad/s left for the wall's turn rate
+    assert math.isclose(r.admissible_wall_rate_radps, 1.0 - 0.35 - 0.105 * 0.2 / 0.09, abs_tol=1e-9)
 
 
 def test_check_gains_low_omega_max_is_not_saturation_free(capsys: pytest.CaptureFixture[str]) -> None:
