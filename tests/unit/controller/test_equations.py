@@ -284,3 +284,15 @@ def test_design_gains_meets_bound_with_requested_damping(v_max: float, omega_max
 def test_default_preset_is_saturation_free() -> None:
     p = preset("default")
     assert saturation.analyse(p.wall, p.limits.omega_max_radps, p.v_mps).saturation_free
+
+
+def test_default_wall_gains_are_the_documented_design_at_the_real_map_speed() -> None:
+    g = saturation.design_gains(0.3, 1.0, damping_ratio=0.7, settling_length_m=0.3, heading_share=0.35,
+                                distance_share=0.35)
+    d = WallLawParams()
+    assert (d.K_theta_radps, d.k_theta_per_rad, d.k1_per_m2) == pytest.approx(
+        (g.K_theta_radps, g.k_theta_per_rad, g.k1_per_m2))
+    assert d.d_s_m == pytest.approx(g.d_s_m) and d.d_s_m == pytest.approx(0.105)
+    # saturation-free at 0.3 m/s with 0.3 rad/s left for the wall's turn rate, and still at 0.5 m/s
+    assert saturation.analyse(d, 1.0, 0.3).admissible_wall_rate_radps == pytest.approx(0.3)
+    assert saturation.analyse(d, 1.0, 0.5).saturation_free
