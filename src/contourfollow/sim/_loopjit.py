@@ -162,8 +162,9 @@ def robot_step(j, i, t, dt, kind, safe, feat_r, feat_c, gf, segs, start, items, 
     c, s = math.cos(th), math.sin(th)
     lx, ly, lth = x + c * lid[5] - s * lid[6], y + s * lid[5] + c * lid[6], th + lid[7]
     ranges, of, oi, ob = scratch[0][j], scratch[1][j], scratch[2][j], scratch[3][j]
+    dx, dy = scratch[4][j], scratch[5][j]
     cast_scan(kind, safe, gf, segs, start, items, sf, si, lx, ly, lth, beam_angles, lid[3] + 4.0 * lid[4], ranges,
-              scratch[4][j], scratch[5][j])
+              dx, dy)
     noisy = lid[4] > 0
     gen = gl[j]  # once: an item of a typed list costs ~40 ns to take
     for b in range(beam_angles.size):
@@ -201,12 +202,15 @@ def robot_step(j, i, t, dt, kind, safe, feat_r, feat_c, gf, segs, start, items, 
     codes[0, j, q], codes[1, j, q] = oi[R_REASON], oi[R_REASON_ARG]
     n_rec[j] = i + 1
     if keep_slot >= 0:  # simulator._keep_points: the laser end-points in the world frame, NaN for no return
+        # a grid without yaw cast along these very angles (a - 0.0 == a): its directions are the same numbers
+        cast_dirs = kind == GRID and gf[2] == 0.0
         for b in range(beam_angles.size):
             r = ranges[b]
             if math.isfinite(r):
                 a = lth + beam_angles[b]
-                kept[0, keep_slot, j, b] = lx + r * math.cos(a)
-                kept[1, keep_slot, j, b] = ly + r * math.sin(a)
+                cb, sb = (dx[b], dy[b]) if cast_dirs else (math.cos(a), math.sin(a))
+                kept[0, keep_slot, j, b] = lx + r * cb
+                kept[1, keep_slot, j, b] = ly + r * sb
             else:
                 kept[0, keep_slot, j, b] = np.nan
 

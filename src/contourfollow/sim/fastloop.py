@@ -6,8 +6,9 @@ The Python loop in ``simulator.py`` is the reference. This module runs the same 
 :class:`~contourfollow.fast.FastContourFollower` (joined in a :class:`~contourfollow.fast.FollowerBatch`). It works
 in chunks of steps; the kernel draws each robot's noise from its own Generators step by step (numba's
 ``standard_normal`` is numpy's: the same numbers, the same streams), and after a chunk the switch events and kept
-laser end-points are taken from the recorded modes, reason codes and ranges, and progress is reported. Anything else the loop should do per step
-(for instance faults injected into the scans) must make :func:`supports` say no.
+laser end-points are taken from the recorded modes, reason codes and end-points, and progress is reported.
+Anything else the loop should do per step (for instance faults injected into the scans) must make
+:func:`supports` say no.
 """
 
 from __future__ import annotations
