@@ -7,7 +7,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-SHARED_MAPS = Path(__file__).resolve().parents[3].parent / "shared" / "data" / "maps"
+from contourfollow.scenarios import shared_dir
+
+SHARED_MAPS = (shared_dir() or Path("/nonexistent")) / "data" / "maps"  # $CONTOURFOLLOW_SHARED_DIR or ../shared
 
 
 def shared_map(folder: str, yaml_name: str) -> Path:

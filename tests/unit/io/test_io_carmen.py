@@ -12,8 +12,9 @@ import pytest
 
 from contourfollow.errors import InputError
 from contourfollow.io.carmen import carmen_beam_angles, read_carmen
+from contourfollow.scenarios import shared_dir
 
-LOGS = Path(__file__).resolve().parents[3].parent / "shared" / "data" / "logs"
+LOGS = (shared_dir() or Path("/nonexistent")) / "data" / "logs"  # $CONTOURFOLLOW_SHARED_DIR or ../shared
 
 
 def flaser(ranges: list[float] | np.ndarray, pose: tuple[float, float, float], t: float, kind: str = "FLASER") -> str:

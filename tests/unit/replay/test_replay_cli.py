@@ -13,8 +13,9 @@ from carmen_corridor import corridor_lines, write
 from contourfollow import cli
 from contourfollow.cli_replay import log_name
 from contourfollow.io.detect import log_format, sniff
+from contourfollow.scenarios import shared_dir
 
-LOGS = Path(__file__).resolve().parents[3].parent / "shared" / "data" / "logs"
+LOGS = (shared_dir() or Path("/nonexistent")) / "data" / "logs"  # $CONTOURFOLLOW_SHARED_DIR or ../shared
 MCAP_HEAD = b"\x89MCAP0\r\n" + bytes(64)
 
 
