@@ -107,7 +107,9 @@ class FilterParams:
     """Decentralized Kalman filter of the wall angle (eqs. 4-11) with the fixes of NOTES.md item 4.
 
     ``q_rad2`` is the process noise added per step (0 reproduces the paper's filter); ``gate_rad`` rejects a
-    per-beam angle whose innovation exceeds it; ``rate_tau_s`` is the time constant of the first-order filter on
+    per-beam angle whose innovation exceeds it (0.5 rad: on a map's cell staircase a 0.1 m step over the 0.07 m
+    chord of the 10 deg beam at 0.4 m tilts that beam's angle by up to 0.9 rad, and with 0.25 rad the gate threw
+    away most beams where a wall bends away, so the angle lagged; docs/theory.md section 3); ``rate_tau_s`` is the time constant of the first-order filter on
     theta_wall'. The wall beams default to 10..30 deg: the paper's 6..15 deg (kept in the paper presets, as
     ``PAPER_BEAMS``) span only 0.13 m of wall at 0.5 m, and with 10 mm range noise their angles scatter by several
     degrees, all sharing the error of beam 0 (measured: settled error p95 28 mm on the straight wall against 9 mm
@@ -120,7 +122,7 @@ class FilterParams:
     r_floor_rad2: float = 1e-4
     r_init_rad2: float = 0.05
     p_init_rad2: float = 0.1
-    gate_rad: float = 0.25
+    gate_rad: float = 0.5
     rate_tau_s: float = 0.5
     predict_rate: bool = True
     max_rejected_steps: int = 5

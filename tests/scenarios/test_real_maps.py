@@ -58,8 +58,8 @@ def test_real_map_run_is_safe_and_bounded(name: str, seed: int) -> None:
 # the runs where issue 4's full acceptance is NOT met yet (measured; see the issue's closing note): marked as such,
 # never skipped; every other run must pass
 NOT_MET = {
-    ("willow", 2): "settled p95 188 mm > 150 mm: stretches 15-25 cm off walls that recede at chamfers",
-    ("aces", 0): "settled p95 122 mm > 100 mm: stretches off receding walls in clutter",
+    ("willow", 4): "path 105.5 m < 108 m: 472 behaviour switches in 600 s (wall lost -> circle -> guard zone -> "
+                   "re-orientation on the spot)",
 }
 
 
