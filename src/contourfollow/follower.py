@@ -70,6 +70,9 @@ class ContourFollower:
         self.params = check_params(params)
         report = analyse(self.params.wall, self.params.limits.omega_max_radps, self.params.v_mps)
         self._rate_bound = max(0.0, report.admissible_wall_rate_radps)
+        self._d_front = perception.guard_front_m(self.params)
+        self._v_circle = laws.circle_speed(self.params.v_mps, self.params.radius_m,
+                                           self.params.limits.omega_max_radps)
         self._mem = _Memory()
 
     def reset(self) -> None:
@@ -107,7 +110,7 @@ class ContourFollower:
         side, sign = mem.side, mem.side.sign
 
         mode_now = mem.sup.mode if mem.sup else Mode.WALL_FOLLOWING
-        d_front = perception.front_distance(p.d_des_m, p.guard)
+        d_front = self._d_front
         obs = perception.observe(points, heading, side, p, d_front)
         grown = perception.observe(points, heading, side, p, d_front, p.supervisor.guard_exit_margin_m).guard_hit \
             if mode_now is Mode.REORIENTATION else obs.guard_hit
@@ -146,6 +149,8 @@ class ContourFollower:
             estimate = self._estimate_from_state(obs, heading)
         raw = self._law(mem.sup, estimate, heading, t_s, sign)
         cmd, saturated = self._clip(raw)
+        if mem.sup.mode is Mode.CIRCLE:
+            cmd = self._govern(cmd, points)
         if estimate is not None and mem.sup.mode is Mode.WALL_FOLLOWING and not obs.wall_lost:
             mem.last_d_err_m = estimate.d_err_m
         mem.t_prev_s = t_s
@@ -274,15 +279,25 @@ class ContourFollower:
         if sup.mode is Mode.REORIENTATION:
             return laws.reorientation(float(wrap_angle(sup.theta_target_rad - heading)), p.turn)
         if sup.mode is Mode.CIRCLE:
-            radius = math.inf if sup.searching else p.radius_m
-            ref = laws.circle_reference(sup.circle_theta0_rad, sup.entered_s, t_s, p.v_mps, radius, sign)
-            return laws.circle(float(wrap_angle(ref - heading)), p.v_mps, radius, sign, p.turn)
+            radius, v = (math.inf, p.v_mps) if sup.searching else (p.radius_m, self._v_circle)
+            ref = laws.circle_reference(sup.circle_theta0_rad, sup.entered_s, t_s, v, radius, sign)
+            return laws.circle(float(wrap_angle(ref - heading)), v, radius, sign, p.turn)
         if est is None or not math.isfinite(est.d_err_m):
             # following but this scan shows no wall: hold the heading of the last estimate
             if est is None:
                 return Command(p.v_mps, 0.0)
             return Command(p.v_mps, laws.heading_regulator(est.theta_err_rad, p.turn))
         return laws.wall_following(est.theta_err_rad, est.d_err_m, est.theta_wall_rate_radps, p.v_mps, sign, p.wall)
+
+    def _govern(self, cmd: Command, points: perception.ScanPoints) -> Command:
+        """The speed held to what can stop within the free length of the path ahead (when the deceleration is
+        known): v <= stopping_speed(free_along_arc(v, omega))."""
+        p = self.params
+        accel = p.limits.accel_max_mps2
+        if accel is None or not cmd.v_mps > 0.0:
+            return cmd
+        free = perception.free_along_arc(points.xy_m, cmd.v_mps, cmd.omega_radps, p.guard.d_lat_m)
+        return Command(min(cmd.v_mps, laws.stopping_speed(free, accel, p.dt_s)), cmd.omega_radps)
 
     def _clip(self, cmd: Command) -> tuple[Command, bool]:
         lim = self.params.limits

@@ -64,6 +64,36 @@ def circle(theta_err_rad: float, v_mps: float, radius_m: float, side_sign: int, 
     return Command(v_mps, rate + heading_regulator(theta_err_rad, p))
 
 
+# the share of omega_max the circle's own turn rate v/R may take; the rest is the heading regulator's
+CIRCLE_RATE_SHARE = 0.9
+
+
+def circle_speed(v_mps: float, radius_m: float, omega_max_radps: float) -> float:
+    """Forward speed of the circle performer: ``v``, lowered so that v/R <= 0.9 omega_max.
+
+    Faster, the robot cannot turn round the corner at radius R: the heading lags the reference until the
+    command saturates, and the robot swings wide and then into what it circles (measured at 0.5 m/s, R = 0.4 m).
+    """
+    if math.isinf(radius_m):
+        return v_mps
+    return min(v_mps, CIRCLE_RATE_SHARE * omega_max_radps * radius_m)
+
+
+def stopping_distance(v_mps: float, accel_mps2: float, dt_s: float) -> float:
+    """Distance to stop from ``v``: one control period at ``v``, then braking at ``accel`` (v dt + v^2 / 2a)."""
+    return v_mps * dt_s + v_mps * v_mps / (2.0 * accel_mps2)
+
+
+def stopping_speed(free_m: float, accel_mps2: float, dt_s: float) -> float:
+    """The largest speed whose :func:`stopping_distance` is ``free_m`` (0 when nothing is free; inf for inf)."""
+    if free_m <= 0.0:
+        return 0.0
+    if math.isinf(free_m):
+        return math.inf
+    a_dt = accel_mps2 * dt_s
+    return -a_dt + math.sqrt(a_dt * a_dt + 2.0 * accel_mps2 * free_m)
+
+
 def circle_reference(theta_start_rad: float, t_start_s: float, t_s: float, v_mps: float, radius_m: float,
                      side_sign: int) -> float:
     """theta_circ(t) = theta(t_s) - side_sign (v/R)(t - t_s) (eq. 31 started at the switching instant)."""

@@ -221,14 +221,24 @@ class SupervisorParams:
 
 @dataclass(frozen=True)
 class RobotLimits:
-    """Actuator limits the controller respects (the command is clipped to them as a last line of defence)."""
+    """Actuator limits the controller respects (the command is clipped to them as a last line of defence).
+
+    ``accel_max_mps2`` is the deceleration the robot can count on (its acceleration limit; the simulator's default
+    robot has 0.5 m/s^2). With it the controller keeps the robot able to stop before what lies ahead
+    (docs/theory.md section 8): the guard zone reaches at least the stopping distance beyond ``guard.d_lat_m``,
+    and the speed is held to what can stop within the free length of the path the command drives. ``None``: the
+    robot is taken to stop at once (the paper's assumption; right at its 0.15-0.2 m/s).
+    """
 
     v_max_mps: float = 0.5
     omega_max_radps: float = 1.0
+    accel_max_mps2: float | None = 0.5
 
     def __post_init__(self) -> None:
         _typed(self)
         _positive(self, "v_max_mps", "omega_max_radps")
+        if self.accel_max_mps2 is not None:
+            _positive(self, "accel_max_mps2")
 
 
 @dataclass(frozen=True)

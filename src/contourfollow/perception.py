@@ -9,11 +9,13 @@ A beam with no return, or one that falls in a depth jump, is "no return" (NaN), 
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
 
 from contourfollow.geometry import wrap_angle
+from contourfollow.laws import stopping_distance
 from contourfollow.params import FollowerParams, GuardZoneParams, LossParams
 from contourfollow.types import Pose2D, Scan, Side, WallObservation
 
@@ -174,6 +176,41 @@ def front_distance(d_wall_m: float, guard: GuardZoneParams) -> float:
     if not np.isfinite(d_wall_m):
         return guard.d_front_min_m
     return float(np.clip(d_wall_m, guard.d_front_min_m, guard.d_front_max_m))
+
+
+def guard_front_m(params: FollowerParams) -> float:
+    """d_front of the guard zone: :func:`front_distance` of d_des, and, when the robot's deceleration is known, at
+    least ``d_lat`` plus the stopping distance from the nominal speed (an obstacle entering the zone can then
+    still be stopped for)."""
+    d_front = front_distance(params.d_des_m, params.guard)
+    accel = params.limits.accel_max_mps2
+    if accel is None:
+        return d_front
+    return max(d_front, params.guard.d_lat_m + stopping_distance(params.v_mps, accel, params.dt_s))
+
+
+def free_along_arc(xy_m: np.ndarray, v_mps: float, omega_radps: float, half_width_m: float) -> float:
+    """Free length of the path the command ``(v, omega)`` drives: the least arc length, minus ``half_width_m``,
+    to an end-point within ``half_width_m`` of the path ahead (robot frame; at most half a turn ahead); inf when
+    none is.
+
+    The path is the line ``y = 0`` (``|omega / v| < 1e-3`` per m) or the circle of radius R = v/omega centred at
+    (0, R).
+    """
+    if not v_mps > 0.0 or xy_m.shape[0] == 0:
+        return math.inf
+    x, y = xy_m[:, 0], xy_m[:, 1]
+    curvature = omega_radps / v_mps
+    if abs(curvature) < 1e-3:
+        band = (x > 0.0) & (np.abs(y) <= half_width_m)
+        return float(x[band].min() - half_width_m) if band.any() else math.inf
+    radius = 1.0 / curvature
+    band = np.abs(np.hypot(x, y - radius) - abs(radius)) <= half_width_m
+    # angle swept round the centre from the robot (at -pi/2 from it for a left turn, +pi/2 for a right turn)
+    swept = np.mod((np.arctan2(y - radius, x) + math.copysign(math.pi / 2, radius)) * math.copysign(1.0, radius),
+                   2.0 * math.pi)
+    ahead = band & (swept < math.pi)
+    return float((abs(radius) * swept[ahead]).min() - half_width_m) if ahead.any() else math.inf
 
 
 def observe(

@@ -5,7 +5,8 @@ Speed scaling. A scenario is written for its own speed v0 (the paper's: 0.15 or 
 At a speed v the factor is k = v / v0 and
 
 * the controller's ``limits.omega_max_radps`` and the simulated robot's ``omega_max_radps``, ``accel_max_mps2`` and
-  ``alpha_max_radps2`` are multiplied by k, the ``v_max`` limits raised to v when below it;
+  ``alpha_max_radps2`` are multiplied by k, the ``v_max`` limits raised to v when below it, and the controller's
+  ``limits.accel_max_mps2`` is the robot's (the contour follower's speed governor);
 * d_des, the controller gains and the control period are kept (each controller keeps the gains it has at v0);
 * the duration (and an acceptance ``max_idle_s``) is divided by k, so that the path is as long as at v0 and the
   progress checks (laps, reach and return points, path fraction) mean the same.
@@ -97,13 +98,13 @@ def at_speed(scenario: Scenario, speed: str, duration_s: float | None = None) ->
     p = scenario.controller
     v = p.v_mps if speed == PAPER else float(speed)
     k = v / p.v_mps
-    limits = dataclasses.replace(p.limits, v_max_mps=max(p.limits.v_max_mps, v),
-                                 omega_max_radps=k * p.limits.omega_max_radps)
     robot = build_dataclass(RobotParams, scenario.robot, f"{scenario.source}: robot")
     robot = dataclasses.replace(
         robot, v_max_mps=max(robot.v_max_mps, v), omega_max_radps=k * robot.omega_max_radps,
         accel_max_mps2=None if robot.accel_max_mps2 is None else k * robot.accel_max_mps2,
         alpha_max_radps2=None if robot.alpha_max_radps2 is None else k * robot.alpha_max_radps2)
+    limits = dataclasses.replace(p.limits, v_max_mps=max(p.limits.v_max_mps, v),
+                                 omega_max_radps=k * p.limits.omega_max_radps, accel_max_mps2=robot.accel_max_mps2)
     acc = scenario.acceptance
     if acc.max_idle_s is not None:
         acc = dataclasses.replace(acc, max_idle_s=acc.max_idle_s / k)

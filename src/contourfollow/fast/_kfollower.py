@@ -14,8 +14,8 @@ from numba import njit, prange
 
 from contourfollow.fast import _kestimation as kf
 from contourfollow.fast._kgeom import circular_mean, count_finite, pairwise_sum, wrap_angle
-from contourfollow.fast._klaws import circle_rate, heading_regulator, lyapunov, wall_following
-from contourfollow.fast._kperception import beam_directions, front_distance, guard_zone, is_valid, observe, \
+from contourfollow.fast._klaws import circle_rate, heading_regulator, lyapunov, stopping_speed, wall_following
+from contourfollow.fast._kperception import beam_directions, free_along_arc, guard_zone, is_valid, observe, \
     scan_points
 from contourfollow.fast._ksupervisor import initial_state, track_orbit, transition
 from contourfollow.fast.layout import *  # noqa: F403 (the column names)
@@ -195,6 +195,8 @@ def law(pf, sf, si, has_est, est, heading, t, sign):
     v = pf[P_V]
     if mode == CIRCLE:
         radius = math.inf if si[T_SUP_SEARCHING] else pf[P_RADIUS]
+        if not si[T_SUP_SEARCHING]:
+            v = pf[P_V_CIRCLE]
         rate = circle_rate(v, radius, sign)
         ref = sf[S_SUP_THETA0] + rate * (t - sf[S_SUP_ENTERED])
         return v, rate + heading_regulator(wrap_angle(ref - heading), pf[P_TURN_K], pf[P_TURN_KTH])
@@ -233,7 +235,7 @@ def step(pf, pi, sf, si, ranges, angle_min, inc, range_min, range_max, stamp, ox
         si[T_SIDE] = choose_side(pf, pi, n, xy, b, beam, inc_abs, n_beams, heading)
     sign = si[T_SIDE]
     mode_now = si[T_SUP_MODE] if si[T_SUP_SET] else WF
-    d_front = front_distance(pf[P_D_DES], pf[P_GUARD_FRONT_MIN], pf[P_GUARD_FRONT_MAX])
+    d_front = pf[P_D_FRONT]
     nl = pi[Q_LAST_BEAM] + 1
     r, px, py, chord, angles = np.empty(nl), np.empty(nl), np.empty(nl), np.empty(nl), np.empty(nl)
     d0, stat, lost, found, hit, impact, impact_r = observe(
@@ -284,6 +286,8 @@ def step(pf, pi, sf, si, ranges, angle_min, inc, range_min, range_max, stamp, ox
         has_est = estimate_from_state(pf, pi, sf, si, px, py, angles, d0, heading, est)
     v_raw, w_raw = law(pf, sf, si, has_est, est, heading, t, sign)
     v, w, saturated = clip(pf, v_raw, w_raw)
+    if pi[Q_GOVERN] and si[T_SUP_MODE] == CIRCLE and v > 0.0:  # ContourFollower._govern
+        v = min(v, stopping_speed(free_along_arc(n, xy, v, w, pf[P_GUARD_LAT]), pf[P_ACCEL], pf[P_DT]))
     if has_est and si[T_SUP_MODE] == WF and not lost:
         sf[S_LAST_D_ERR] = est[E_D_ERR]
     sf[S_T_PREV] = t

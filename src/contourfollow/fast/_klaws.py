@@ -44,3 +44,14 @@ def lyapunov(theta_err: float, d_err: float, k1: float, d_s: float) -> float:
     """laws.lyapunov: theta~^2/2 + k1 d_s^2 (|d~|/d_s - ln(1 + |d~|/d_s))."""
     u = abs(d_err) / d_s
     return 0.5 * theta_err**2 + k1 * d_s**2 * (u - math.log1p(u))
+
+
+@njit(cache=True)
+def stopping_speed(free: float, accel: float, dt: float) -> float:
+    """laws.stopping_speed: the largest v with v dt + v^2 / 2a = free (0 when nothing is free, inf for inf)."""
+    if free <= 0.0:
+        return 0.0
+    if math.isinf(free):
+        return math.inf
+    a_dt = accel * dt
+    return -a_dt + math.sqrt(a_dt * a_dt + 2.0 * accel * free)

@@ -215,11 +215,26 @@ def guard_zone(n: int, xy: np.ndarray, d_front: float, d_lat: float, min_points:
 
 
 @njit(cache=True)
-def front_distance(d_wall: float, d_front_min: float, d_front_max: float) -> float:
-    """perception.front_distance: d_front of the guard zone, clipped to its bounds."""
-    if not math.isfinite(d_wall):
-        return d_front_min
-    return min(max(d_wall, d_front_min), d_front_max)
+def free_along_arc(n: int, xy: np.ndarray, v: float, omega: float, half_width: float) -> float:
+    """perception.free_along_arc of the first ``n`` end-points."""
+    if not v > 0.0 or n == 0:
+        return math.inf
+    curvature = omega / v
+    best = math.inf
+    if abs(curvature) < 1e-3:
+        for i in range(n):
+            if xy[i, 0] > 0.0 and abs(xy[i, 1]) <= half_width:
+                best = min(best, xy[i, 0])
+        return best - half_width
+    radius = 1.0 / curvature
+    turn = math.copysign(1.0, radius)
+    for i in range(n):
+        x, y = xy[i, 0], xy[i, 1]
+        if abs(math.hypot(x, y - radius) - abs(radius)) <= half_width:
+            swept = ((math.atan2(y - radius, x) + math.copysign(_HALF_PI, radius)) * turn) % (2.0 * math.pi)
+            if swept < math.pi:
+                best = min(best, abs(radius) * swept)
+    return best - half_width
 
 
 @njit(cache=True)

@@ -18,7 +18,9 @@ import math
 
 import numpy as np
 
+from contourfollow.laws import circle_speed
 from contourfollow.params import FollowerParams
+from contourfollow.perception import guard_front_m
 from contourfollow.saturation import analyse
 from contourfollow.types import Mode
 
@@ -33,11 +35,11 @@ NL_MAX = 46
  P_GUARD_LAT, P_GUARD_FRONT_MIN, P_GUARD_FRONT_MAX,
  P_LOSS_HIGH, P_LOSS_LOW, P_LOSS_JUMP, P_LOSS_MAX_FACTOR,
  P_SUP_DWELL, P_SUP_TOL, P_SUP_ANGLE, P_SUP_MARGIN, P_SUP_MIN_REORIENT, P_SUP_MIN_TURN, P_SUP_SMALL_ORBIT,
- P_V_MAX, P_OMEGA_MAX, P_RADIUS, P_RATE_BOUND, N_PF) = range(39)
+ P_V_MAX, P_OMEGA_MAX, P_RADIUS, P_RATE_BOUND, P_D_FRONT, P_V_CIRCLE, P_ACCEL, N_PF) = range(42)
 
 # -------------------------------------------------------------------------------------------- integer parameters
 (Q_FIRST_BEAM, Q_LAST_BEAM, Q_LOST_WINDOW, Q_MIN_VALID, Q_MAX_REJECTED, Q_FROZEN_COUNT, Q_SIDE,
- Q_LINE_ESTIMATOR, Q_CURVATURE, Q_PREDICT_RATE, Q_GUARD_MIN_POINTS, N_PI) = range(12)
+ Q_LINE_ESTIMATOR, Q_CURVATURE, Q_PREDICT_RATE, Q_GUARD_MIN_POINTS, Q_GOVERN, N_PI) = range(13)
 
 # ------------------------------------------------------------------------------------------------- float state
 (S_SUP_ENTERED, S_SUP_D_ERR_LOST, S_SUP_TARGET, S_SUP_THETA0, S_SUP_LEFT_X, S_SUP_LEFT_Y,
@@ -122,7 +124,7 @@ _INT_FIELDS: dict[str, int] = {
     "guard.min_points": Q_GUARD_MIN_POINTS,
 }
 # leaves encoded by hand below
-_ENCODED = ("side", "distance_estimator", "circle_radius_m")
+_ENCODED = ("side", "distance_estimator", "circle_radius_m", "limits.accel_max_mps2")
 
 
 def leaf_names(params: FollowerParams) -> list[str]:
@@ -156,7 +158,9 @@ def _get(params: FollowerParams, dotted: str) -> object:
 def pack_params(params: FollowerParams) -> tuple[np.ndarray, np.ndarray]:
     """``(pf, pi)``: the float and integer parameter rows of ``params`` for the kernel (new arrays).
 
-    Besides the fields themselves: the circle radius R (``radius_m``), the admissible theta_wall' bound of eq. 26
+    Besides the fields themselves: the circle radius R (``radius_m``), the guard zone's d_front and the circle's
+    speed (``perception.guard_front_m``, ``laws.circle_speed``), whether the speed governor is on (a deceleration
+    is set), the admissible theta_wall' bound of eq. 26
     (as the reference computes it at construction), the forced side (+1 right, -1 left, 0 auto) and the distance
     estimator (1 = line).
     """
@@ -178,6 +182,11 @@ def _packed(params: FollowerParams) -> tuple[np.ndarray, np.ndarray]:
     pf[P_RATE_BOUND] = max(0.0, report.admissible_wall_rate_radps)
     pi[Q_SIDE] = {"auto": 0, "right": RIGHT, "left": LEFT}[params.side]
     pi[Q_LINE_ESTIMATOR] = int(params.distance_estimator == "line")
+    pf[P_D_FRONT] = guard_front_m(params)
+    pf[P_V_CIRCLE] = circle_speed(params.v_mps, params.radius_m, params.limits.omega_max_radps)
+    accel = params.limits.accel_max_mps2
+    pi[Q_GOVERN] = int(accel is not None)
+    pf[P_ACCEL] = 1.0 if accel is None else accel  # unused without Q_GOVERN
     if not np.isfinite(pf).all():  # validated parameters are finite; a NaN here is a packing bug
         raise AssertionError(f"unpacked parameter columns: {np.flatnonzero(~np.isfinite(pf)).tolist()}")
     return pf, pi

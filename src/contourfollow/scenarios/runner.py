@@ -113,7 +113,8 @@ def run(
     """Run ``scenario`` once with ``seed``; arguments override the scenario's own settings.
 
     ``controller`` replaces the contour follower (for baselines); it must have ``reset`` and ``step``. The default
-    is :class:`~contourfollow.fast.FastContourFollower` (the reference ContourFollower when numba is missing).
+    is :class:`~contourfollow.fast.FastContourFollower` (the reference ContourFollower when numba is missing), with
+    ``limits.accel_max_mps2`` set to the simulated robot's ``accel_max_mps2``.
     ``faults`` are added to the scenario's own (a kind in both takes the argument's settings); they are listed
     under ``faults`` in the metrics.
     """
@@ -130,6 +131,9 @@ def run(
     odom = build_dataclass(OdometryModel, scenario.odometry, f"{scenario.source}: odometry")
     if params.v_mps > robot.v_max_mps:
         raise InputError(f"speed {params.v_mps} m/s exceeds the robot's v_max_mps {robot.v_max_mps}")
+    # the controller is told the simulated robot's deceleration (its speed governor: RobotLimits)
+    params = dataclasses.replace(params, limits=dataclasses.replace(params.limits,
+                                                                    accel_max_mps2=robot.accel_max_mps2))
     pose = pick_start(scenario, env, params, robot, seed, start)
     ctrl = controller if controller is not None else FastContourFollower(params)
     duration = scenario.duration_s if duration_s is None else duration_s

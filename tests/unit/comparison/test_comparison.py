@@ -25,6 +25,7 @@ def test_at_speed_scales_limits_and_duration_keeps_distance_and_gains() -> None:
     assert fast.duration_s == pytest.approx(200.0 / k)
     assert fast.robot["omega_max_radps"] == pytest.approx(k * 5.2)
     assert fast.robot["accel_max_mps2"] == pytest.approx(k * 0.5)
+    assert q.limits.accel_max_mps2 == pytest.approx(k * 0.5)  # the governor knows the robot it drives
     assert fast.robot["alpha_max_radps2"] == pytest.approx(k * 2.0)
     assert fast.robot["v_max_mps"] == 1.2  # already above 0.6
     same = runs.at_speed(sc, runs.PAPER, duration_s=50.0)
