@@ -22,12 +22,12 @@ from contourfollow.scenarios.runner import RunOutput, build_env, check_acceptanc
 
 LOG = Path("data") / "logs" / "intel-corrected.log.gz"
 SEEDS = range(5)
-# Not met, measured and not tuned (Kalman gate 0.5 rad, session 5): seed 0 path 105.9 m, seed 2 path 96.8 m, seed 4
-# path 100.5 m (limit 108 m; settled p95 55-69 mm, limit 100 mm); 472-487 switches per 600 s on these seeds.
+# Not met, measured and not tuned (Kalman gate 0.5 rad, speed governor, session 5): seed 0 path 98.2 m, seed 2 path
+# 95.7 m, seed 4 path 94.2 m (limit 108 m; settled p95 40-47 mm, limit 100 mm); 520-542 switches per 600 s.
 NOT_MET = pytest.mark.xfail(strict=False, reason="issue 4's full acceptance is NOT met on the held-out Intel map "
                             "for this seed: path below 60 % of v x t "
                             "(behaviour chatter on a cluttered real map: wall lost -> circle -> guard zone -> "
-                            "re-orientation, 472-487 switches per 600 s); see the issue's closing note")
+                            "re-orientation, 520-542 switches per 600 s); see the issue's closing note")
 ACCEPTANCE_SEEDS = [pytest.param(s, marks=NOT_MET) if s in (0, 2, 4) else s for s in SEEDS]
 
 

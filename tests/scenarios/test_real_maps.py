@@ -58,7 +58,7 @@ def test_real_map_run_is_safe_and_bounded(name: str, seed: int) -> None:
 # the runs where issue 4's full acceptance is NOT met yet (measured; see the issue's closing note): marked as such,
 # never skipped; every other run must pass
 NOT_MET = {
-    ("willow", 4): "path 105.5 m < 108 m: 472 behaviour switches in 600 s (wall lost -> circle -> guard zone -> "
+    ("willow", 4): "path 101.4 m < 108 m: 486 behaviour switches in 600 s (wall lost -> circle -> guard zone -> "
                    "re-orientation on the spot)",
 }
 
