@@ -13,7 +13,8 @@ paired with the odometry pose at the scan's stamp, interpolated between the odom
 rclpy comes with ROS 2, not from PyPI, so it is imported inside :func:`main` only::
 
     source /opt/ros/humble/setup.bash
-    contourfollow-ros --ros-args -p preset:=default -p d_des_m:=0.5 -p v_mps:=0.2 -p side:=right
+    contourfollow-ros --ros-args -p preset:=default -p d_des_m:=0.5 -p v_mps:=0.2 -p side:=right \
+        -p accel_max_mps2:=0.5
 """
 
 from __future__ import annotations
@@ -43,7 +44,9 @@ MISSING_RCLPY = (f"{PROG}: error: rclpy is not installed; it comes with ROS 2, n
 
 @dataclass(frozen=True)
 class NodeSettings:
-    """The node's ROS parameters (names as declared; ``d_des_m``/``v_mps`` of 0 keep the preset's value).
+    """The node's ROS parameters (names as declared; ``d_des_m``/``v_mps``/``accel_max_mps2`` of 0 keep the
+    preset's value). ``accel_max_mps2`` is the deceleration the robot can count on: the controller's speed governor
+    keeps it able to stop before what lies ahead (``RobotLimits``; the preset's is 0.5 m/s^2).
 
     Examples
     --------
@@ -54,6 +57,7 @@ class NodeSettings:
     preset: str = "default"
     d_des_m: float = 0.0
     v_mps: float = 0.0
+    accel_max_mps2: float = 0.0
     side: str = "auto"
     scan_topic: str = "/scan"
     odom_topic: str = "/odom"
@@ -72,7 +76,7 @@ class NodeSettings:
             value = float(getattr(self, name))
             if not (math.isfinite(value) and value > 0.0):
                 raise InputError(f"parameter {name} must be > 0; got {value}")
-        for name in ("d_des_m", "v_mps"):
+        for name in ("d_des_m", "v_mps", "accel_max_mps2"):
             value = float(getattr(self, name))
             if not (math.isfinite(value) and value >= 0.0):
                 raise InputError(f"parameter {name} must be >= 0 (0 = the preset's); got {value}")
@@ -84,10 +88,15 @@ class NodeSettings:
                                    "laser_mount": Pose2D(self.laser_x_m, self.laser_y_m, self.laser_yaw_rad)}
         if self.d_des_m > 0.0:
             changes["d_des_m"] = self.d_des_m
+        limits: dict[str, Any] = {}
         if self.v_mps > 0.0:
             changes["v_mps"] = self.v_mps
             if self.v_mps > p.limits.v_max_mps:
-                changes["limits"] = dataclasses.replace(p.limits, v_max_mps=self.v_mps)
+                limits["v_max_mps"] = self.v_mps
+        if self.accel_max_mps2 > 0.0:
+            limits["accel_max_mps2"] = self.accel_max_mps2
+        if limits:
+            changes["limits"] = dataclasses.replace(p.limits, **limits)
         return dataclasses.replace(p, **changes)
 
 

@@ -130,6 +130,11 @@ def test_parameters() -> None:
     p = s.follower_params()
     assert (p.d_des_m, p.v_mps, p.side) == (1.0, 0.15, "left")  # v 0 keeps the preset's
     assert NodeSettings(v_mps=0.8).follower_params().limits.v_max_mps == 0.8
+    fast = NodeSettings(v_mps=0.8, accel_max_mps2=1.2).follower_params().limits
+    assert (fast.v_max_mps, fast.accel_max_mps2) == (0.8, 1.2)
+    assert NodeSettings().follower_params().limits.accel_max_mps2 == 0.5  # 0 keeps the preset's
+    with pytest.raises(InputError, match="parameter accel_max_mps2 must be >= 0"):
+        NodeSettings(accel_max_mps2=-1.0)
     assert NodeSettings(laser_x_m=0.1, laser_yaw_rad=math.pi).follower_params().laser_mount == Pose2D(0.1, 0, math.pi)
     with pytest.raises(InputError, match="parameter d_des_m must be a number; got 'near'"):
         settings_from_parameters({"d_des_m": "near"})
