@@ -290,8 +290,8 @@ class ContourFollower:
         return laws.wall_following(est.theta_err_rad, est.d_err_m, est.theta_wall_rate_radps, p.v_mps, sign, p.wall)
 
     def _govern(self, cmd: Command, points: perception.ScanPoints) -> Command:
-        """The speed held to what can stop within the free length of the path ahead (when the deceleration is
-        known): v <= stopping_speed(free_along_arc(v, omega))."""
+        """In the circle, the speed held to what can stop within the free length of the commanded arc (when the
+        deceleration is known): v <= stopping_speed(free_along_arc(v, omega))."""
         p = self.params
         accel = p.limits.accel_max_mps2
         if accel is None or not cmd.v_mps > 0.0:
