@@ -109,8 +109,8 @@ class FilterParams:
     ``q_rad2`` is the process noise added per step (0 reproduces the paper's filter); ``gate_rad`` rejects a
     per-beam angle whose innovation exceeds it (0.5 rad: on a map's cell staircase a 0.1 m step over the 0.07 m
     chord of the 10 deg beam at 0.4 m tilts that beam's angle by up to 0.9 rad, and with 0.25 rad the gate threw
-    away most beams where a wall bends away, so the angle lagged; docs/theory.md section 3); ``rate_tau_s`` is the time constant of the first-order filter on
-    theta_wall'. The wall beams default to 10..30 deg: the paper's 6..15 deg (kept in the paper presets, as
+    away most beams where a wall bends away, so the angle lagged; docs/theory.md section 3); ``rate_tau_s`` is the
+    time constant of the first-order filter on theta_wall'. The wall beams default to 10..30 deg: the paper's 6..15 deg (kept in the paper presets, as
     ``PAPER_BEAMS``) span only 0.13 m of wall at 0.5 m, and with 10 mm range noise their angles scatter by several
     degrees, all sharing the error of beam 0 (measured: settled error p95 28 mm on the straight wall against 9 mm
     with 10..30). With ``predict_rate`` the prior turns at that rate (m = theta + theta_wall' dt), so that a wall
