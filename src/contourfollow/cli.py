@@ -10,7 +10,7 @@
     contourfollow check-gains [--preset NAME] [--omega-max RADPS] [--speed MPS]
     contourfollow sweep CAMPAIGN.yaml [--out DIR] [--workers N] [--scheduler ADDRESS] [--resume] [--seeds N]
                         [--ladder-seeds M] [--max-duration S] [--report FILE.md] [--no-plot]
-    contourfollow map-from-log LOG --out DIR [--resolution M] [--max-range M] [--name NAME] [--laser front|rear]
+    contourfollow map-from-log LOG --out DIR [--resolution M] [--max-range M] [--no-return M] [--name NAME] [--laser front|rear]
 
 Exit codes: 0 when the work completed (a collision is a result, not an error), 2 on bad input (one line on
 stderr: ``contourfollow: error: <message>``), 130 when interrupted. Commands live in :data:`COMMANDS` (name ->

@@ -32,6 +32,8 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
                    help=f"cell side in m (default {d.resolution_m:g})")
     p.add_argument("--max-range", type=float, default=d.max_range_m, metavar="M",
                    help=f"returns farther than this mark free space only, m (default {d.max_range_m:g})")
+    p.add_argument("--no-return", type=float, default=d.no_return_m, metavar="M",
+                   help=f"free space a beam without return clears, m (default {d.no_return_m:g}; 0: none)")
     p.add_argument("--laser", choices=("front", "rear"), default="front", help="laser of a CARMEN log (default front)")
 
 
@@ -80,7 +82,9 @@ def handler(args: argparse.Namespace) -> int:
     for option, value in (("--resolution", args.resolution), ("--max-range", args.max_range)):
         if not (math.isfinite(value) and value > 0.0):
             raise InputError(f"{option} must be a positive number of metres; got {value:g}")
-    params = MappingParams(resolution_m=args.resolution, max_range_m=args.max_range)
+    if not (math.isfinite(args.no_return) and args.no_return >= 0.0):
+        raise InputError(f"--no-return must be a number of metres >= 0; got {args.no_return:g}")
+    params = MappingParams(resolution_m=args.resolution, max_range_m=args.max_range, no_return_m=args.no_return)
     log = Path(args.log)
     name = map_name(log, args.name)
     recording, _ = read_log(log, laser=args.laser)

@@ -3,7 +3,8 @@
 The map is a *counting* model: every beam walks the cells it crosses from the laser to its end (an exact cell walk,
 :func:`ray_cells`); each cell it passes through gets a **miss**, and the cell of a return within ``max_range_m``
 gets a **hit**. A reading with no return (``inf``) or farther than ``max_range_m`` marks free space only, up to
-``max_range_m`` (or the scan's own ``range_max_m`` when that is shorter). ``NaN`` readings and readings below the
+``max_range_m`` (or the scan's own ``range_max_m`` when that is shorter); a reading with no return at all (``inf``, or at
+the scan's ``range_max_m``) clears only ``no_return_m`` of free space (:class:`MappingParams`). ``NaN`` readings and readings below the
 scan's ``range_min_m`` are skipped. A cell seen at least ``min_visits`` times is occupied when
 ``hits / (hits + misses) >= occupied_ratio``, free when the ratio is below ``free_ratio``, unknown otherwise; a cell
 never seen is unknown. Moving people leave a few hits that later beams through the same cells outvote.
@@ -54,6 +55,12 @@ class MappingParams:
     max_range_m : float
         Returns farther than this mark free space only (up to this range), m, > 0. Long beams carry the angular
         error of the pose the farthest.
+    no_return_m : float
+        Free space a beam with no return clears, m, >= 0 (at most ``max_range_m``). A laser reports no return for
+        open space but also for glass, black or shiny surfaces and at grazing incidence, often with a wall a few
+        metres away: cleared to ``max_range_m`` such beams cut through the walls behind them (on the Intel log, 2.5 %
+        of the readings, they carved fans of "free" space outside the building). 3 m, like the
+        ``missing_data_ray_length`` of Cartographer's 2D configurations; 0 ignores such beams.
     occupied_ratio : float
         A seen cell is occupied when hits / visits >= this, in (0, 1].
     free_ratio : float
@@ -66,6 +73,7 @@ class MappingParams:
 
     resolution_m: float = 0.05
     max_range_m: float = 20.0
+    no_return_m: float = 3.0
     occupied_ratio: float = 0.25
     free_ratio: float = 0.25
     min_visits: int = 1
@@ -79,6 +87,7 @@ class MappingParams:
         _check(self, "free_ratio", 0.0 <= self.free_ratio <= self.occupied_ratio,
                f"in [0, occupied_ratio = {self.occupied_ratio}]")
         _check(self, "min_visits", self.min_visits >= 1, ">= 1")
+        _check(self, "no_return_m", math.isfinite(self.no_return_m) and self.no_return_m >= 0.0, ">= 0")
         _check(self, "margin_m", math.isfinite(self.margin_m) and self.margin_m >= 0.0, ">= 0")
 
 
@@ -186,14 +195,16 @@ def ray_cells_reference(start: tuple[float, float], end: tuple[float, float]) ->
     return cells
 
 
-def _beams(scan: Scan, laser: Pose2D, max_range_m: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+def _beams(scan: Scan, laser: Pose2D, params: MappingParams) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """World start (2,), end points (k, 2) and hit flags (k,) of the usable beams of one scan."""
     r = np.asarray(scan.ranges_m, dtype=float)
-    reach = min(max_range_m, scan.range_max_m) if scan.range_max_m > 0.0 else max_range_m
+    has_max = scan.range_max_m > 0.0
+    reach = min(params.max_range_m, scan.range_max_m) if has_max else params.max_range_m
     with np.errstate(invalid="ignore"):
-        usable = ~np.isnan(r) & (r >= scan.range_min_m) & (r > 0.0)
-        hit = usable & (r <= reach)
-    length = np.where(hit, r, reach)[usable]
+        no_return = np.isposinf(r) | (has_max & (r >= scan.range_max_m))
+        usable = ~np.isnan(r) & (r >= scan.range_min_m) & (r > 0.0) & (~no_return | (params.no_return_m > 0.0))
+        hit = usable & (r <= reach) & ~no_return
+    length = np.where(hit, r, np.where(no_return, min(params.no_return_m, reach), reach))[usable]
     ang = laser.theta_rad + scan.angles_rad()[usable]
     ends = np.column_stack([laser.x_m + length * np.cos(ang), laser.y_m + length * np.sin(ang)])
     return np.array([laser.x_m, laser.y_m]), ends, hit[usable]
@@ -235,7 +246,7 @@ def map_from_scans(
     if poses.shape != (len(scans), 3):
         raise InputError(f"poses must have shape ({len(scans)}, 3); got {poses.shape}")
     good = np.all(np.isfinite(poses), axis=1)
-    beams = [_beams(s, compose(Pose2D(*p), laser_mount), params.max_range_m)
+    beams = [_beams(s, compose(Pose2D(*p), laser_mount), params)
              for s, p, ok in zip(scans, poses, good) if ok]
     beams = [b for b in beams if b[1].shape[0]]
     if not beams:

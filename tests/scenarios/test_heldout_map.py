@@ -22,13 +22,6 @@ from contourfollow.scenarios.runner import RunOutput, build_env, check_acceptanc
 
 LOG = Path("data") / "logs" / "intel-corrected.log.gz"
 SEEDS = range(5)
-# Not met, measured and not tuned (Kalman gate 0.5 rad, speed governor, session 5): seed 0 path 98.2 m, seed 2 path
-# 95.7 m, seed 4 path 94.2 m (limit 108 m; settled p95 40-47 mm, limit 100 mm); 520-542 switches per 600 s.
-NOT_MET = pytest.mark.xfail(strict=False, reason="issue 4's full acceptance is NOT met on the held-out Intel map "
-                            "for this seed: path below 60 % of v x t "
-                            "(behaviour chatter on a cluttered real map: wall lost -> circle -> guard zone -> "
-                            "re-orientation, 520-542 switches per 600 s); see the issue's closing note")
-ACCEPTANCE_SEEDS = [pytest.param(s, marks=NOT_MET) if s in (0, 2, 4) else s for s in SEEDS]
 
 
 @pytest.fixture(scope="module")
@@ -63,6 +56,21 @@ def test_heldout_map_runs_with_the_bare_map_settings(intel: tuple[object, object
     assert env.resolution_m == pytest.approx(0.05)
 
 
+def test_heldout_map_is_the_building(intel: tuple[object, object]) -> None:
+    """The map holds the building, not fans of "free" space cut through its walls by beams without return."""
+    from contourfollow.io.detect import read_log
+
+    _, env = intel
+    recording, _ = read_log(shared_dir() / LOG)
+    lo, hi = recording.poses[:, :2].min(axis=0) - 2.0, recording.poses[:, :2].max(axis=0) + 2.0
+    rows, cols = np.nonzero(~env.occupied)
+    x = env.origin_xy[0] + (cols + 0.5) * env.resolution_m
+    y = env.origin_xy[1] + (rows + 0.5) * env.resolution_m
+    outside = (x < lo[0]) | (x > hi[0]) | (y < lo[1]) | (y > hi[1])
+    assert rows.size > 150_000  # about 530 m^2 of free floor
+    assert outside.mean() < 0.02  # 1.3 % (a few long returns through doors); 45 % when they cleared 20 m
+
+
 @pytest.mark.parametrize("seed", SEEDS)
 def test_heldout_map_run_is_safe_and_bounded(intel: tuple[object, object], seed: int) -> None:
     """Strict: 600 s without a collision, finite commands within the limits."""
@@ -75,7 +83,7 @@ def test_heldout_map_run_is_safe_and_bounded(intel: tuple[object, object], seed:
     assert (r.v_cmd_mps >= 0).all() and r.v_cmd_mps.max() <= out.params.limits.v_max_mps + 1e-12
 
 
-@pytest.mark.parametrize("seed", ACCEPTANCE_SEEDS)
+@pytest.mark.parametrize("seed", SEEDS)
 def test_heldout_map_run_meets_the_real_map_acceptance(intel: tuple[object, object], seed: int) -> None:
     out = _run(intel, seed)
     m = out.metrics

@@ -75,17 +75,33 @@ def test_room_interior_is_free_and_the_outside_unknown(room_map) -> None:
     assert room_map.scans_used == len(POSES) and room_map.scans_skipped == 0
 
 
-def test_no_return_marks_free_space_up_to_the_range_only() -> None:
+def test_a_far_return_marks_free_space_up_to_the_range_only() -> None:
     inc = 2 * math.pi / 720
-    far = Scan(np.full(720, np.inf), -math.pi, inc, 0.0, 30.0, 0.0)
     beyond = Scan(np.full(720, 25.0), -math.pi, inc, 0.0, 30.0, 1.0)  # a return beyond max_range_m: free only
-    for scan in (far, beyond):
-        m = map_from_scans([scan], np.zeros((1, 3)), params=MappingParams(resolution_m=RES, max_range_m=3.0))
-        c = _centres(m)
-        r = np.hypot(c[..., 0], c[..., 1])
-        assert m.counts()["occupied"] == 0
-        assert (m.labels[r < 2.9] == FREE).mean() > 0.98
-        assert (m.labels[r > 3.0 + 2 * RES] == UNKNOWN).all()
+    m = map_from_scans([beyond], np.zeros((1, 3)), params=MappingParams(resolution_m=RES, max_range_m=3.0))
+    c = _centres(m)
+    r = np.hypot(c[..., 0], c[..., 1])
+    assert m.counts()["occupied"] == 0
+    assert (m.labels[r < 2.9] == FREE).mean() > 0.98
+    assert (m.labels[r > 3.0 + 2 * RES] == UNKNOWN).all()
+
+
+@pytest.mark.parametrize("no_return", [np.inf, 30.0])  # inf (REP-117) or the scan's range_max: no return
+@pytest.mark.parametrize("no_return_m", [0.0, 1.0, 5.0])
+def test_a_beam_without_return_clears_only_no_return_m(no_return: float, no_return_m: float) -> None:
+    inc = 2 * math.pi / 720
+    scan = Scan(np.full(720, no_return), -math.pi, inc, 0.0, 30.0, 0.0)
+    params = MappingParams(resolution_m=RES, max_range_m=3.0, no_return_m=no_return_m)
+    if no_return_m == 0.0:
+        with pytest.raises(InputError, match="usable beam"):
+            map_from_scans([scan], np.zeros((1, 3)), params=params)
+        return
+    m = map_from_scans([scan], np.zeros((1, 3)), params=params)
+    r = np.hypot(*np.moveaxis(_centres(m), -1, 0))
+    reach = min(no_return_m, 3.0)  # never beyond max_range_m
+    assert m.counts()["occupied"] == 0
+    assert (m.labels[r < reach - 0.1] == FREE).mean() > 0.98
+    assert (m.labels[r > reach + 2 * RES] == UNKNOWN).all()
 
 
 def test_a_passer_by_seen_once_is_outvoted_by_later_beams() -> None:
