@@ -147,7 +147,7 @@ class ContourFollower:
         if switched and mem.sup.mode is Mode.WALL_FOLLOWING:
             mem.kf = estimation.reset(z, p.kalman)
             estimate = self._estimate_from_state(obs, heading)
-        raw = self._law(mem.sup, estimate, heading, t_s, sign)
+        raw = self._law(mem.sup, estimate, heading, t_s, sign, points)
         cmd, saturated = self._clip(raw)
         if mem.sup.mode is Mode.CIRCLE:
             cmd = self._govern(cmd, points)
@@ -274,12 +274,19 @@ class ContourFollower:
         return WallEstimate(kf.theta_rad, rate, d_wall, theta_err, self.params.d_des_m - d_wall, kf.p_rad2)
 
     def _law(self, sup: supervisor.SupervisorState, est: WallEstimate | None, heading: float, t_s: float,
-             sign: int) -> Command:
+             sign: int, points: perception.ScanPoints) -> Command:
         p = self.params
         if sup.mode is Mode.REORIENTATION:
             return laws.reorientation(float(wrap_angle(sup.theta_target_rad - heading)), p.turn)
         if sup.mode is Mode.CIRCLE:
             radius, v = (math.inf, p.v_mps) if sup.searching else (p.radius_m, self._v_circle)
+            if not sup.searching:
+                # closed loop round the nearest point of the contour: the wall law about its tangent
+                rho, beta = perception.nearest_side_point(points, sign, p.loss.max_distance_factor * p.d_des_m)
+                if math.isfinite(rho):
+                    theta_err = float(wrap_angle(beta + sign * math.pi / 2))
+                    return laws.wall_following(theta_err, p.radius_m - rho, laws.orbit_rate(theta_err, rho, v, sign),
+                                               v, sign, p.wall)
             ref = laws.circle_reference(sup.circle_theta0_rad, sup.entered_s, t_s, v, radius, sign)
             return laws.circle(float(wrap_angle(ref - heading)), v, radius, sign, p.turn)
         if est is None or not math.isfinite(est.d_err_m):

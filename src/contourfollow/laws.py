@@ -64,6 +64,14 @@ def circle(theta_err_rad: float, v_mps: float, radius_m: float, side_sign: int, 
     return Command(v_mps, rate + heading_regulator(theta_err_rad, p))
 
 
+def orbit_rate(theta_err_rad: float, range_m: float, v_mps: float, side_sign: int) -> float:
+    """theta_wall' of the tangent at a fixed point seen at ``range_m`` with heading error theta~ to that tangent:
+    -side_sign v cos(theta~) / range. With it the errors about the point obey the straight wall's dynamics
+    (d~' = side_sign v sin theta~, theta~' = theta_wall' - omega), so :func:`wall_following` keeps its Lyapunov
+    function round a corner (docs/theory.md section 6)."""
+    return -side_sign * v_mps * math.cos(theta_err_rad) / range_m
+
+
 # the share of omega_max the circle's own turn rate v/R may take; the rest is the heading regulator's
 CIRCLE_RATE_SHARE = 0.9
 

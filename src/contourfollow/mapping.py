@@ -2,10 +2,10 @@
 
 The map is a *counting* model: every beam walks the cells it crosses from the laser to its end (an exact cell walk,
 :func:`ray_cells`); each cell it passes through gets a **miss**, and the cell of a return within ``max_range_m``
-gets a **hit**. A reading with no return (``inf``) or farther than ``max_range_m`` marks free space only, up to
-``max_range_m`` (or the scan's own ``range_max_m`` when that is shorter); a reading with no return at all (``inf``, or at
-the scan's ``range_max_m``) clears only ``no_return_m`` of free space (:class:`MappingParams`). ``NaN`` readings and readings below the
-scan's ``range_min_m`` are skipped. A cell seen at least ``min_visits`` times is occupied when
+gets a **hit**. A return farther than ``max_range_m`` marks free space only, up to ``max_range_m`` (or the scan's
+own ``range_max_m`` when that is shorter); a reading with no return at all (``inf``, or at the scan's
+``range_max_m``) clears only ``no_return_m`` of free space (:class:`MappingParams`). ``NaN`` readings and readings
+below the scan's ``range_min_m`` are skipped. A cell seen at least ``min_visits`` times is occupied when
 ``hits / (hits + misses) >= occupied_ratio``, free when the ratio is below ``free_ratio``, unknown otherwise; a cell
 never seen is unknown. Moving people leave a few hits that later beams through the same cells outvote.
 

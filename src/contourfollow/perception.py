@@ -21,6 +21,8 @@ from contourfollow.types import Pose2D, Scan, Side, WallObservation
 
 _DEG = np.pi / 180.0
 _MAX_EXTRAP_RAD = 20.0 * _DEG
+#: how near an end of the scan the nearest side point may not lie (:func:`nearest_side_point`)
+FOV_EDGE_RAD = 5.0 * _DEG
 
 
 @dataclass(frozen=True)
@@ -165,6 +167,26 @@ def guard_zone(
     r = np.hypot(pts[:, 0], pts[:, 1])
     j = int(np.argmin(r))
     return True, float(np.arctan2(pts[j, 1], pts[j, 0])), float(r[j])
+
+
+def nearest_side_point(points: ScanPoints, side_sign: int, max_range_m: float) -> tuple[float, float]:
+    """Range and bearing (robot frame) of the nearest end-point on the followed side (``side_sign * y < 0``)
+    within ``max_range_m``; NaNs when there is none, or when it lies within :data:`FOV_EDGE_RAD` of either end of
+    the scan: the nearest point of the contour may then lie outside the field of view, and the
+    visible one is not where the contour's tangent is perpendicular to the beam."""
+    xy = points.xy_m
+    if xy.shape[0] == 0:
+        return math.nan, math.nan
+    r = np.hypot(xy[:, 0], xy[:, 1])
+    ok = (side_sign * xy[:, 1] < 0.0) & (r <= max_range_m)
+    if not ok.any():
+        return math.nan, math.nan
+    j = int(np.flatnonzero(ok)[np.argmin(r[ok])])
+    edge = FOV_EDGE_RAD / points.increment_rad
+    beam = int(points.beam_index[j])
+    if beam < edge or points.n_beams - 1 - beam < edge:
+        return math.nan, math.nan
+    return float(r[j]), float(math.atan2(xy[j, 1], xy[j, 0]))
 
 
 def front_distance(d_wall_m: float, guard: GuardZoneParams) -> float:

@@ -55,20 +55,8 @@ def test_real_map_run_is_safe_and_bounded(name: str, seed: int) -> None:
     assert (r.v_cmd_mps >= 0).all() and r.v_cmd_mps.max() <= out.params.limits.v_max_mps + 1e-12
 
 
-# the runs where issue 4's full acceptance is NOT met yet (measured; see the issue's closing note): marked as such,
-# never skipped; every other run must pass
-NOT_MET = {
-    ("willow", 4): "path 101.4 m < 108 m: 486 behaviour switches in 600 s (wall lost -> circle -> guard zone -> "
-                   "re-orientation on the spot)",
-}
-
-
-def _acceptance_cases() -> list[object]:
-    return [pytest.param(name, seed, marks=pytest.mark.xfail(strict=False, reason=NOT_MET[(name, seed)]))
-            if (name, seed) in NOT_MET else (name, seed) for name in MAPS for seed in SEEDS]
-
-
-@pytest.mark.parametrize(("name", "seed"), _acceptance_cases())
+@pytest.mark.parametrize("seed", SEEDS)
+@pytest.mark.parametrize("name", MAPS)
 def test_real_map_run_meets_its_acceptance(name: str, seed: int) -> None:
     out = _run(name, seed)
     m = out.metrics

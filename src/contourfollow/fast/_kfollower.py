@@ -14,13 +14,15 @@ from numba import njit, prange
 
 from contourfollow.fast import _kestimation as kf
 from contourfollow.fast._kgeom import circular_mean, count_finite, pairwise_sum, wrap_angle
-from contourfollow.fast._klaws import circle_rate, heading_regulator, lyapunov, stopping_speed, wall_following
-from contourfollow.fast._kperception import beam_directions, free_along_arc, guard_zone, is_valid, observe, \
-    scan_points
+from contourfollow.fast._klaws import circle_rate, heading_regulator, lyapunov, orbit_rate, stopping_speed, \
+    wall_following
+from contourfollow.fast._kperception import beam_directions, free_along_arc, guard_zone, is_valid, \
+    nearest_side_point, observe, scan_points
 from contourfollow.fast._ksupervisor import initial_state, track_orbit, transition
 from contourfollow.fast.layout import *  # noqa: F403 (the column names)
 
 _TWO_DEG = math.radians(2.0)
+_HALF_PI = 0.5 * math.pi
 # estimate vector: theta_wall, theta_wall', d_wall, theta~, d~, P
 E_THETA, E_RATE, E_D_WALL, E_THETA_ERR, E_D_ERR, E_VAR = range(6)
 
@@ -187,7 +189,7 @@ def estimate(pf, pi, sf, si, z, px, py, angles, d000, heading, t, est):
 
 
 @njit(cache=True)
-def law(pf, sf, si, has_est, est, heading, t, sign):
+def law(pf, sf, si, has_est, est, heading, t, sign, n, xy, beam, inc, n_beams):
     """ContourFollower._law: the command of the current behaviour, ``(v, omega)`` before clipping."""
     mode = si[T_SUP_MODE]
     if mode == REORIENT:
@@ -197,6 +199,12 @@ def law(pf, sf, si, has_est, est, heading, t, sign):
         radius = math.inf if si[T_SUP_SEARCHING] else pf[P_RADIUS]
         if not si[T_SUP_SEARCHING]:
             v = pf[P_V_CIRCLE]
+            # ContourFollower._law: the wall law about the tangent at the nearest point of the contour
+            rho, beta = nearest_side_point(n, xy, beam, inc, n_beams, sign, pf[P_LOSS_MAX_FACTOR] * pf[P_D_DES])
+            if math.isfinite(rho):
+                theta_err = wrap_angle(beta + sign * _HALF_PI)
+                return wall_following(theta_err, radius - rho, orbit_rate(theta_err, rho, v, sign), v, sign,
+                                      pf[P_WALL_K], pf[P_WALL_KTH], pf[P_WALL_K1], pf[P_WALL_DS])
         rate = circle_rate(v, radius, sign)
         ref = sf[S_SUP_THETA0] + rate * (t - sf[S_SUP_ENTERED])
         return v, rate + heading_regulator(wrap_angle(ref - heading), pf[P_TURN_K], pf[P_TURN_KTH])
@@ -284,7 +292,7 @@ def step(pf, pi, sf, si, ranges, angle_min, inc, range_min, range_max, stamp, ox
         kf.reset(pf, sf, si, z, z.size)
         est[:] = math.nan
         has_est = estimate_from_state(pf, pi, sf, si, px, py, angles, d0, heading, est)
-    v_raw, w_raw = law(pf, sf, si, has_est, est, heading, t, sign)
+    v_raw, w_raw = law(pf, sf, si, has_est, est, heading, t, sign, n, xy, beam, inc_abs, n_beams)
     v, w, saturated = clip(pf, v_raw, w_raw)
     if pi[Q_GOVERN] and si[T_SUP_MODE] == CIRCLE and v > 0.0:  # ContourFollower._govern
         v = min(v, stopping_speed(free_along_arc(n, xy, v, w, pf[P_GUARD_LAT]), pf[P_ACCEL], pf[P_DT]))

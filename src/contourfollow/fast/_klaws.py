@@ -40,6 +40,12 @@ def circle_rate(v: float, radius: float, sign: int) -> float:
 
 
 @njit(cache=True)
+def orbit_rate(theta_err: float, rng: float, v: float, sign: int) -> float:
+    """laws.orbit_rate: -sign v cos(theta~) / range."""
+    return -sign * v * math.cos(theta_err) / rng
+
+
+@njit(cache=True)
 def lyapunov(theta_err: float, d_err: float, k1: float, d_s: float) -> float:
     """laws.lyapunov: theta~^2/2 + k1 d_s^2 (|d~|/d_s - ln(1 + |d~|/d_s))."""
     u = abs(d_err) / d_s
