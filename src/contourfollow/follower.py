@@ -40,6 +40,7 @@ class _Memory:
     side: Side | None = None
     sup: supervisor.SupervisorState | None = None
     orbit: supervisor.OrbitState = dataclasses.field(default_factory=supervisor.OrbitState)
+    progress: supervisor.ProgressState = dataclasses.field(default_factory=supervisor.ProgressState)
     kf: estimation.FilterState | None = None
     last_d_err_m: float = math.nan
     last_d000_m: float = math.nan
@@ -107,6 +108,13 @@ class ContourFollower:
         heading = odom_pose.theta_rad
         if mem.side is None:
             mem.side = self._choose_side(points, heading)
+        sp = p.supervisor
+        mem.progress, stuck = supervisor.track_progress(mem.progress, odom_pose.x_m, odom_pose.y_m, t_s,
+                                                        sp.small_orbit_m, sp.stuck_s if p.side == "auto" else 0.0)
+        if stuck:  # a pocket too small to follow: the other side (unless forced), from scratch
+            mem.side = Side.LEFT if mem.side is Side.RIGHT else Side.RIGHT
+            mem.sup, mem.kf, mem.orbit = None, None, supervisor.OrbitState()
+            mem.last_d_err_m = mem.last_d000_m = mem.last_d_wall_m = math.nan
         side, sign = mem.side, mem.side.sign
 
         mode_now = mem.sup.mode if mem.sup else Mode.WALL_FOLLOWING
@@ -124,6 +132,9 @@ class ContourFollower:
         if mem.sup is None:
             visible = not obs.wall_lost
             mem.sup = supervisor.initial_state(t_s, visible, heading)
+            if stuck:
+                mem.sup = dataclasses.replace(mem.sup, reason=supervisor.stuck_reason(
+                    sp.stuck_s, sp.small_orbit_m, side.name.lower()))
             mem.kf = estimation.reset(z, p.kalman) if visible else estimation.empty_state(p.kalman)
 
         estimate = self._estimate(obs, z, heading, t_s)
@@ -197,7 +208,7 @@ class ContourFollower:
         mem = self._mem
         side = mem.side or Side.RIGHT
         # a stop ends the current behaviour: following starts afresh when valid scans return
-        mem.sup, mem.kf, mem.orbit = None, None, supervisor.OrbitState()
+        mem.sup, mem.kf, mem.orbit, mem.progress = None, None, supervisor.OrbitState(), supervisor.ProgressState()
         return Status(Mode.STOPPED, side, None, None, reason, t_s, False)
 
     def _choose_side(self, points: perception.ScanPoints, heading: float) -> Side:

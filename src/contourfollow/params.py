@@ -203,6 +203,10 @@ class SupervisorParams:
     once round (a net turn of 2 pi either way) without getting farther than this from where the turn began, it is
     going round an object too small to be a wall (a post, a speck in a map) or round a pocket of clutter: it
     leaves, drives straight and takes up a wall only once this far from where it left (0 turns the rule off).
+    ``stuck_s``: when the robot has not got farther than ``small_orbit_m`` from where it was this long ago, its
+    contour at d_des has closed in a pocket too small to follow (clutter, a closet, a cage of map specks): it
+    switches to the other side and starts afresh (only with ``side = "auto"``: a forced side is kept; 0 turns the
+    rule off).
     """
 
     min_dwell_s: float = 0.5
@@ -212,10 +216,12 @@ class SupervisorParams:
     min_reorient_s: float = 0.2
     min_turn_rad: float = 0.35
     small_orbit_m: float = 1.5
+    stuck_s: float = 30.0
 
     def __post_init__(self) -> None:
         _typed(self)
-        _non_negative(self, "min_dwell_s", "guard_exit_margin_m", "min_reorient_s", "min_turn_rad", "small_orbit_m")
+        _non_negative(self, "min_dwell_s", "guard_exit_margin_m", "min_reorient_s", "min_turn_rad", "small_orbit_m",
+                      "stuck_s")
         _positive(self, "reacquire_tol_m", "reacquire_angle_rad")
 
 

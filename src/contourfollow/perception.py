@@ -172,8 +172,8 @@ def guard_zone(
 def nearest_side_point(points: ScanPoints, side_sign: int, max_range_m: float) -> tuple[float, float]:
     """Range and bearing (robot frame) of the nearest end-point on the followed side (``side_sign * y < 0``)
     within ``max_range_m``; NaNs when there is none, or when it lies within :data:`FOV_EDGE_RAD` of either end of
-    the scan: the nearest point of the contour may then lie outside the field of view, and the
-    visible one is not where the contour's tangent is perpendicular to the beam."""
+    the scan: the nearest point of the contour may then lie outside the field of view, and the visible one is not
+    where the contour's tangent is perpendicular to the beam."""
     xy = points.xy_m
     if xy.shape[0] == 0:
         return math.nan, math.nan

@@ -10,8 +10,9 @@
   the corner until it is parallel to the next face).
 At start with no wall in sight the circle runs with an infinite radius (straight ahead) until a wall is found or the
 guard zone is hit. The same search starts when the robot has gone once round an object too small to be a wall
-or has gone round in a pocket of clutter (:func:`track_orbit`); a wall is then taken up only ``small_orbit_m`` away from where the robot left it. Lost and found use different windows and thresholds (hysteresis), so that a scan that sits on a
-threshold cannot make the supervisor chatter. Every switch carries its reason.
+or has gone round in a pocket of clutter (:func:`track_orbit`); a wall is then taken up only ``small_orbit_m`` away from where the robot left it. When the robot has stayed within ``small_orbit_m`` of a point for
+``stuck_s`` (:func:`track_progress`), it follows the other side from then on. Lost and found use different windows
+and thresholds (hysteresis), so that a scan that sits on a threshold cannot make the supervisor chatter. Every switch carries its reason.
 """
 
 from __future__ import annotations
@@ -83,6 +84,37 @@ def track_orbit(orbit: OrbitState, x_m: float, y_m: float, heading_rad: float, r
 def orbit_closed(orbit: OrbitState, radius_m: float) -> bool:
     """Whether ``orbit`` has gone once round (and the rule is on)."""
     return radius_m > 0.0 and abs(orbit.turned_rad) >= 2.0 * math.pi
+
+
+@dataclass(frozen=True)
+class ProgressState:
+    """Where and when the robot was last farther than the radius from the previous anchor (odometry)."""
+
+    anchor_x_m: float = math.nan
+    anchor_y_m: float = math.nan
+    anchor_t_s: float = math.nan
+
+
+def track_progress(progress: ProgressState, x_m: float, y_m: float, t_s: float, radius_m: float,
+                   stuck_s: float) -> tuple[ProgressState, bool]:
+    """The progress anchor after this step, and whether the robot has stayed within ``radius_m`` of it for
+    ``stuck_s`` (the anchor then moves to the current position, so that the next verdict takes as long again).
+
+    Leaving the disc moves the anchor to the current position. ``stuck_s = 0`` never finds the robot stuck.
+    """
+    if stuck_s <= 0.0:
+        return progress, False
+    if not math.isfinite(progress.anchor_x_m) or \
+            math.hypot(x_m - progress.anchor_x_m, y_m - progress.anchor_y_m) > radius_m:
+        return ProgressState(x_m, y_m, t_s), False
+    if t_s - progress.anchor_t_s >= stuck_s:
+        return ProgressState(x_m, y_m, t_s), True
+    return progress, False
+
+
+def stuck_reason(stuck_s: float, radius_m: float, side_name: str) -> str:
+    """The switch reason when :func:`track_progress` found the robot stuck."""
+    return f"no progress: within {radius_m:g} m for {stuck_s:g} s, following the {side_name} side"
 
 
 def initial_state(t_s: float, wall_visible: bool, heading_rad: float) -> SupervisorState:

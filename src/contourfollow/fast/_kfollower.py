@@ -18,7 +18,7 @@ from contourfollow.fast._klaws import circle_rate, heading_regulator, lyapunov, 
     wall_following
 from contourfollow.fast._kperception import beam_directions, free_along_arc, guard_zone, is_valid, \
     nearest_side_point, observe, scan_points
-from contourfollow.fast._ksupervisor import initial_state, track_orbit, transition
+from contourfollow.fast._ksupervisor import initial_state, track_orbit, track_progress, transition
 from contourfollow.fast.layout import *  # noqa: F403 (the column names)
 
 _TWO_DEG = math.radians(2.0)
@@ -78,6 +78,7 @@ def stopped_status(sf, si, reason, arg, t, of, oi):
     si[T_SUP_SET] = 0
     si[T_KF_INIT] = 0
     sf[S_ORBIT_X] = math.nan
+    sf[S_PROGRESS_X] = math.nan
     of[:] = math.nan
     of[O_V] = 0.0
     of[O_OMEGA] = 0.0
@@ -241,6 +242,13 @@ def step(pf, pi, sf, si, ranges, angle_min, inc, range_min, range_max, stamp, ox
     heading = oth
     if si[T_SIDE] == 0:
         si[T_SIDE] = choose_side(pf, pi, n, xy, b, beam, inc_abs, n_beams, heading)
+    stuck = track_progress(sf, ox, oy, t, pf[P_SUP_SMALL_ORBIT], pf[P_SUP_STUCK] if pi[Q_SIDE] == 0 else 0.0)
+    if stuck:  # ContourFollower.step: the other side, from scratch
+        si[T_SIDE] = -si[T_SIDE]
+        si[T_SUP_SET] = 0
+        si[T_KF_INIT] = 0
+        sf[S_ORBIT_X] = math.nan
+        sf[S_LAST_D_ERR] = sf[S_LAST_D000] = sf[S_LAST_D_WALL] = math.nan
     sign = si[T_SIDE]
     mode_now = si[T_SUP_MODE] if si[T_SUP_SET] else WF
     d_front = pf[P_D_FRONT]
@@ -266,6 +274,8 @@ def step(pf, pi, sf, si, ranges, angle_min, inc, range_min, range_max, stamp, ox
     if not si[T_SUP_SET]:
         visible = not lost
         initial_state(sf, si, t, visible, heading)
+        if stuck:
+            si[T_SUP_REASON], si[T_SUP_REASON_ARG] = W_STUCK, sign
         if visible:
             kf.reset(pf, sf, si, z, z.size)
         else:

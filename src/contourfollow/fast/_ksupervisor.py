@@ -28,6 +28,9 @@ from contourfollow.fast.layout import (
     S_ORBIT_TURNED,
     S_ORBIT_X,
     S_ORBIT_Y,
+    S_PROGRESS_T,
+    S_PROGRESS_X,
+    S_PROGRESS_Y,
     S_SUP_ENTERED,
     S_SUP_LEFT_X,
     S_SUP_LEFT_Y,
@@ -77,6 +80,20 @@ def track_orbit(sf: np.ndarray, x: float, y: float, heading: float, radius: floa
         return
     sf[S_ORBIT_TURNED] = sf[S_ORBIT_TURNED] + wrap_angle(heading - sf[S_ORBIT_HEADING])
     sf[S_ORBIT_HEADING] = heading
+
+
+@njit(cache=True)
+def track_progress(sf: np.ndarray, x: float, y: float, t_s: float, radius: float, stuck_s: float) -> bool:
+    """supervisor.track_progress in place; returns whether the robot is stuck."""
+    if stuck_s <= 0.0:
+        return False
+    if not math.isfinite(sf[S_PROGRESS_X]) or math.hypot(x - sf[S_PROGRESS_X], y - sf[S_PROGRESS_Y]) > radius:
+        sf[S_PROGRESS_X], sf[S_PROGRESS_Y], sf[S_PROGRESS_T] = x, y, t_s
+        return False
+    if t_s - sf[S_PROGRESS_T] >= stuck_s:
+        sf[S_PROGRESS_X], sf[S_PROGRESS_Y], sf[S_PROGRESS_T] = x, y, t_s
+        return True
+    return False
 
 
 @njit(cache=True)

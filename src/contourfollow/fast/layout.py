@@ -35,7 +35,7 @@ NL_MAX = 46
  P_GUARD_LAT, P_GUARD_FRONT_MIN, P_GUARD_FRONT_MAX,
  P_LOSS_HIGH, P_LOSS_LOW, P_LOSS_JUMP, P_LOSS_MAX_FACTOR,
  P_SUP_DWELL, P_SUP_TOL, P_SUP_ANGLE, P_SUP_MARGIN, P_SUP_MIN_REORIENT, P_SUP_MIN_TURN, P_SUP_SMALL_ORBIT,
- P_V_MAX, P_OMEGA_MAX, P_RADIUS, P_RATE_BOUND, P_D_FRONT, P_V_CIRCLE, P_ACCEL, N_PF) = range(42)
+ P_V_MAX, P_OMEGA_MAX, P_RADIUS, P_RATE_BOUND, P_D_FRONT, P_V_CIRCLE, P_ACCEL, P_SUP_STUCK, N_PF) = range(43)
 
 # -------------------------------------------------------------------------------------------- integer parameters
 (Q_FIRST_BEAM, Q_LAST_BEAM, Q_LOST_WINDOW, Q_MIN_VALID, Q_MAX_REJECTED, Q_FROZEN_COUNT, Q_SIDE,
@@ -45,7 +45,8 @@ NL_MAX = 46
 (S_SUP_ENTERED, S_SUP_D_ERR_LOST, S_SUP_TARGET, S_SUP_THETA0, S_SUP_LEFT_X, S_SUP_LEFT_Y,
  S_KF_THETA, S_KF_P, S_KF_RATE,
  S_LAST_D_ERR, S_LAST_D000, S_LAST_VALID_S, S_REPEATS_STAMP, S_REPEAT_HEADING, S_T_PREV, S_LAST_D_WALL,
- S_ORBIT_X, S_ORBIT_Y, S_ORBIT_HEADING, S_ORBIT_TURNED, S_KF_MEAN) = range(21)
+ S_ORBIT_X, S_ORBIT_Y, S_ORBIT_HEADING, S_ORBIT_TURNED, S_PROGRESS_X, S_PROGRESS_Y, S_PROGRESS_T,
+ S_KF_MEAN) = range(24)
 S_KF_R = S_KF_MEAN + NK_MAX
 S_KF_LOCAL = S_KF_R + NK_MAX
 S_KF_LOCAL_P = S_KF_LOCAL + NK_MAX
@@ -72,7 +73,7 @@ RIGHT, LEFT = 1, -1
 
 # ----------------------------------------------------------------------------------------------- switch reasons
 (W_NONE, W_START_WALL, W_START_NO_WALL, W_GUARD_CLEAR, W_GUARD_INVADED, W_WALL_LOST, W_WALL_FOUND,
- W_WALL_FOUND_AGAIN, W_ODOMETRY, W_NO_SCAN, W_FROZEN_STAMP, W_FROZEN_TURNING, W_SMALL_OBJECT) = range(13)
+ W_WALL_FOUND_AGAIN, W_ODOMETRY, W_NO_SCAN, W_FROZEN_STAMP, W_FROZEN_TURNING, W_SMALL_OBJECT, W_STUCK) = range(14)
 
 _REASONS = {
     W_NONE: "",
@@ -88,6 +89,7 @@ _REASONS = {
     W_FROZEN_STAMP: "scanner frozen: {count} scans with the same stamp",  # arg: the count
     W_FROZEN_TURNING: "scanner frozen: {count} identical scans while turning",  # arg: the count
     W_SMALL_OBJECT: "went once round within {orbit:g} m: a contour too small to follow, driving on",
+    W_STUCK: "no progress: within {orbit:g} m for {stuck:g} s, following the {side} side",  # arg: the new side
 }
 
 
@@ -95,7 +97,8 @@ def reason_text(code: int, arg: int, params: FollowerParams) -> str:
     """The reference controller's switch reason for a (code, argument) pair written by the kernel."""
     return _REASONS[int(code)].format(mode=Mode(int(arg)).name.lower() if code == W_GUARD_INVADED else "",
                                       timeout=params.scan_timeout_s, count=int(arg),
-                                      orbit=params.supervisor.small_orbit_m)
+                                      orbit=params.supervisor.small_orbit_m, stuck=params.supervisor.stuck_s,
+                                      side="right" if arg == RIGHT else "left")
 
 
 # -------------------------------------------------------------------------------------------------- packing
@@ -113,7 +116,7 @@ _FLOAT_FIELDS: dict[str, int] = {
     "supervisor.min_dwell_s": P_SUP_DWELL, "supervisor.reacquire_tol_m": P_SUP_TOL,
     "supervisor.reacquire_angle_rad": P_SUP_ANGLE, "supervisor.guard_exit_margin_m": P_SUP_MARGIN,
     "supervisor.min_reorient_s": P_SUP_MIN_REORIENT, "supervisor.min_turn_rad": P_SUP_MIN_TURN,
-    "supervisor.small_orbit_m": P_SUP_SMALL_ORBIT,
+    "supervisor.small_orbit_m": P_SUP_SMALL_ORBIT, "supervisor.stuck_s": P_SUP_STUCK,
     "limits.v_max_mps": P_V_MAX, "limits.omega_max_radps": P_OMEGA_MAX,
 }
 _INT_FIELDS: dict[str, int] = {

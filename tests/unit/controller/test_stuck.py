@@ -1,0 +1,90 @@
+"""No progress in a pocket too small to follow (supervisor.track_progress, SupervisorParams.stuck_s): the robot
+follows the other side from then on (only when the side is chosen automatically)."""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+
+import numpy as np
+import pytest
+
+from contourfollow import supervisor
+from contourfollow.fast import FastContourFollower, has_numba
+from contourfollow.follower import ContourFollower
+from contourfollow.params import FollowerParams
+from contourfollow.sim.simulator import simulate
+from contourfollow.sim.world import world_from_dict
+from contourfollow.supervisor import ProgressState
+from contourfollow.types import Pose2D
+
+
+def _track(points: list[tuple[float, float, float]], radius_m: float = 1.5,
+           stuck_s: float = 30.0) -> list[bool]:
+    progress, verdicts = ProgressState(), []
+    for x, y, t in points:
+        progress, stuck = supervisor.track_progress(progress, x, y, t, radius_m, stuck_s)
+        verdicts.append(stuck)
+    return verdicts
+
+
+def test_staying_in_the_disc_is_stuck_after_stuck_s_and_again_after_as_long() -> None:
+    # a 0.5 m circle, one lap every 10 s, sampled at 10 Hz for 65 s: never 1.5 m from the anchor
+    pts = [(0.5 * math.cos(0.2 * math.pi * t), 0.5 * math.sin(0.2 * math.pi * t), t)
+           for t in np.round(np.arange(0.0, 65.0, 0.1), 1)]
+    stuck_at = [t for (_, _, t), s in zip(pts, _track(pts)) if s]
+    assert stuck_at == [30.0, 60.0]
+    assert not any(_track(pts, stuck_s=0.0))  # the rule switched off
+
+
+def test_leaving_the_disc_moves_the_anchor() -> None:
+    # along a wall at 0.3 m/s: 1.5 m takes 5 s, so the anchor moves every 5 s and the robot is never stuck
+    pts = [(0.3 * t, 0.0, t) for t in np.round(np.arange(0.0, 120.0, 0.1), 1)]
+    assert not any(_track(pts))
+    # 20 s in place, then off: the clock starts again where it left the disc
+    pts = [(0.0, 0.0, t) for t in np.arange(0.0, 20.0, 0.1)] + [(2.0, 0.0, 20.0)] + \
+        [(2.0, 0.0, 20.0 + t) for t in np.arange(0.1, 29.0, 0.1)]
+    assert not any(_track(pts))
+
+
+ROOM = [[0.0, 0.0], [1.8, 0.0], [1.8, 1.3], [0.0, 1.3], [0.0, 0.0]]  # a closet: its contour at 0.4 m is 1.0 x 0.5 m
+
+
+def _closet_run(controller: object) -> object:
+    world = world_from_dict({"obstacles": [{"type": "polyline", "points": ROOM}]}, "closet")
+    return simulate(world, controller, Pose2D(0.9, 0.4, 0.0), duration_s=100.0, seed=1)
+
+
+def _params(side: str) -> FollowerParams:
+    return FollowerParams(d_des_m=0.4, v_mps=0.2, side=side)
+
+
+def test_in_a_closet_the_robot_switches_side_every_stuck_s() -> None:
+    r = _closet_run(ContourFollower(_params("auto")))
+    assert not r.collided
+    changes = r.t_s[1:][np.diff(r.side_sign) != 0]
+    # never 1.5 m from where it started: the other side at 30, 60 and 90 s (a switch that lands in a re-orientation
+    # keeps the mode, so not every one is a recorded mode switch; the one at 60 s is)
+    assert changes.tolist() == pytest.approx([30.0, 60.0, 90.0], abs=0.11)
+    assert any(why == "no progress: within 1.5 m for 30 s, following the right side" for why in r.switch_reason)
+    forced = _closet_run(ContourFollower(_params("right")))
+    assert not any(why.startswith("no progress") for why in forced.switch_reason)
+    assert np.all(forced.side_sign == 1)
+
+
+@pytest.mark.skipif(not has_numba(), reason="numba (the sim extra) is not installed")
+def test_compiled_controller_switches_side_the_same_way() -> None:
+    ref = _closet_run(ContourFollower(_params("auto")))
+    fast = _closet_run(FastContourFollower(_params("auto")))
+    assert fast.switch_reason == ref.switch_reason
+    assert np.allclose(fast.switch_t_s, ref.switch_t_s) and np.array_equal(fast.side_sign, ref.side_sign)
+    assert np.allclose(fast.pose_true, ref.pose_true, atol=1e-6)
+
+
+def test_stuck_s_is_validated() -> None:
+    from contourfollow.errors import InputError
+    from contourfollow.params import SupervisorParams
+
+    with pytest.raises(InputError, match="stuck_s"):
+        SupervisorParams(stuck_s=-1.0)
+    assert dataclasses.replace(SupervisorParams(), stuck_s=0.0).stuck_s == 0.0
