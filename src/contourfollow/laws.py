@@ -68,7 +68,7 @@ def orbit_rate(theta_err_rad: float, range_m: float, v_mps: float, side_sign: in
     """theta_wall' of the tangent at a fixed point seen at ``range_m`` with heading error theta~ to that tangent:
     -side_sign v cos(theta~) / range. With it the errors about the point obey the straight wall's dynamics
     (d~' = side_sign v sin theta~, theta~' = theta_wall' - omega), so :func:`wall_following` keeps its Lyapunov
-    function round a corner (docs/theory.md section 6)."""
+    function round a corner (docs/theory.md section 8, circle performer)."""
     return -side_sign * v_mps * math.cos(theta_err_rad) / range_m
 
 

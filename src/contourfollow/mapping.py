@@ -59,8 +59,8 @@ class MappingParams:
         Free space a beam with no return clears, m, >= 0 (at most ``max_range_m``). A laser reports no return for
         open space but also for glass, black or shiny surfaces and at grazing incidence, often with a wall a few
         metres away: cleared to ``max_range_m`` such beams cut through the walls behind them (on the Intel log, 2.5 %
-        of the readings, they carved fans of "free" space outside the building). 3 m, like the
-        ``missing_data_ray_length`` of Cartographer's 2D configurations; 0 ignores such beams.
+        of the readings, they carved fans of "free" space outside the building). Default 3 m (Cartographer's 2D
+        configurations set the same thing, ``missing_data_ray_length``, to 1-5 m); 0 ignores such beams.
     occupied_ratio : float
         A seen cell is occupied when hits / visits >= this, in (0, 1].
     free_ratio : float
