@@ -36,11 +36,12 @@ def room_log(path: Path) -> Path:
 def test_map_from_log_writes_a_map_the_loader_reads(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
     log = room_log(tmp_path / "room-corrected.log.gz")
     out = tmp_path / "maps"
-    assert main(["map-from-log", str(log), "--out", str(out), "--resolution", "0.1", "--max-range", "8"]) == 0
+    assert main(["map-from-log", str(log), "--out", str(out), "--resolution", "0.1", "--max-range", "8",
+                 "--no-return", "2"]) == 0
     stdout = capsys.readouterr().out
     assert sorted(p.name for p in out.iterdir()) == ["room.pgm", "room.yaml"]  # no temporary files left
     grid = load_map(out / "room.yaml")
-    expected = map_from_recording(read_carmen(log), MappingParams(resolution_m=0.1, max_range_m=8.0))
+    expected = map_from_recording(read_carmen(log), MappingParams(resolution_m=0.1, max_range_m=8.0, no_return_m=2.0))
     assert grid.resolution_m == 0.1 and np.array_equal(grid.occupied, expected.labels != FREE)
     counts = expected.counts()
     h, w = expected.shape
@@ -66,6 +67,8 @@ def test_name_option_and_default_name(tmp_path: Path) -> None:
     (lambda p: None, [], "does not exist"),
     (room_log, ["--resolution", "-0.1"], "--resolution must be a positive number"),
     (room_log, ["--max-range", "0"], "--max-range must be a positive number"),
+    (room_log, ["--no-return", "-1"], "--no-return must be a number of metres >= 0"),
+    (room_log, ["--no-return", "nan"], "--no-return must be a number of metres >= 0"),
     (room_log, ["--resolution", "20"], "resolution_m of MappingParams must be in (0, 10]"),
     (room_log, ["--name", "../escape"], "--name must be"),
 ])
