@@ -296,8 +296,8 @@ class ContourFollower:
                 rho, beta = perception.nearest_side_point(points, sign, p.loss.max_distance_factor * p.d_des_m)
                 if math.isfinite(rho):
                     theta_err = float(wrap_angle(beta + sign * math.pi / 2))
-                    return laws.wall_following(theta_err, p.radius_m - rho, laws.orbit_rate(theta_err, rho, v, sign),
-                                               v, sign, p.wall)
+                    return laws.wall_following(theta_err, radius - rho, laws.orbit_rate(theta_err, rho, v, sign), v,
+                                               sign, p.wall)
             ref = laws.circle_reference(sup.circle_theta0_rad, sup.entered_s, t_s, v, radius, sign)
             return laws.circle(float(wrap_angle(ref - heading)), v, radius, sign, p.turn)
         if est is None or not math.isfinite(est.d_err_m):

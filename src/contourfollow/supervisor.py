@@ -10,9 +10,11 @@
   the corner until it is parallel to the next face).
 At start with no wall in sight the circle runs with an infinite radius (straight ahead) until a wall is found or the
 guard zone is hit. The same search starts when the robot has gone once round an object too small to be a wall
-or has gone round in a pocket of clutter (:func:`track_orbit`); a wall is then taken up only ``small_orbit_m`` away from where the robot left it. When the robot has stayed within ``small_orbit_m`` of a point for
-``stuck_s`` (:func:`track_progress`), it follows the other side from then on. Lost and found use different windows
-and thresholds (hysteresis), so that a scan that sits on a threshold cannot make the supervisor chatter. Every switch carries its reason.
+or has gone round in a pocket of clutter (:func:`track_orbit`); a wall is then taken up only ``small_orbit_m`` away
+from where the robot left it. When the robot has stayed within ``small_orbit_m`` of a point for ``stuck_s``
+(:func:`track_progress`), it follows the other side from then on. Lost and found use different windows and
+thresholds (hysteresis), so that a scan that sits on a threshold cannot make the supervisor chatter. Every switch
+carries its reason.
 """
 
 from __future__ import annotations
