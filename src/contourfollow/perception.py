@@ -175,8 +175,6 @@ def nearest_side_point(points: ScanPoints, side_sign: int, max_range_m: float) -
     the scan: the nearest point of the contour may then lie outside the field of view, and the visible one is not
     where the contour's tangent is perpendicular to the beam."""
     xy = points.xy_m
-    if xy.shape[0] == 0:
-        return math.nan, math.nan
     r = np.hypot(xy[:, 0], xy[:, 1])
     ok = (side_sign * xy[:, 1] < 0.0) & (r <= max_range_m)
     if not ok.any():
