@@ -143,6 +143,12 @@ class ContourFollower:
                 abs(d_wall - mem.last_d_wall_m) > p.loss.jump_m and not obs.wall_lost:
             # the fused distance jumped: the beams moved to another surface (an open corner seen at a grazing angle)
             obs = dataclasses.replace(obs, wall_lost=True, wall_found=False)
+        if mode_now is Mode.WALL_FOLLOWING and math.isfinite(d_wall) and not obs.wall_lost:
+            # a point on the followed side nearer than the wall line: the line runs on past an open corner that
+            # is already beside or behind the robot (or something stands off the wall); the circle goes round it
+            rho, _ = perception.nearest_side_point(points, sign, p.loss.max_distance_factor * p.d_des_m, 0.0)
+            if rho < d_wall - p.loss.jump_m:
+                obs = dataclasses.replace(obs, wall_lost=True, wall_found=False)
         mem.last_d_wall_m = d_wall
         radius = p.supervisor.small_orbit_m
         mem.orbit = supervisor.OrbitState() if mem.sup.searching else \
@@ -156,7 +162,8 @@ class ContourFollower:
         )
         mem.sup, switched = supervisor.transition(mem.sup, inp, sign, mem.last_d_err_m, p.supervisor)
         if switched and mem.sup.mode is Mode.WALL_FOLLOWING:
-            mem.kf = estimation.reset(z, p.kalman)
+            # a new wall: its curvature is not known yet (the rate of the circle would bend its angles)
+            mem.kf = estimation.reset(self._wall_angles(obs, corrected=False), p.kalman)
             estimate = self._estimate_from_state(obs, heading)
         raw = self._law(mem.sup, estimate, heading, t_s, sign, points)
         cmd, saturated = self._clip(raw)
@@ -221,11 +228,11 @@ class ContourFollower:
             d[s] = o.d000_m if (np.isfinite(o.d000_m) and not o.wall_lost) else math.inf
         return Side.LEFT if d[Side.LEFT] < d[Side.RIGHT] else Side.RIGHT
 
-    def _wall_angles(self, obs: WallObservation) -> np.ndarray:
-        """Per-beam wall angles fed to the filter, corrected for curvature when enabled."""
+    def _wall_angles(self, obs: WallObservation, corrected: bool = True) -> np.ndarray:
+        """Per-beam wall angles fed to the filter, corrected for curvature when enabled and ``corrected``."""
         p = self.params
         sl = slice(p.kalman.first_beam_deg, p.kalman.last_beam_deg + 1)
-        kappa = self._wall_curvature()
+        kappa = self._wall_curvature() if corrected else 0.0
         if kappa == 0.0:
             return obs.beam_angles_rad[sl]
         return np.asarray(wrap_angle(obs.beam_angles_rad[sl] - 0.5 * kappa * obs.chord_m[sl]), dtype=float)

@@ -169,18 +169,20 @@ def guard_zone(
     return True, float(np.arctan2(pts[j, 1], pts[j, 0])), float(r[j])
 
 
-def nearest_side_point(points: ScanPoints, side_sign: int, max_range_m: float) -> tuple[float, float]:
+def nearest_side_point(points: ScanPoints, side_sign: int, max_range_m: float,
+                       edge_rad: float = FOV_EDGE_RAD) -> tuple[float, float]:
     """Range and bearing (robot frame) of the nearest end-point on the followed side (``side_sign * y < 0``)
-    within ``max_range_m``; NaNs when there is none, or when it lies within :data:`FOV_EDGE_RAD` of either end of
-    the scan: the nearest point of the contour may then lie outside the field of view, and the visible one is not
-    where the contour's tangent is perpendicular to the beam."""
+    within ``max_range_m``; NaNs when there is none, or when it lies within ``edge_rad`` of either end of the
+    scan: the nearest point of the contour may then lie outside the field of view, and the visible one is not
+    where the contour's tangent is perpendicular to the beam (``edge_rad = 0`` takes the nearest point
+    wherever it is)."""
     xy = points.xy_m
     r = np.hypot(xy[:, 0], xy[:, 1])
     ok = (side_sign * xy[:, 1] < 0.0) & (r <= max_range_m)
     if not ok.any():
         return math.nan, math.nan
     j = int(np.flatnonzero(ok)[np.argmin(r[ok])])
-    edge = FOV_EDGE_RAD / points.increment_rad
+    edge = edge_rad / points.increment_rad
     beam = int(points.beam_index[j])
     if beam < edge or points.n_beams - 1 - beam < edge:
         return math.nan, math.nan

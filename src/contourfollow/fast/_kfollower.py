@@ -20,6 +20,7 @@ from contourfollow.fast._kperception import beam_directions, free_along_arc, gua
     nearest_side_point, observe, scan_points
 from contourfollow.fast._ksupervisor import initial_state, track_orbit, track_progress, transition
 from contourfollow.fast.layout import *  # noqa: F403 (the column names)
+from contourfollow.perception import FOV_EDGE_RAD
 
 _TWO_DEG = math.radians(2.0)
 _HALF_PI = 0.5 * math.pi
@@ -201,7 +202,8 @@ def law(pf, sf, si, has_est, est, heading, t, sign, n, xy, beam, inc, n_beams):
         if not si[T_SUP_SEARCHING]:
             v = pf[P_V_CIRCLE]
             # ContourFollower._law: the wall law about the tangent at the nearest point of the contour
-            rho, beta = nearest_side_point(n, xy, beam, inc, n_beams, sign, pf[P_LOSS_MAX_FACTOR] * pf[P_D_DES])
+            rho, beta = nearest_side_point(n, xy, beam, inc, n_beams, sign, pf[P_LOSS_MAX_FACTOR] * pf[P_D_DES],
+                                           FOV_EDGE_RAD)
             if math.isfinite(rho):
                 theta_err = wrap_angle(beta + sign * _HALF_PI)
                 return wall_following(theta_err, radius - rho, orbit_rate(theta_err, rho, v, sign), v, sign,
@@ -288,6 +290,10 @@ def step(pf, pi, sf, si, ranges, angle_min, inc, range_min, range_max, stamp, ox
     if mode_now == WF and math.isfinite(last_d_wall) and math.isfinite(d_wall) and \
             abs(d_wall - last_d_wall) > pf[P_LOSS_JUMP] and not lost:
         lost, found = True, False  # the fused distance jumped (follower.step)
+    if mode_now == WF and math.isfinite(d_wall) and not lost:  # a side point nearer than the wall line
+        rho = nearest_side_point(n, xy, beam, inc_abs, n_beams, sign, pf[P_LOSS_MAX_FACTOR] * pf[P_D_DES], 0.0)[0]
+        if rho < d_wall - pf[P_LOSS_JUMP]:
+            lost, found = True, False
     sf[S_LAST_D_WALL] = d_wall
     radius = pf[P_SUP_SMALL_ORBIT]
     if si[T_SUP_SEARCHING]:
@@ -299,6 +305,8 @@ def step(pf, pi, sf, si, ranges, angle_min, inc, range_min, range_max, stamp, ox
     switched = transition(pf, sf, si, t, heading, hit, grown, impact, lost, found,
                           est[E_D_ERR] if has_est else math.nan, raw, sign, sf[S_LAST_D_ERR], ox, oy, small)
     if switched and si[T_SUP_MODE] == WF:
+        for k in range(z.size):  # a new wall: the angles without the curvature correction (follower.step)
+            z[k] = angles[pi[Q_FIRST_BEAM] + k]
         kf.reset(pf, sf, si, z, z.size)
         est[:] = math.nan
         has_est = estimate_from_state(pf, pi, sf, si, px, py, angles, d0, heading, est)

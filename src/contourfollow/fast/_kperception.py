@@ -13,7 +13,7 @@ import numpy as np
 from numba import njit
 
 from contourfollow.fast._kgeom import wrap_angle
-from contourfollow.perception import _MAX_EXTRAP_RAD, FOV_EDGE_RAD
+from contourfollow.perception import _MAX_EXTRAP_RAD
 
 _DEG = np.pi / 180.0
 _HALF_PI = np.pi / 2
@@ -216,9 +216,9 @@ def guard_zone(n: int, xy: np.ndarray, d_front: float, d_lat: float, min_points:
 
 @njit(cache=True)
 def nearest_side_point(n: int, xy: np.ndarray, beam: np.ndarray, inc: float, n_beams: int, sign: int,
-                       max_range: float) -> tuple[float, float]:
+                       max_range: float, edge_rad: float) -> tuple[float, float]:
     """perception.nearest_side_point: (range, bearing) of the nearest end-point with ``sign * y < 0`` within
-    ``max_range``; NaNs when there is none or when its beam lies within FOV_EDGE_RAD of an end of the scan."""
+    ``max_range``; NaNs when there is none or when its beam lies within ``edge_rad`` of an end of the scan."""
     best = math.inf
     bx = by = 0.0
     bbeam = 0
@@ -227,7 +227,7 @@ def nearest_side_point(n: int, xy: np.ndarray, beam: np.ndarray, inc: float, n_b
         rq = math.hypot(x, y)
         if sign * y < 0.0 and rq <= max_range and rq < best:
             best, bx, by, bbeam = rq, x, y, beam[q]
-    edge = FOV_EDGE_RAD / inc
+    edge = edge_rad / inc
     if math.isinf(best) or bbeam < edge or n_beams - 1 - bbeam < edge:
         return math.nan, math.nan
     return best, math.atan2(by, bx)

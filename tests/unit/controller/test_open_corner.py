@@ -1,4 +1,4 @@
-"""The inner step after a door recess: the fused wall distance jumps, which counts as a loss of the wall.
+"""Losses of the wall at open corners: the fused distance jumps, or the scan shows the contour nearer than the line.
 
 Going past a recess 0.9 m wide and 0.25 m deep (the office scenario), the robot re-orients at the recess's far
 side and then sees the wall beyond it at a grazing angle: d_000 moves smoothly and the loss statistic stays low,
@@ -9,13 +9,19 @@ as a loss of the wall, the circle performer brings it back.
 
 from __future__ import annotations
 
-import numpy as np
+import dataclasses
+import math
 
+import numpy as np
+import pytest
+
+from contourfollow import supervisor
+from contourfollow.fast import FastContourFollower, has_numba
 from contourfollow.follower import ContourFollower
 from contourfollow.params import FollowerParams
 from contourfollow.sim.simulator import simulate
 from contourfollow.sim.world import world_from_dict
-from contourfollow.types import Mode, Pose2D
+from contourfollow.types import Mode, Pose2D, Scan
 
 RECESS = [[5.0, 5.0], [2.9, 5.0], [2.9, 5.25], [2.0, 5.25], [2.0, 5.0], [-2.0, 5.0]]
 
@@ -36,3 +42,54 @@ def test_wall_beyond_a_recess_is_rejoined_at_the_set_distance():
     # worst errors of the six seeds are 0.029, 0.053, 0.007, 0.083, 0.030, 0.012 m (mean 0.036)
     assert np.mean(worst) < 0.055, worst
     assert max(worst) < 0.09, worst  # every seed below the mean without the rule
+
+
+def _wall_scan(d_m: float, near_m: float | None) -> Scan:
+    """A wall parallel to the robot on its right at ``d_m``; with ``near_m``, beams 25-34 (55-65 deg to the right
+    of straight ahead) end at ``near_m`` instead: something on the followed side nearer than the wall line."""
+    a = -math.pi / 2 + np.radians(np.arange(181))
+    ranges = np.full(181, np.inf)
+    right = a < -0.2
+    ranges[right] = d_m / np.sin(-a[right])
+    ranges[ranges > 8.0] = np.inf
+    if near_m is not None:
+        ranges[25:35] = near_m
+    return Scan(ranges, -math.pi / 2, math.radians(1.0), 0.02, 8.0)
+
+
+@pytest.mark.parametrize("make", [ContourFollower, FastContourFollower])
+@pytest.mark.parametrize(("near_m", "lost"), [(0.55, True), (0.62, False)])
+def test_a_point_nearer_than_the_wall_line_is_a_loss_of_the_wall(make, near_m: float, lost: bool) -> None:
+    # the line at 0.7 m runs on past an open corner, or something stands off the wall: more than jump_m (0.1 m)
+    # nearer than the line, the wall is taken as lost and the circle goes round the nearer contour
+    params = FollowerParams(d_des_m=0.4, v_mps=0.3, side="right")
+    if make is FastContourFollower and not has_numba():
+        pytest.skip("numba (the sim extra) is not installed")
+    ctrl = make(params)
+    for k in range(5):
+        _, status = ctrl.step(_wall_scan(0.7, None), Pose2D(0.03 * k, 0.0, 0.0), 0.1 * k)
+        assert status.mode is Mode.WALL_FOLLOWING
+        assert status.estimate.d_wall_m == pytest.approx(0.7, abs=1e-6)
+    _, status = ctrl.step(_wall_scan(0.7, near_m), Pose2D(0.15, 0.0, 0.0), 0.5)
+    assert (status.mode is Mode.CIRCLE) is lost, status.switch_reason
+    if lost:
+        assert status.switch_reason == "wall lost: performing the circle"
+
+
+def test_the_wall_found_again_starts_the_filter_at_its_own_angle() -> None:
+    # In the circle the filter's rate follows the circle's turn (up to 0.4 rad/s round 0.38 m at 0.15 m/s). The
+    # wall found again is a new wall: its angles must not be bent by that rate's curvature (0.3-1.2 rad across
+    # the beams at 0.4 rad/s, which started the filter 0.6 rad off and left the robot 0.1 m out for 10 s:
+    # corridor-obstacles seed 6); here 0.1 rad/s, which the wall found again still accepts
+    params = FollowerParams(d_des_m=0.4, v_mps=0.15, side="right")
+    ctrl = ContourFollower(params)
+    for k in range(5):
+        ctrl.step(_wall_scan(0.4, None), Pose2D(0.015 * k, 0.0, 0.0), 0.1 * k)
+    mem = ctrl._mem
+    mem.sup = supervisor.SupervisorState(Mode.CIRCLE, -2.0, "wall lost: performing the circle", d_err_lost_m=0.0,
+                                         circle_theta0_rad=0.0)
+    mem.kf = dataclasses.replace(mem.kf, rate_radps=-0.1)
+    _, status = ctrl.step(_wall_scan(0.4, None), Pose2D(0.075, 0.0, 0.0), 0.5)
+    assert status.mode is Mode.WALL_FOLLOWING and status.switch_reason.startswith("wall found again")
+    assert abs(status.estimate.theta_wall_rad) < 1e-9  # the wall runs along x (bent by the rate: 0.067 rad)
+    assert status.estimate.theta_wall_rate_radps == 0.0

@@ -41,6 +41,9 @@ def test_nearest_side_point_at_the_end_of_the_field_of_view_is_not_used() -> Non
     r[3] = np.inf
     r[5] = 0.4  # 85 deg: just inside
     assert perception.nearest_side_point(_points(r), +1, 1.0)[0] == pytest.approx(0.4)
+    r[5], r[0] = np.inf, 0.4  # the perpendicular beam (the scan's end): taken only with edge_rad = 0
+    assert math.isnan(perception.nearest_side_point(_points(r), +1, 1.0)[0])
+    assert perception.nearest_side_point(_points(r), +1, 1.0, 0.0) == pytest.approx((0.4, -math.pi / 2))
 
 
 def _orbit(x0: float, y0: float, th0: float, v: float = 0.2, radius: float = 0.4, dt: float = 0.01,
@@ -90,7 +93,7 @@ def test_compiled_nearest_side_point_equals_the_reference() -> None:
         pts = _points(r)
         empty = np.empty((3, 0))
         n, xy, _, beam = scan_points(r, -math.pi / 2, INC, 0.02, 8.0, 0.0, 0.0, 0.0, empty)
-        for sign in (+1, -1):
-            want = perception.nearest_side_point(pts, sign, 0.8)
-            got = nearest_side_point(n, xy, beam, INC, 181, sign, 0.8)
+        for sign, edge in ((+1, perception.FOV_EDGE_RAD), (-1, perception.FOV_EDGE_RAD), (+1, 0.0), (-1, 0.0)):
+            want = perception.nearest_side_point(pts, sign, 0.8, edge)
+            got = nearest_side_point(n, xy, beam, INC, 181, sign, 0.8, edge)
             assert np.allclose(got, want, equal_nan=True, rtol=0, atol=1e-12)
