@@ -124,8 +124,10 @@ def reference_rows(ref: Any, capacity: int) -> tuple[np.ndarray, np.ndarray]:
         sup = mem.sup
         si[L.T_SUP_SET], si[L.T_SUP_MODE], si[L.T_SUP_SEARCHING] = 1, int(sup.mode), int(sup.searching)
         si[L.T_SUP_REASON], si[L.T_SUP_REASON_ARG] = _supervisor_reason_codes(ref.params)[sup.reason]
-        sf[[L.S_SUP_ENTERED, L.S_SUP_D_ERR_LOST, L.S_SUP_TARGET, L.S_SUP_THETA0]] = (
-            sup.entered_s, sup.d_err_lost_m, sup.theta_target_rad, sup.circle_theta0_rad)
+        sf[[L.S_SUP_ENTERED, L.S_SUP_D_ERR_LOST, L.S_SUP_TARGET, L.S_SUP_THETA0, L.S_SUP_LEFT_X, L.S_SUP_LEFT_Y,
+            L.S_SUP_TURNED, L.S_SUP_HEADING]] = (
+            sup.entered_s, sup.d_err_lost_m, sup.theta_target_rad, sup.circle_theta0_rad, sup.left_x_m, sup.left_y_m,
+            sup.turned_rad, sup.heading_prev_rad)
     if mem.kf is not None:
         kf = mem.kf
         n = kf.mean_rad.size
@@ -164,8 +166,8 @@ def state_differences(fast: Any, ref: Any) -> list[str]:
     angles = [L.S_REPEAT_HEADING]
     if ri[L.T_SUP_SET]:
         ints += [L.T_SUP_MODE, L.T_SUP_REASON, L.T_SUP_REASON_ARG, L.T_SUP_SEARCHING]
-        plain += [L.S_SUP_ENTERED, L.S_SUP_D_ERR_LOST]
-        angles += [L.S_SUP_TARGET, L.S_SUP_THETA0]
+        plain += [L.S_SUP_ENTERED, L.S_SUP_D_ERR_LOST, L.S_SUP_LEFT_X, L.S_SUP_LEFT_Y, L.S_SUP_TURNED]
+        angles += [L.S_SUP_TARGET, L.S_SUP_THETA0, L.S_SUP_HEADING]
     if ri[L.T_KF_INIT]:
         n = ref._mem.kf.mean_rad.size
         ints.append(L.T_KF_REJECTED)

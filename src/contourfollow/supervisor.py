@@ -2,7 +2,7 @@
 
 - any behaviour -> re-orientation (sigma = 1) when the guard zone is invaded (a possible crash);
 - re-orientation -> wall following (sigma = 0) when the guard zone, grown by a margin, is empty again and the
-  robot has re-oriented for at least ``min_reorient_s``;
+  robot has re-oriented for at least ``min_reorient_s`` (after a full turn, the zone without the margin);
 - wall following -> circle (sigma = 2) when the wall is lost;
 - circle -> wall following when the wall is found again (a consistent line over all wall beams) with d~ within
   ``reacquire_tol_m`` of d~_lost and the robot within ``reacquire_angle_rad`` of parallel to it, after at least
@@ -58,6 +58,8 @@ class SupervisorState:
     searching: bool = False  # circle with an infinite radius: no wall seen yet
     left_x_m: float = math.nan  # where the robot left a small object (searching only)
     left_y_m: float = math.nan
+    turned_rad: float = 0.0  # re-orientation: how far the robot has turned (either way) since it began
+    heading_prev_rad: float = math.nan  # re-orientation: the heading at the previous step
 
 
 @dataclass(frozen=True)
@@ -150,9 +152,15 @@ def transition(
     """
     dwell = inp.t_s - state.entered_s
     if state.mode is Mode.REORIENTATION:
-        if not inp.guard_hit_grown and dwell >= p.min_reorient_s:
+        step = abs(float(wrap_angle(inp.heading_rad - state.heading_prev_rad))) \
+            if math.isfinite(state.heading_prev_rad) else 0.0
+        state = replace(state, turned_rad=state.turned_rad + step, heading_prev_rad=inp.heading_rad)
+        # after a full turn without the grown zone ever empty (a notch where every heading has a point within
+        # the margin), the zone without the margin decides
+        occupied = inp.guard_hit_grown if state.turned_rad < 2.0 * math.pi else inp.guard_hit
+        if not occupied and dwell >= p.min_reorient_s:
             return SupervisorState(Mode.WALL_FOLLOWING, inp.t_s, "guard zone clear: following the wall"), True
-        if inp.guard_hit_grown and abs(wrap_angle(state.theta_target_rad - inp.heading_rad)) < 0.05:
+        if occupied and abs(wrap_angle(state.theta_target_rad - inp.heading_rad)) < 0.05:
             # reached theta_d but the (grown) zone is still occupied: update theta_d (the paper's "updated so as to
             # attain an open area"); turn at least min_turn further
             impact = inp.impact_angle_rad if math.isfinite(inp.impact_angle_rad) else inp.heading_rad

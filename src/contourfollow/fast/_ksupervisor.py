@@ -28,6 +28,8 @@ from contourfollow.fast.layout import (
     S_ORBIT_TURNED,
     S_ORBIT_X,
     S_ORBIT_Y,
+    S_SUP_HEADING,
+    S_SUP_TURNED,
     S_PROGRESS_T,
     S_PROGRESS_X,
     S_PROGRESS_Y,
@@ -70,6 +72,8 @@ def set_state(sf: np.ndarray, si: np.ndarray, mode: int, entered_s: float, reaso
     sf[S_SUP_THETA0] = theta0
     sf[S_SUP_LEFT_X] = _NAN
     sf[S_SUP_LEFT_Y] = _NAN
+    sf[S_SUP_TURNED] = 0.0
+    sf[S_SUP_HEADING] = _NAN
 
 
 @njit(cache=True)
@@ -122,10 +126,15 @@ def transition(pf: np.ndarray, sf: np.ndarray, si: np.ndarray, t_s: float, headi
     mode = si[T_SUP_MODE]
     dwell = t_s - sf[S_SUP_ENTERED]
     if mode == REORIENT:
-        if not guard_hit_grown and dwell >= pf[P_SUP_MIN_REORIENT]:
+        if math.isfinite(sf[S_SUP_HEADING]):
+            sf[S_SUP_TURNED] += abs(wrap_angle(heading - sf[S_SUP_HEADING]))
+        sf[S_SUP_HEADING] = heading
+        # after a full turn with the grown zone never empty, the zone without the margin decides
+        occupied = guard_hit_grown if sf[S_SUP_TURNED] < 2.0 * math.pi else guard_hit
+        if not occupied and dwell >= pf[P_SUP_MIN_REORIENT]:
             set_state(sf, si, WF, t_s, W_GUARD_CLEAR, 0, _NAN, _NAN, _NAN, False)
             return True
-        if guard_hit_grown and abs(wrap_angle(sf[S_SUP_TARGET] - heading)) < 0.05:
+        if occupied and abs(wrap_angle(sf[S_SUP_TARGET] - heading)) < 0.05:
             at = impact if math.isfinite(impact) else heading
             sf[S_SUP_TARGET] = reorientation_target(at, sign, heading, pf[P_SUP_MIN_TURN])
         return False

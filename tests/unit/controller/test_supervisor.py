@@ -196,3 +196,51 @@ def test_no_chattering_at_the_found_threshold() -> None:
     switches, above, below, modes = _count_switches(f, beams, far, 0.2, 200, LAST, PARAMS.loss.threshold_low)
     assert above > 20 and below > 20, "the statistic must really sit on the threshold"
     assert switches <= 1, [m.name for m in modes]
+
+
+def _turn_in_place(step_rad: float, steps: int, guard_at: float) -> list[tuple[float, Mode]]:
+    """Re-orientation turning by ``step_rad`` a step (0.1 s) with the grown zone always occupied and the zone
+    without the margin empty from heading ``guard_at`` on: (heading, mode) after each step."""
+    state, out = dataclasses.replace(S_RE, theta_target_rad=math.pi), []
+    for k in range(1, steps + 1):
+        h = k * step_rad
+        i = inp(t=9.0 + 0.1 * k, heading=float(np.angle(np.exp(1j * h))), guard=h < guard_at, grown=True,
+                impact=h - 0.5)
+        state, _ = supervisor.transition(state, i, +1, 0.0, P)
+        out.append((h, state.mode))
+        if state.mode is not RE:
+            break
+    return out
+
+
+def test_reorientation_after_a_full_turn_ends_on_the_zone_without_its_margin() -> None:
+    # a notch: every heading has a point within d_lat + margin, some none within d_lat; the zone without the
+    # margin is empty from 1 rad on, but the grown zone decides until the robot has turned once round
+    log = _turn_in_place(0.1, 200, guard_at=1.0)
+    h_exit, mode = log[-1]
+    assert mode is WF
+    assert h_exit == pytest.approx(2 * math.pi, abs=0.2)
+    assert all(m is RE for _, m in log[:-1])
+    # an empty zone is not enough before the full turn: the grown one is occupied, the robot keeps turning
+    assert all(m is RE for h, m in log if 1.0 <= h < 2 * math.pi - 0.1)
+
+
+def test_turn_is_summed_whichever_way_the_robot_turns() -> None:
+    log = _turn_in_place(-0.1, 200, guard_at=-math.inf)  # the plain zone empty all the time
+    assert log[-1][1] is WF and abs(log[-1][0]) == pytest.approx(2 * math.pi, abs=0.2)
+
+
+def test_compiled_supervisor_ends_a_reorientation_after_the_same_full_turn() -> None:
+    fast = pytest.importorskip("contourfollow.fast._ksupervisor")
+    from contourfollow.fast import layout
+    from contourfollow.params import FollowerParams
+
+    pf, _ = layout.pack_params(FollowerParams())
+    sf, si = layout.fresh_state(0)
+    fast.set_state(sf, si, layout.REORIENT, 9.0, layout.W_GUARD_INVADED, layout.WF, math.nan, math.pi, math.nan,
+                   False)
+    ref = _turn_in_place(0.1, 200, guard_at=1.0)
+    for k, (h, mode) in enumerate(ref, start=1):
+        fast.transition(pf, sf, si, 9.0 + 0.1 * k, float(np.angle(np.exp(1j * h))), h < 1.0, True, h - 0.5,
+                        False, False, math.nan, math.nan, +1, 0.0, 0.0, 0.0, False)
+        assert si[layout.T_SUP_MODE] == int(mode), k
