@@ -104,6 +104,8 @@ class ContourFollower:
         if stop_reason:
             return STOP, self._stopped_status(stop_reason, t_s)
 
+        # a gap the guard zone cannot pass through is wall (dotted glass, chair legs, SLAM specks)
+        scan = perception.close_gaps(scan, p.laser_mount, 2.0 * p.guard.d_lat_m)
         points = perception.scan_points(scan, p.laser_mount)
         heading = odom_pose.theta_rad
         if mem.side is None:

@@ -9,6 +9,7 @@ A beam with no return, or one that falls in a depth jump, is "no return" (NaN), 
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from dataclasses import dataclass
 
@@ -21,6 +22,9 @@ from contourfollow.types import Pose2D, Scan, Side, WallObservation
 
 _DEG = np.pi / 180.0
 _MAX_EXTRAP_RAD = 20.0 * _DEG
+#: a depth jump between adjacent returns: farther apart than 0.05 m + 5 range increments (:func:`sample_ranges`)
+_JUMP_M = 0.05
+_JUMP_PER_RAD = 5.0
 #: how near an end of the scan the nearest side point may not lie (:func:`nearest_side_point`)
 FOV_EDGE_RAD = 5.0 * _DEG
 
@@ -43,7 +47,7 @@ def scan_points(scan: Scan, mount: Pose2D) -> ScanPoints:
     --------
     >>> s = Scan(np.array([1.0, np.inf, 2.0]), -np.pi / 2, np.pi / 2, 0.02, 8.0)
     >>> scan_points(s, Pose2D(0, 0, 0)).xy_m.round(6).tolist()
-    [[0.0, -1.0], [2.0, 0.0]]
+    [[0.0, -1.0], [0.0, 2.0]]
     """
     valid = scan.valid_mask()
     idx = np.flatnonzero(valid)
@@ -53,6 +57,62 @@ def scan_points(scan: Scan, mount: Pose2D) -> ScanPoints:
     bearing = np.arctan2(xy[:, 1], xy[:, 0])
     order = np.argsort(bearing, kind="stable")
     return ScanPoints(xy[order], bearing[order], idx[order], abs(scan.angle_increment_rad), scan.n_beams)
+
+
+def close_gaps(scan: Scan, mount: Pose2D, width_m: float) -> Scan:
+    """``scan`` with every gap narrower than ``width_m`` between two returns closed by the chord between them.
+
+    The robot cannot drive through a gap narrower than its guard zone (``2 d_lat``) without invading it: for the
+    controller it is part of the wall. A gap starts where the next beam has no return or reads farther by a depth
+    jump (as in :func:`sample_ranges`); its far edge is the first later return within ``width_m`` of the gap's
+    near end-point. The beams between read where they cross the chord, unless they read nearer. On real maps
+    this turns a dotted glass wall, a row of chair legs or the specks of SLAM noise into the contour round them.
+
+    Examples
+    --------
+    >>> ranges = np.array([1.0, 9.0, 9.0, 1.0])  # a 0.05 m slit between two returns
+    >>> inc = 0.0175
+    >>> s = Scan(ranges, -1.5 * inc, inc, 0.02, 10.0)
+    >>> close_gaps(s, Pose2D(0, 0, 0), 0.56).ranges_m.round(3).tolist()
+    [1.0, 1.0, 1.0, 1.0]
+    """
+    r = scan.ranges_m
+    nb = r.size
+    valid = scan.valid_mask()
+    if nb < 3 or not valid.any():
+        return scan
+    inc = abs(scan.angle_increment_rad)
+    a = mount.theta_rad + scan.angle_min_rad + scan.angle_increment_rad * np.arange(nb)
+    ux, uy = np.cos(a), np.sin(a)
+    with np.errstate(invalid="ignore"):  # beams without a return give NaN or inf, never used
+        qx, qy = r * ux, r * uy
+        step = np.hypot(qx[1:] - qx[:-1], qy[1:] - qy[:-1])
+        opens = valid[:-1] & (~valid[1:] | ((r[1:] > r[:-1]) & (step > _JUMP_M + _JUMP_PER_RAD * r[1:] * inc)))
+    if not opens.any():
+        return scan
+    out = r.astype(float, copy=True)
+    resume = 0
+    for j in np.flatnonzero(opens):
+        if j < resume:
+            continue
+        k = np.arange(j + 2, nb)
+        reach = r[j] * np.sin(np.minimum((k - j) * inc, np.pi / 2)) < width_m
+        k = k[:int(np.argmin(reach)) if not reach.all() else k.size]
+        near = valid[k] & (np.hypot(qx[k] - qx[j], qy[k] - qy[j]) < width_m)
+        if not near.any():
+            continue
+        far = int(k[int(np.argmax(near))])
+        dx, dy = qx[far] - qx[j], qy[far] - qy[j]
+        i = np.arange(j + 1, far)
+        den = ux[i] * dy - uy[i] * dx
+        ok = np.abs(den) > 1e-12
+        t = np.full(i.size, np.nan)
+        t[ok] = (qx[j] * dy - qy[j] * dx) / den[ok]
+        with np.errstate(invalid="ignore"):
+            fill = ok & (t >= scan.range_min_m) & ~(t >= out[i])
+        out[i[fill]] = t[fill]
+        resume = far
+    return dataclasses.replace(scan, ranges_m=out)
 
 
 def sample_ranges(points: ScanPoints, alpha_rad: np.ndarray) -> np.ndarray:
@@ -86,7 +146,7 @@ def sample_ranges(points: ScanPoints, alpha_rad: np.ndarray) -> np.ndarray:
     d = pb - pa
     adjacent = np.abs(points.beam_index[j] - points.beam_index[i]) == 1
     close = (b[j] - b[i]) <= 3.0 * points.increment_rad + tol
-    no_jump = np.hypot(d[:, 0], d[:, 1]) <= 0.05 + 5.0 * np.maximum(ra, rb) * points.increment_rad
+    no_jump = np.hypot(d[:, 0], d[:, 1]) <= _JUMP_M + _JUMP_PER_RAD * np.maximum(ra, rb) * points.increment_rad
     ux, uy = np.cos(phi), np.sin(phi)
     den = ux * d[:, 1] - uy * d[:, 0]
     with np.errstate(divide="ignore", invalid="ignore"):

@@ -16,7 +16,7 @@ from contourfollow.fast import _kestimation as kf
 from contourfollow.fast._kgeom import circular_mean, count_finite, pairwise_sum, wrap_angle
 from contourfollow.fast._klaws import circle_rate, heading_regulator, lyapunov, orbit_rate, stopping_speed, \
     wall_following
-from contourfollow.fast._kperception import beam_directions, free_along_arc, guard_zone, is_valid, \
+from contourfollow.fast._kperception import beam_directions, close_gaps, free_along_arc, guard_zone, is_valid, \
     nearest_side_point, observe, scan_points
 from contourfollow.fast._ksupervisor import initial_state, track_orbit, track_progress, transition
 from contourfollow.fast.layout import *  # noqa: F403 (the column names)
@@ -239,6 +239,9 @@ def step(pf, pi, sf, si, ranges, angle_min, inc, range_min, range_max, stamp, ox
         stopped_status(sf, si, reason, arg, t, of, oi)
         return
     n_beams, inc_abs = ranges.size, abs(inc)
+    if directions.shape[1] != n_beams:
+        directions = beam_directions(n_beams, angle_min, inc, pf[P_MOUNT_TH])
+    ranges = close_gaps(ranges, range_min, range_max, inc_abs, directions, 2.0 * pf[P_GUARD_LAT])
     n, xy, b, beam = scan_points(ranges, angle_min, inc, range_min, range_max, pf[P_MOUNT_X], pf[P_MOUNT_Y],
                                  pf[P_MOUNT_TH], directions)
     heading = oth

@@ -17,6 +17,9 @@ from contourfollow.perception import _MAX_EXTRAP_RAD
 
 _DEG = np.pi / 180.0
 _HALF_PI = np.pi / 2
+# a depth jump between adjacent returns (perception.sample_ranges): 0.05 m + 5 range increments
+_JUMP_M = 0.05
+_JUMP_PER_RAD = 5.0
 _TOL = 1e-9
 
 
@@ -36,6 +39,49 @@ def beam_directions(n_beams: int, angle_min: float, inc: float, mount_th: float)
         a = a0 + inc * k
         out[0, k], out[1, k] = math.cos(a), math.sin(a)
         out[2, k] = math.atan2(out[1, k], out[0, k])
+    return out
+
+
+@njit(cache=True)
+def close_gaps(ranges: np.ndarray, range_min: float, range_max: float, inc: float, directions: np.ndarray,
+               width: float) -> np.ndarray:
+    """perception.close_gaps: ``ranges`` with every gap narrower than ``width`` between two returns filled by
+    the chord between them (``directions``: the scan's beam_directions table)."""
+    nb = ranges.size
+    out = ranges.copy()
+    j = 0
+    while j < nb - 1:
+        rj = ranges[j]
+        if not is_valid(rj, range_min, range_max):
+            j += 1
+            continue
+        xj, yj = rj * directions[0, j], rj * directions[1, j]
+        r1 = ranges[j + 1]
+        if is_valid(r1, range_min, range_max) and (r1 <= rj or math.hypot(
+                r1 * directions[0, j + 1] - xj, r1 * directions[1, j + 1] - yj) <= _JUMP_M + _JUMP_PER_RAD * r1 * inc):
+            j += 1
+            continue
+        far = -1
+        for k in range(j + 2, nb):
+            if rj * math.sin(min((k - j) * inc, _HALF_PI)) >= width:
+                break  # no point of this beam or beyond is within width of p_j
+            rk = ranges[k]
+            if is_valid(rk, range_min, range_max) and \
+                    math.hypot(rk * directions[0, k] - xj, rk * directions[1, k] - yj) < width:
+                far = k
+                break
+        if far < 0:
+            j += 1
+            continue
+        dx, dy = ranges[far] * directions[0, far] - xj, ranges[far] * directions[1, far] - yj
+        for i in range(j + 1, far):
+            ux, uy = directions[0, i], directions[1, i]
+            den = ux * dy - uy * dx
+            if abs(den) > 1e-12:
+                t = (xj * dy - yj * dx) / den
+                if t >= range_min and not (t >= out[i]):  # nearer than the return, or no return
+                    out[i] = t
+        j = far
     return out
 
 

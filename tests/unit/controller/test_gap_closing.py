@@ -1,0 +1,128 @@
+"""Gaps the guard zone cannot pass through are wall (perception.close_gaps): a dotted wall is followed like a solid
+one, a doorway stays open, and the compiled controller closes the same gaps to the bit."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from contourfollow import perception
+from contourfollow.fast import FastContourFollower, has_numba
+from contourfollow.follower import ContourFollower
+from contourfollow.params import FollowerParams
+from contourfollow.sim.lidar import LidarParams
+from contourfollow.sim.simulator import simulate
+from contourfollow.sim.world import world_from_dict
+from contourfollow.types import Mode, Pose2D, Scan
+
+INC = math.radians(1.0)
+WIDTH = 2.0 * FollowerParams().guard.d_lat_m  # 0.56 m
+
+
+def _scan_of_posts(x_posts: np.ndarray, y_m: float, half_width_m: float) -> Scan:
+    """181 x 1 deg scan from the origin (beam 0 to the right) of square posts centred on (x, y_m); inf elsewhere."""
+    a = -math.pi / 2 + INC * np.arange(181)
+    r = np.full(181, np.inf)
+    for x in x_posts:
+        # the post's near face y = y_m + half (y_m < 0: the face towards the robot is y_m + half)
+        face = y_m + half_width_m
+        with np.errstate(divide="ignore", invalid="ignore"):
+            t = face / np.sin(a)
+            hit = (t > 0) & (np.abs(t * np.cos(a) - x) <= half_width_m)
+        r = np.where(hit & (t < r), t, r)
+    return Scan(r, -math.pi / 2, INC, 0.02, 8.0)
+
+
+def test_a_dotted_wall_reads_as_the_line_through_its_posts() -> None:
+    posts = np.arange(-3.0, 3.01, 0.3)  # 0.04 m posts every 0.3 m, 0.4 m to the right: most beams pass between
+    scan = _scan_of_posts(posts, -0.42, 0.02)
+    closed = perception.close_gaps(scan, Pose2D(0, 0, 0), WIDTH)
+    a = -math.pi / 2 + INC * np.arange(181)
+    side = np.abs(np.degrees(a) + 90.0) <= 45.0  # beams within 45 deg of the perpendicular (further on, beams
+    # 1 deg apart skip whole 0.04 m posts at the grazing angle, and the gaps between the posts they hit are wide)
+    line = 0.4 / np.abs(np.sin(a[side]))
+    assert np.isinf(scan.ranges_m[side]).mean() > 0.5
+    assert np.isfinite(closed.ranges_m[side]).all()
+    assert np.max(np.abs(closed.ranges_m[side] - line) / line) < 1e-9
+    # a return nearer than the chord is kept
+    near = scan.ranges_m.copy()
+    near[5] = 0.3
+    assert perception.close_gaps(Scan(near, -math.pi / 2, INC, 0.02, 8.0), Pose2D(0, 0, 0), WIDTH).ranges_m[5] == 0.3
+
+
+def test_a_doorway_wider_than_the_guard_zone_stays_open() -> None:
+    # a wall 0.4 m to the right with a 0.8 m doorway from x = 0.5 to 1.3 (a far wall 3 m behind it)
+    a = -math.pi / 2 + INC * np.arange(181)
+    with np.errstate(divide="ignore"):
+        t = -0.4 / np.sin(a)
+    x = t * np.cos(a)
+    r = np.where((t > 0) & ((x < 0.5) | (x > 1.3)), t, np.inf)
+    scan = Scan(r, -math.pi / 2, INC, 0.02, 8.0)
+    out = perception.close_gaps(scan, Pose2D(0, 0, 0), WIDTH).ranges_m
+    assert np.array_equal(out, r)
+    # the same opening 0.5 m wide is closed
+    r2 = np.where((t > 0) & ((x < 0.5) | (x > 1.0)), t, np.inf)
+    out2 = perception.close_gaps(Scan(r2, -math.pi / 2, INC, 0.02, 8.0), Pose2D(0, 0, 0), WIDTH).ranges_m
+    gap = (t > 0) & (x >= 0.5) & (x <= 1.0)
+    assert gap.sum() >= 5 and np.allclose(out2[gap], t[gap], rtol=1e-9)
+
+
+def _post_wall_run(controller: object, spacing_m: float) -> object:
+    """30 s beside a row of 0.04 m posts (faces on y = 0), with a 270 deg scanner: a 180 deg one does not see the
+    post behind a gap that lies at its edge, beside the robot, and no closing can close what it does not see."""
+    posts = [{"type": "polygon", "points": [[x - 0.02, -0.04], [x + 0.02, -0.04], [x + 0.02, 0.0], [x - 0.02, 0.0]]}
+             for x in np.arange(-2.0, 14.0, spacing_m)]
+    world = world_from_dict({"obstacles": posts}, "posts")
+    lidar = LidarParams(n_beams=271, angle_min_rad=-0.75 * math.pi, angle_increment_rad=INC)
+    return simulate(world, controller, Pose2D(0.0, 0.4, 0.0), duration_s=30.0, seed=2, lidar=lidar)
+
+
+def test_the_follower_follows_a_row_of_posts_like_a_wall() -> None:
+    params = FollowerParams(d_des_m=0.4, v_mps=0.3, side="right")
+    r = _post_wall_run(ContourFollower(params), 0.3)
+    assert not r.collided
+    settled = r.t_s >= 5.0
+    y = r.pose_true[settled, 1]
+    assert np.abs(y - 0.4).max() < 0.05  # 0.4 m off the line of the posts' faces
+    assert r.pose_true[-1, 0] > 8.0  # 30 s at 0.3 m/s: along the row, not round each post
+    assert np.mean(r.mode[settled] == int(Mode.WALL_FOLLOWING)) > 0.95
+
+
+def test_posts_farther_apart_than_the_guard_zone_are_objects() -> None:
+    params = FollowerParams(d_des_m=0.4, v_mps=0.3, side="right")
+    r = _post_wall_run(ContourFollower(params), 1.0)  # 0.96 m gaps: the robot goes round the first post
+    assert not r.collided
+    assert np.mean(r.mode[r.t_s >= 5.0] == int(Mode.WALL_FOLLOWING)) < 0.9
+
+
+@pytest.mark.skipif(not has_numba(), reason="numba (the sim extra) is not installed")
+def test_compiled_gap_closing_gives_the_same_ranges_to_the_bit() -> None:
+    from contourfollow.fast._kperception import beam_directions, close_gaps
+
+    rng = np.random.default_rng(7)
+    changed = 0
+    for _ in range(400):
+        n = int(rng.integers(3, 240))
+        inc = float(rng.choice([1.0, -1.0]) * rng.uniform(0.002, 0.05))
+        r = rng.uniform(0.1, 4.0, n)
+        r[rng.random(n) < 0.3] = np.inf
+        r[rng.random(n) < 0.05] = np.nan
+        r[rng.random(n) < 0.2] *= 3.0
+        mount = Pose2D(float(rng.uniform(-0.1, 0.1)), float(rng.uniform(-0.1, 0.1)), float(rng.uniform(-0.3, 0.3)))
+        scan = Scan(r, -inc * n / 2, inc, 0.05, 8.0)
+        ref = perception.close_gaps(scan, mount, WIDTH).ranges_m
+        fast = close_gaps(r, 0.05, 8.0, abs(inc), beam_directions(n, scan.angle_min_rad, inc, mount.theta_rad), WIDTH)
+        assert np.array_equal(ref, fast, equal_nan=True)
+        changed += int(np.sum(~np.isclose(ref, r, equal_nan=True)))
+    assert changed > 1000  # the cases closed many gaps
+
+
+@pytest.mark.skipif(not has_numba(), reason="numba (the sim extra) is not installed")
+def test_compiled_controller_follows_the_posts_the_same_way() -> None:
+    params = FollowerParams(d_des_m=0.4, v_mps=0.3, side="right")
+    ref = _post_wall_run(ContourFollower(params), 0.3)
+    fast = _post_wall_run(FastContourFollower(params), 0.3)
+    assert np.allclose(fast.pose_true, ref.pose_true, atol=1e-6)
+    assert fast.switch_reason == ref.switch_reason
