@@ -86,8 +86,9 @@ def close_gaps(scan: Scan, mount: Pose2D, width_m: float) -> Scan:
     ux, uy = np.cos(a), np.sin(a)
     with np.errstate(invalid="ignore"):  # beams without a return give NaN or inf, never used
         qx, qy = r * ux, r * uy
-        step = np.hypot(qx[1:] - qx[:-1], qy[1:] - qy[:-1])
-        opens = valid[:-1] & (~valid[1:] | ((r[1:] > r[:-1]) & (step > _JUMP_M + _JUMP_PER_RAD * r[1:] * inc)))
+        dx, dy = qx[1:] - qx[:-1], qy[1:] - qy[:-1]
+        jump = _JUMP_M + _JUMP_PER_RAD * r[1:] * inc
+        opens = valid[:-1] & (~valid[1:] | ((r[1:] > r[:-1]) & (dx * dx + dy * dy > jump * jump)))
     if not opens.any():
         return scan
     out = r.astype(float, copy=True)
@@ -95,10 +96,12 @@ def close_gaps(scan: Scan, mount: Pose2D, width_m: float) -> Scan:
     for j in np.flatnonzero(opens):
         if j < resume:
             continue
+        # beams more than asin(width / r_j) from beam j pass farther than width from its end-point
+        limit = math.asin(width_m / r[j]) if r[j] >= width_m else math.inf
         k = np.arange(j + 2, nb)
-        reach = r[j] * np.sin(np.minimum((k - j) * inc, np.pi / 2)) < width_m
-        k = k[:int(np.argmin(reach)) if not reach.all() else k.size]
-        near = valid[k] & (np.hypot(qx[k] - qx[j], qy[k] - qy[j]) < width_m)
+        k = k[(k - j) * inc < limit]
+        ex, ey = qx[k] - qx[j], qy[k] - qy[j]
+        near = valid[k] & (ex * ex + ey * ey < width_m * width_m)
         if not near.any():
             continue
         far = int(k[int(np.argmax(near))])

@@ -49,6 +49,7 @@ def close_gaps(ranges: np.ndarray, range_min: float, range_max: float, inc: floa
     the chord between them (``directions``: the scan's beam_directions table)."""
     nb = ranges.size
     out = ranges.copy()
+    w2 = width * width
     j = 0
     while j < nb - 1:
         rj = ranges[j]
@@ -57,19 +58,27 @@ def close_gaps(ranges: np.ndarray, range_min: float, range_max: float, inc: floa
             continue
         xj, yj = rj * directions[0, j], rj * directions[1, j]
         r1 = ranges[j + 1]
-        if is_valid(r1, range_min, range_max) and (r1 <= rj or math.hypot(
-                r1 * directions[0, j + 1] - xj, r1 * directions[1, j + 1] - yj) <= _JUMP_M + _JUMP_PER_RAD * r1 * inc):
-            j += 1
-            continue
+        if is_valid(r1, range_min, range_max):
+            if r1 <= rj:
+                j += 1
+                continue
+            dx, dy = r1 * directions[0, j + 1] - xj, r1 * directions[1, j + 1] - yj
+            jump = _JUMP_M + _JUMP_PER_RAD * r1 * inc
+            if dx * dx + dy * dy <= jump * jump:
+                j += 1
+                continue
+        # beams more than asin(width / r_j) from beam j pass farther than width from its end-point
+        limit = math.asin(width / rj) if rj >= width else math.inf
         far = -1
         for k in range(j + 2, nb):
-            if rj * math.sin(min((k - j) * inc, _HALF_PI)) >= width:
-                break  # no point of this beam or beyond is within width of p_j
-            rk = ranges[k]
-            if is_valid(rk, range_min, range_max) and \
-                    math.hypot(rk * directions[0, k] - xj, rk * directions[1, k] - yj) < width:
-                far = k
+            if (k - j) * inc >= limit:
                 break
+            rk = ranges[k]
+            if is_valid(rk, range_min, range_max):
+                dx, dy = rk * directions[0, k] - xj, rk * directions[1, k] - yj
+                if dx * dx + dy * dy < w2:
+                    far = k
+                    break
         if far < 0:
             j += 1
             continue

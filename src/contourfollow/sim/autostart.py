@@ -5,7 +5,9 @@ Works with any :class:`~contourfollow.sim.environment.Environment` through ``cle
 regular lattice over the padded bounds otherwise), the free space eroded by the robot radius plus a margin is split
 into 4-connected components, and the start is drawn from the largest enclosed one — the building's interior rather
 than a free speck behind a wall, a ray of free space through a doorway into unknown space, or the outside of a
-segment world's outer wall.
+segment world's outer wall. Within it, the start lies in the largest component of the points at least d_des
+(less the tolerance) from every obstacle: a robot following at d_des can reach every wall of that region, while a
+closet whose only way out is narrower than 2 d_des keeps it inside.
 """
 
 from __future__ import annotations
@@ -109,6 +111,11 @@ def auto_starts(env: Any, rng: np.random.Generator, count: int, d_des_m: float, 
     if not region.any():
         raise InputError(f"no free space for a robot of radius {robot_radius_m} m (+{margin_m} m margin) in {env!r:.80}")
     tol = float(tolerance_m) if tolerance_m is not None else max(0.5 * step, 0.02)
+    # the start must also lie in the largest region where the follower keeps d_des from everything: not in a
+    # pocket it could only leave through a gap narrower than 2 d_des (checked on the drawn poses, so that the
+    # starts of other seeds stay where they were)
+    follow = _largest_component(region & (clear.reshape(shape) >= d_des - tol))
+    follow = follow if follow.any() else region
     near = region.ravel() & (np.abs(clear - d_des) <= tol)
     candidates = np.flatnonzero(near)
     if candidates.size == 0:
@@ -121,7 +128,7 @@ def auto_starts(env: Any, rng: np.random.Generator, count: int, d_des_m: float, 
             if int(index) in used:
                 continue
             pose = _refine(env, flat[index], d_des, side, radius, tol, step, straight_m if strict else 0.0)
-            if pose is not None and _in_region(pose, points, region):
+            if pose is not None and _in_region(pose, points, region) and _in_region(pose, points, follow):
                 found.append(pose)
                 used.add(int(index))
                 if len(found) == count:

@@ -67,6 +67,21 @@ def test_auto_start_prefers_the_big_room_over_a_speck() -> None:
         assert_valid(grid, pose, 0.5, "right")
 
 
+def test_auto_start_avoids_a_closet_it_could_only_leave_through_a_narrow_gap() -> None:
+    # a 4.5 m x 5 m room and, through a 0.7 m slot (wide enough for the 0.25 m robot, not for a contour at 0.5 m),
+    # a 2 m x 1.5 m closet
+    occ = np.ones((60, 90), dtype=bool)
+    occ[5:55, 5:50] = False
+    occ[20:35, 56:76] = False
+    occ[24:31, 50:56] = False  # the slot, 0.7 m wide: 0.35 m of clearance at its middle
+    grid = OccupancyGrid(occ, 0.1)
+    xy = grid.cell_centres().reshape(-1, 2)
+    closet = (xy[:, 0] > 5.6) & (np.abs(grid.clearance(xy) - 0.5) <= 0.05)
+    assert closet.sum() > 20  # the closet has poses at d_des from a wall, reachable by the robot
+    xs = [auto_start(grid, np.random.default_rng(seed), 0.5, "right").x_m for seed in range(40)]
+    assert max(xs) < 5.0
+
+
 def test_auto_start_heading_follows_a_straight_wall() -> None:
     occ = np.zeros((40, 200), dtype=bool)
     occ[:10, :] = True  # a floor-wide wall below y = 1.0 m, free above (the map edges are walls too)
