@@ -63,7 +63,7 @@ class ContourFollower:
     >>> f = ContourFollower(preset("default"))
     >>> ranges = np.full(181, np.inf); ranges[:20] = 0.5 / np.cos(np.radians(np.arange(20)))
     >>> cmd, status = f.step(Scan(ranges, -np.pi / 2, np.pi / 180, 0.02, 8.0), Pose2D(0, 0, 0), 0.0)
-    >>> status.mode.name, status.side.name, round(status.estimate.d_wall_m, 3)
+    >>> status.mode.name, status.side.name, round(float(status.estimate.d_wall_m), 3)
     ('WALL_FOLLOWING', 'RIGHT', 0.5)
     """
 

@@ -279,9 +279,10 @@ def nearest_side_point(n: int, xy: np.ndarray, beam: np.ndarray, inc: float, n_b
     bbeam = 0
     for q in range(n):
         x, y = xy[q, 0], xy[q, 1]
-        rq = math.hypot(x, y)
-        if sign * y < 0.0 and rq <= max_range and rq < best:
-            best, bx, by, bbeam = rq, x, y, beam[q]
+        if sign * y < 0.0:  # the followed side only (and its ranges only)
+            rq = math.hypot(x, y)
+            if rq <= max_range and rq < best:
+                best, bx, by, bbeam = rq, x, y, beam[q]
     edge = edge_rad / inc
     if math.isinf(best) or bbeam < edge or n_beams - 1 - bbeam < edge:
         return math.nan, math.nan

@@ -110,7 +110,7 @@ def read_log(
     Examples
     --------
     >>> rec, fmt = read_log("run.mcap")  # doctest: +SKIP
-    >>> fmt
+    >>> fmt  # doctest: +SKIP
     'mcap'
     """
     fmt = log_format(path)
