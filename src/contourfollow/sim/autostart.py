@@ -128,7 +128,7 @@ def auto_starts(env: Any, rng: np.random.Generator, count: int, d_des_m: float, 
             if int(index) in used:
                 continue
             pose = _refine(env, flat[index], d_des, side, radius, tol, step, straight_m if strict else 0.0)
-            if pose is not None and _in_region(pose, points, region) and _in_region(pose, points, follow):
+            if pose is not None and _in_region(pose, points, follow):  # follow lies within region
                 found.append(pose)
                 used.add(int(index))
                 if len(found) == count:
