@@ -4,7 +4,9 @@ Any scanner layout is mapped onto the paper's beam angles alpha (0 deg = robot's
 left), measured from the robot centre: every valid return is turned into an end-point in the robot frame (through
 the laser mount), and the range at a paper angle is where the ray from the robot centre at that angle crosses the
 chord between the two neighbouring end-points. On a straight wall this is exact for any beam spacing and mount.
-A beam with no return, or one that falls in a depth jump, is "no return" (NaN), never a number.
+A beam with no return, or one that falls in a depth jump, is "no return" (NaN), never a number — except inside a
+gap narrower than the guard zone, which :func:`close_gaps` (the controller's first step) closes with the chord
+between its edges: such a gap is wall for a robot that cannot drive through it.
 """
 
 from __future__ import annotations
