@@ -13,13 +13,10 @@ import numpy as np
 from numba import njit
 
 from contourfollow.fast._kgeom import wrap_angle
-from contourfollow.perception import _MAX_EXTRAP_RAD
+from contourfollow.perception import _JUMP_M, _JUMP_PER_RAD, _MAX_EXTRAP_RAD
 
 _DEG = np.pi / 180.0
 _HALF_PI = np.pi / 2
-# a depth jump between adjacent returns (perception.sample_ranges): 0.05 m + 5 range increments
-_JUMP_M = 0.05
-_JUMP_PER_RAD = 5.0
 _TOL = 1e-9
 
 
@@ -176,7 +173,7 @@ def sample_range(n: int, xy: np.ndarray, b: np.ndarray, beam: np.ndarray, inc: f
     dx, dy = pbx - pax, pby - pay
     adjacent = abs(beam[j] - beam[i]) == 1
     close = (b[j] - b[i]) <= 3.0 * inc + tol
-    no_jump = math.hypot(dx, dy) <= 0.05 + 5.0 * max(ra, rb) * inc
+    no_jump = math.hypot(dx, dy) <= _JUMP_M + _JUMP_PER_RAD * max(ra, rb) * inc
     den = math.cos(phi) * dy - math.sin(phi) * dx
     if not (inside and adjacent and close and no_jump and abs(den) > 1e-12):
         return math.nan
