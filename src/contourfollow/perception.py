@@ -69,14 +69,20 @@ def close_gaps(scan: Scan, mount: Pose2D, width_m: float) -> Scan:
     jump (as in :func:`sample_ranges`); its far edge is the first later return within ``width_m`` of the gap's
     near end-point. The beams between read where they cross the chord, unless they read nearer. On real maps
     this turns a dotted glass wall, a row of chair legs or the specks of SLAM noise into the contour round them.
+    Both edges must be supported, i.e. have a neighbouring return within the depth-jump distance: a lone return
+    is a false echo (a spike), and closing from it would widen one false point into a false wall.
 
     Examples
     --------
-    >>> ranges = np.array([1.0, 9.0, 9.0, 1.0])  # a 0.05 m slit between two returns
+    >>> ranges = np.array([1.0, 1.0, 9.0, 9.0, 1.0, 1.0])  # a 0.05 m slit in a wall
     >>> inc = 0.0175
-    >>> s = Scan(ranges, -1.5 * inc, inc, 0.02, 10.0)
+    >>> s = Scan(ranges, -2.5 * inc, inc, 0.02, 10.0)
     >>> close_gaps(s, Pose2D(0, 0, 0), 0.56).ranges_m.round(3).tolist()
-    [1.0, 1.0, 1.0, 1.0]
+    [1.0, 1.0, 1.0, 1.0, 1.0, 1.0]
+    >>> ranges[1] = 0.5  # a lone false echo at the slit's edge: the slit stays open
+    >>> s = Scan(ranges, -2.5 * inc, inc, 0.02, 10.0)
+    >>> close_gaps(s, Pose2D(0, 0, 0), 0.56).ranges_m.round(3).tolist()
+    [1.0, 0.5, 9.0, 9.0, 1.0, 1.0]
     """
     r = scan.ranges_m
     nb = r.size
@@ -91,6 +97,8 @@ def close_gaps(scan: Scan, mount: Pose2D, width_m: float) -> Scan:
         dx, dy = qx[1:] - qx[:-1], qy[1:] - qy[:-1]
         jump = _JUMP_M + _JUMP_PER_RAD * r[1:] * inc
         opens = valid[:-1] & (~valid[1:] | ((r[1:] > r[:-1]) & (dx * dx + dy * dy > jump * jump)))
+    supported = _supported(qx, qy, valid, r, inc)
+    opens &= supported[:-1]  # a lone return (a false echo) is no edge of a wall
     if not opens.any():
         return scan
     out = r.astype(float, copy=True)
@@ -103,7 +111,7 @@ def close_gaps(scan: Scan, mount: Pose2D, width_m: float) -> Scan:
         k = np.arange(j + 2, nb)
         k = k[(k - j) * inc < limit]
         ex, ey = qx[k] - qx[j], qy[k] - qy[j]
-        near = valid[k] & (ex * ex + ey * ey < width_m * width_m)
+        near = supported[k] & (ex * ex + ey * ey < width_m * width_m)
         if not near.any():
             continue
         far = int(k[int(np.argmax(near))])
@@ -118,6 +126,35 @@ def close_gaps(scan: Scan, mount: Pose2D, width_m: float) -> Scan:
         out[i[fill]] = t[fill]
         resume = far
     return dataclasses.replace(scan, ranges_m=out)
+
+
+def _supported(qx: np.ndarray, qy: np.ndarray, valid: np.ndarray, r: np.ndarray, inc: float) -> np.ndarray:
+    """Returns (beam order) with a valid neighbouring beam's end-point within the depth-jump distance: the rest
+    are lone returns, which on a real surface of any size (two beams span 0.014 m at 0.4 m) are false echoes."""
+    with np.errstate(invalid="ignore"):
+        d2 = (qx[1:] - qx[:-1]) ** 2 + (qy[1:] - qy[:-1]) ** 2
+        jump = _JUMP_M + _JUMP_PER_RAD * np.maximum(r[1:], r[:-1]) * inc
+        pair = valid[1:] & valid[:-1] & (d2 <= jump * jump)
+    out = np.zeros(r.size, dtype=bool)
+    out[1:] |= pair
+    out[:-1] |= pair
+    return out
+
+
+def supported_points(points: ScanPoints) -> np.ndarray:
+    """Mask of the end-points of ``points`` that a neighbouring beam's end-point supports (see
+    :func:`close_gaps`): adjacent in the scan and within the depth-jump distance of each other."""
+    xy, n = points.xy_m, points.xy_m.shape[0]
+    out = np.zeros(n, dtype=bool)
+    if n < 2:
+        return out
+    r = np.hypot(xy[:, 0], xy[:, 1])
+    d = np.hypot(xy[1:, 0] - xy[:-1, 0], xy[1:, 1] - xy[:-1, 1])
+    jump = _JUMP_M + _JUMP_PER_RAD * np.maximum(r[1:], r[:-1]) * points.increment_rad
+    pair = (np.abs(np.diff(points.beam_index)) == 1) & (d <= jump)
+    out[1:] |= pair
+    out[:-1] |= pair
+    return out
 
 
 def sample_ranges(points: ScanPoints, alpha_rad: np.ndarray) -> np.ndarray:
@@ -240,10 +277,10 @@ def nearest_side_point(points: ScanPoints, side_sign: int, max_range_m: float,
     within ``max_range_m``; NaNs when there is none, or when it lies within ``edge_rad`` of either end of the
     scan: the nearest point of the contour may then lie outside the field of view, and the visible one is not
     where the contour's tangent is perpendicular to the beam (``edge_rad = 0`` takes the nearest point
-    wherever it is)."""
+    wherever it is). Lone returns (false echoes, :func:`supported_points`) are not candidates."""
     xy = points.xy_m
     r = np.hypot(xy[:, 0], xy[:, 1])
-    ok = (side_sign * xy[:, 1] < 0.0) & (r <= max_range_m)
+    ok = (side_sign * xy[:, 1] < 0.0) & (r <= max_range_m) & supported_points(points)
     if not ok.any():
         return math.nan, math.nan
     j = int(np.flatnonzero(ok)[np.argmin(r[ok])])

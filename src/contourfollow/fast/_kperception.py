@@ -40,6 +40,27 @@ def beam_directions(n_beams: int, angle_min: float, inc: float, mount_th: float)
 
 
 @njit(cache=True)
+def _near(ranges: np.ndarray, a: int, b: int, inc: float, directions: np.ndarray) -> bool:
+    """End-points of beams ``a`` and ``b`` (both valid) within the depth-jump distance of each other."""
+    ra, rb = ranges[a], ranges[b]
+    dx, dy = rb * directions[0, b] - ra * directions[0, a], rb * directions[1, b] - ra * directions[1, a]
+    jump = _JUMP_M + _JUMP_PER_RAD * max(ra, rb) * inc
+    return dx * dx + dy * dy <= jump * jump
+
+
+@njit(cache=True)
+def supported(ranges: np.ndarray, k: int, range_min: float, range_max: float, inc: float,
+              directions: np.ndarray) -> bool:
+    """perception._supported for beam ``k``: a valid return with a valid neighbouring beam near it."""
+    if not is_valid(ranges[k], range_min, range_max):
+        return False
+    if k > 0 and is_valid(ranges[k - 1], range_min, range_max) and _near(ranges, k - 1, k, inc, directions):
+        return True
+    return k + 1 < ranges.size and is_valid(ranges[k + 1], range_min, range_max) and \
+        _near(ranges, k, k + 1, inc, directions)
+
+
+@njit(cache=True)
 def close_gaps(ranges: np.ndarray, range_min: float, range_max: float, inc: float, directions: np.ndarray,
                width: float) -> np.ndarray:
     """perception.close_gaps: ``ranges`` with every gap narrower than ``width`` between two returns filled by
@@ -64,6 +85,9 @@ def close_gaps(ranges: np.ndarray, range_min: float, range_max: float, inc: floa
             if dx * dx + dy * dy <= jump * jump:
                 j += 1
                 continue
+        if not supported(ranges, j, range_min, range_max, inc, directions):  # a lone return: no edge
+            j += 1
+            continue
         # beams more than asin(width / r_j) from beam j pass farther than width from its end-point
         limit = math.asin(width / rj) if rj >= width else math.inf
         far = -1
@@ -73,7 +97,7 @@ def close_gaps(ranges: np.ndarray, range_min: float, range_max: float, inc: floa
             rk = ranges[k]
             if is_valid(rk, range_min, range_max):
                 dx, dy = rk * directions[0, k] - xj, rk * directions[1, k] - yj
-                if dx * dx + dy * dy < w2:
+                if dx * dx + dy * dy < w2 and supported(ranges, k, range_min, range_max, inc, directions):
                     far = k
                     break
         if far < 0:
@@ -267,10 +291,22 @@ def guard_zone(n: int, xy: np.ndarray, d_front: float, d_lat: float, min_points:
 
 
 @njit(cache=True)
+def _point_supported(n: int, xy: np.ndarray, beam: np.ndarray, inc: float, q: int, rq: float) -> bool:
+    """perception.supported_points for point ``q`` (range ``rq``)."""
+    for o in (q - 1, q + 1):
+        if 0 <= o < n and abs(beam[o] - beam[q]) == 1:
+            ro = math.hypot(xy[o, 0], xy[o, 1])
+            jump = _JUMP_M + _JUMP_PER_RAD * max(rq, ro) * inc
+            if math.hypot(xy[o, 0] - xy[q, 0], xy[o, 1] - xy[q, 1]) <= jump:
+                return True
+    return False
+
+
+@njit(cache=True)
 def nearest_side_point(n: int, xy: np.ndarray, beam: np.ndarray, inc: float, n_beams: int, sign: int,
                        max_range: float, edge_rad: float) -> tuple[float, float]:
-    """perception.nearest_side_point: (range, bearing) of the nearest end-point with ``sign * y < 0`` within
-    ``max_range``; NaNs when there is none or when its beam lies within ``edge_rad`` of an end of the scan."""
+    """perception.nearest_side_point: (range, bearing) of the nearest supported end-point with ``sign * y < 0``
+    within ``max_range``; NaNs when there is none or when its beam lies within ``edge_rad`` of an end of the scan."""
     best = math.inf
     bx = by = 0.0
     bbeam = 0
@@ -278,7 +314,7 @@ def nearest_side_point(n: int, xy: np.ndarray, beam: np.ndarray, inc: float, n_b
         x, y = xy[q, 0], xy[q, 1]
         if sign * y < 0.0:  # the followed side only (and its ranges only)
             rq = math.hypot(x, y)
-            if rq <= max_range and rq < best:
+            if rq <= max_range and rq < best and _point_supported(n, xy, beam, inc, q, rq):
                 best, bx, by, bbeam = rq, x, y, beam[q]
     edge = edge_rad / inc
     if math.isinf(best) or bbeam < edge or n_beams - 1 - bbeam < edge:

@@ -52,6 +52,25 @@ def test_a_dotted_wall_reads_as_the_line_through_its_posts() -> None:
     assert perception.close_gaps(Scan(near, -math.pi / 2, INC, 0.02, 8.0), Pose2D(0, 0, 0), WIDTH).ranges_m[5] == 0.3
 
 
+def test_a_false_echo_is_no_edge_of_a_gap() -> None:
+    # a solid wall 0.4 m to the right; false short echoes (spikes) on single beams
+    a = -math.pi / 2 + INC * np.arange(181)
+    with np.errstate(divide="ignore"):
+        wall = np.where(a < -0.2, -0.4 / np.sin(a), np.inf)
+    spiky = wall.copy()
+    spiky[[10, 20, 40, 60]] = [0.15, 0.3, 0.2, 0.5]
+    closed = perception.close_gaps(Scan(spiky, -math.pi / 2, INC, 0.02, 8.0), Pose2D(0, 0, 0), WIDTH).ranges_m
+    # without the rule the chord from each spike to the wall two beams on pulled the beam after it in
+    assert np.array_equal(closed, spiky)
+    # a gap beside a spike is still closed from the wall's own returns
+    spiky[30:34] = np.inf
+    closed = perception.close_gaps(Scan(spiky, -math.pi / 2, INC, 0.02, 8.0), Pose2D(0, 0, 0), WIDTH).ranges_m
+    assert np.allclose(closed[30:34], wall[30:34], rtol=1e-9)
+    spiky[34] = 0.25  # the gap's far edge a spike: the wall's next return closes it
+    closed = perception.close_gaps(Scan(spiky, -math.pi / 2, INC, 0.02, 8.0), Pose2D(0, 0, 0), WIDTH).ranges_m
+    assert np.allclose(closed[30:34], wall[30:34], rtol=1e-9) and closed[34] == 0.25
+
+
 def test_a_doorway_wider_than_the_guard_zone_stays_open() -> None:
     # a wall 0.4 m to the right with a 0.8 m doorway from x = 0.5 to 1.3 (a far wall 3 m behind it)
     a = -math.pi / 2 + INC * np.arange(181)

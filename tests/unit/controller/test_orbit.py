@@ -26,7 +26,8 @@ def _points(ranges: np.ndarray) -> perception.ScanPoints:
 
 def test_nearest_side_point_takes_the_followed_side_within_range() -> None:
     r = np.full(181, np.inf)
-    r[30], r[150], r[90] = 0.5, 0.3, 0.2  # 60 deg right, 60 deg left, straight ahead
+    # objects two beams wide (a lone return is a false echo) 60 deg right and 60 deg left
+    r[30:32], r[150:152] = 0.5, 0.3
     rho, beta = perception.nearest_side_point(_points(r), +1, 0.8)
     assert (rho, beta) == pytest.approx((0.5, math.radians(-60.0)))
     rho, beta = perception.nearest_side_point(_points(r), -1, 0.8)
@@ -36,14 +37,23 @@ def test_nearest_side_point_takes_the_followed_side_within_range() -> None:
 
 def test_nearest_side_point_at_the_end_of_the_field_of_view_is_not_used() -> None:
     r = np.full(181, np.inf)
-    r[3], r[40] = 0.4, 0.6  # 87 deg right: within 5 deg of the scan's end, the contour may go on beyond it
+    r[3:5], r[40:42] = 0.4, 0.6  # 87 deg right: within 5 deg of the scan's end, the contour may go on beyond it
     assert all(math.isnan(x) for x in perception.nearest_side_point(_points(r), +1, 1.0))
-    r[3] = np.inf
-    r[5] = 0.4  # 85 deg: just inside
+    r[3:5] = np.inf
+    r[5:7] = 0.4  # 85 deg: just inside
     assert perception.nearest_side_point(_points(r), +1, 1.0)[0] == pytest.approx(0.4)
-    r[5], r[0] = np.inf, 0.4  # the perpendicular beam (the scan's end): taken only with edge_rad = 0
+    r[5:7], r[0:2] = np.inf, 0.4  # the perpendicular beam (the scan's end): taken only with edge_rad = 0
     assert math.isnan(perception.nearest_side_point(_points(r), +1, 1.0)[0])
     assert perception.nearest_side_point(_points(r), +1, 1.0, 0.0) == pytest.approx((0.4, -math.pi / 2))
+
+
+def test_nearest_side_point_passes_over_a_lone_return() -> None:
+    r = np.full(181, np.inf)
+    r[40:60] = 0.6
+    r[30] = 0.3  # a false echo: no neighbouring beam's return near it
+    assert perception.nearest_side_point(_points(r), +1, 1.0)[0] == pytest.approx(0.6)
+    r[31] = 0.301  # two beams 5 mm apart: an object
+    assert perception.nearest_side_point(_points(r), +1, 1.0)[0] == pytest.approx(0.3)
 
 
 def _orbit(x0: float, y0: float, th0: float, v: float = 0.2, radius: float = 0.4, dt: float = 0.01,
@@ -87,13 +97,22 @@ def test_compiled_nearest_side_point_equals_the_reference() -> None:
     from contourfollow.fast._kperception import nearest_side_point, scan_points
 
     rng = np.random.default_rng(3)
+    found = passed_over = 0
     for _ in range(200):
-        r = rng.uniform(0.1, 1.5, 181)
-        r[rng.random(181) < 0.5] = np.inf
+        # a contour wavering between 0.2 and 1.4 m, with gaps and false short echoes
+        r = 0.8 + 0.6 * np.sin(rng.uniform(0, 2 * np.pi) + np.linspace(0, rng.uniform(1, 12), 181))
+        r += rng.normal(0, 0.01, 181)
+        spikes = rng.random(181) < 0.05
+        r[spikes] = rng.uniform(0.05, 1.0, 181)[spikes] * r[spikes]
+        r[rng.random(181) < 0.3] = np.inf
         pts = _points(r)
+        found += np.isfinite(perception.nearest_side_point(pts, +1, 0.8, 0.0)[0])
+        side = (np.arange(181) < 90) & (r <= 0.8)
+        passed_over += side.any() and perception.nearest_side_point(pts, +1, 0.8, 0.0)[0] > r[side].min()
         empty = np.empty((3, 0))
         n, xy, _, beam = scan_points(r, -math.pi / 2, INC, 0.02, 8.0, 0.0, 0.0, 0.0, empty)
         for sign, edge in ((+1, perception.FOV_EDGE_RAD), (-1, perception.FOV_EDGE_RAD), (+1, 0.0), (-1, 0.0)):
             want = perception.nearest_side_point(pts, sign, 0.8, edge)
             got = nearest_side_point(n, xy, beam, INC, 181, sign, 0.8, edge)
             assert np.allclose(got, want, equal_nan=True, rtol=0, atol=1e-12)
+    assert found > 100 and passed_over > 20  # the cases had nearest points, and lone returns passed over
