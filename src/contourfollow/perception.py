@@ -97,7 +97,7 @@ def close_gaps(scan: Scan, mount: Pose2D, width_m: float) -> Scan:
         dx, dy = qx[1:] - qx[:-1], qy[1:] - qy[:-1]
         jump = _JUMP_M + _JUMP_PER_RAD * r[1:] * inc
         opens = valid[:-1] & (~valid[1:] | ((r[1:] > r[:-1]) & (dx * dx + dy * dy > jump * jump)))
-    supported = _supported(qx, qy, valid, r, inc)
+    supported = _neighbour_support(qx, qy, r, valid[1:] & valid[:-1], inc)
     opens &= supported[:-1]  # a lone return (a false echo) is no edge of a wall
     if not opens.any():
         return scan
@@ -128,13 +128,14 @@ def close_gaps(scan: Scan, mount: Pose2D, width_m: float) -> Scan:
     return dataclasses.replace(scan, ranges_m=out)
 
 
-def _supported(qx: np.ndarray, qy: np.ndarray, valid: np.ndarray, r: np.ndarray, inc: float) -> np.ndarray:
-    """Returns (beam order) with a valid neighbouring beam's end-point within the depth-jump distance: the rest
-    are lone returns, which on a real surface of any size (two beams span 0.014 m at 0.4 m) are false echoes."""
-    with np.errstate(invalid="ignore"):
-        d2 = (qx[1:] - qx[:-1]) ** 2 + (qy[1:] - qy[:-1]) ** 2
+def _neighbour_support(x: np.ndarray, y: np.ndarray, r: np.ndarray, adjacent: np.ndarray, inc: float) -> np.ndarray:
+    """End-points (in scan order) with a neighbour that is ``adjacent`` (a mask over consecutive pairs) and
+    within the depth-jump distance; the rest are lone returns, which on a real surface of any size (two beams
+    1 deg apart span 0.014 m at 0.4 m) are false echoes."""
+    with np.errstate(invalid="ignore"):  # beams without a return give NaN or inf, never adjacent
+        d2 = (x[1:] - x[:-1]) ** 2 + (y[1:] - y[:-1]) ** 2
         jump = _JUMP_M + _JUMP_PER_RAD * np.maximum(r[1:], r[:-1]) * inc
-        pair = valid[1:] & valid[:-1] & (d2 <= jump * jump)
+        pair = adjacent & (d2 <= jump * jump)
     out = np.zeros(r.size, dtype=bool)
     out[1:] |= pair
     out[:-1] |= pair
@@ -144,17 +145,11 @@ def _supported(qx: np.ndarray, qy: np.ndarray, valid: np.ndarray, r: np.ndarray,
 def supported_points(points: ScanPoints) -> np.ndarray:
     """Mask of the end-points of ``points`` that a neighbouring beam's end-point supports (see
     :func:`close_gaps`): adjacent in the scan and within the depth-jump distance of each other."""
-    xy, n = points.xy_m, points.xy_m.shape[0]
-    out = np.zeros(n, dtype=bool)
-    if n < 2:
-        return out
-    r = np.hypot(xy[:, 0], xy[:, 1])
-    d = np.hypot(xy[1:, 0] - xy[:-1, 0], xy[1:, 1] - xy[:-1, 1])
-    jump = _JUMP_M + _JUMP_PER_RAD * np.maximum(r[1:], r[:-1]) * points.increment_rad
-    pair = (np.abs(np.diff(points.beam_index)) == 1) & (d <= jump)
-    out[1:] |= pair
-    out[:-1] |= pair
-    return out
+    xy = points.xy_m
+    if xy.shape[0] < 2:
+        return np.zeros(xy.shape[0], dtype=bool)
+    adjacent = np.abs(np.diff(points.beam_index)) == 1
+    return _neighbour_support(xy[:, 0], xy[:, 1], np.hypot(xy[:, 0], xy[:, 1]), adjacent, points.increment_rad)
 
 
 def sample_ranges(points: ScanPoints, alpha_rad: np.ndarray) -> np.ndarray:

@@ -51,7 +51,7 @@ def _near(ranges: np.ndarray, a: int, b: int, inc: float, directions: np.ndarray
 @njit(cache=True)
 def supported(ranges: np.ndarray, k: int, range_min: float, range_max: float, inc: float,
               directions: np.ndarray) -> bool:
-    """perception._supported for beam ``k``: a valid return with a valid neighbouring beam near it."""
+    """perception._neighbour_support for beam ``k``: a valid return with a valid neighbouring beam near it."""
     if not is_valid(ranges[k], range_min, range_max):
         return False
     if k > 0 and is_valid(ranges[k - 1], range_min, range_max) and _near(ranges, k - 1, k, inc, directions):
@@ -297,7 +297,8 @@ def _point_supported(n: int, xy: np.ndarray, beam: np.ndarray, inc: float, q: in
         if 0 <= o < n and abs(beam[o] - beam[q]) == 1:
             ro = math.hypot(xy[o, 0], xy[o, 1])
             jump = _JUMP_M + _JUMP_PER_RAD * max(rq, ro) * inc
-            if math.hypot(xy[o, 0] - xy[q, 0], xy[o, 1] - xy[q, 1]) <= jump:
+            dx, dy = xy[o, 0] - xy[q, 0], xy[o, 1] - xy[q, 1]
+            if dx * dx + dy * dy <= jump * jump:
                 return True
     return False
 
