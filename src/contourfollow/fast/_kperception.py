@@ -310,22 +310,13 @@ def nearest_side_point(n: int, xy: np.ndarray, beam: np.ndarray, inc: float, n_b
     within ``max_range``; NaNs when there is none or when its beam lies within ``edge_rad`` of an end of the scan."""
     best = math.inf
     bx = by = 0.0
-    bbeam = bq = 0
+    bbeam = 0
     for q in range(n):
         x, y = xy[q, 0], xy[q, 1]
         if sign * y < 0.0:  # the followed side only (and its ranges only)
             rq = math.hypot(x, y)
-            if rq <= max_range and rq < best:
-                best, bx, by, bbeam, bq = rq, x, y, beam[q], q
-    if math.isfinite(best) and not _point_supported(n, xy, beam, inc, bq, best):
-        # the nearest is a lone return (rare): the nearest supported point instead
-        best = math.inf
-        for q in range(n):
-            x, y = xy[q, 0], xy[q, 1]
-            if sign * y < 0.0:
-                rq = math.hypot(x, y)
-                if rq <= max_range and rq < best and _point_supported(n, xy, beam, inc, q, rq):
-                    best, bx, by, bbeam = rq, x, y, beam[q]
+            if rq <= max_range and rq < best and _point_supported(n, xy, beam, inc, q, rq):
+                best, bx, by, bbeam = rq, x, y, beam[q]
     edge = edge_rad / inc
     if math.isinf(best) or bbeam < edge or n_beams - 1 - bbeam < edge:
         return math.nan, math.nan
