@@ -94,11 +94,11 @@ def close_gaps(scan: Scan, mount: Pose2D, width_m: float) -> Scan:
     ux, uy = np.cos(a), np.sin(a)
     with np.errstate(invalid="ignore"):  # beams without a return give NaN or inf, never used
         qx, qy = r * ux, r * uy
-        dx, dy = qx[1:] - qx[:-1], qy[1:] - qy[:-1]
-        jump = _JUMP_M + _JUMP_PER_RAD * r[1:] * inc
-        opens = valid[:-1] & (~valid[1:] | ((r[1:] > r[:-1]) & (dx * dx + dy * dy > jump * jump)))
-    supported = _neighbour_support(qx, qy, r, valid[1:] & valid[:-1], inc)
-    opens &= supported[:-1]  # a lone return (a false echo) is no edge of a wall
+        farther = r[1:] > r[:-1]
+    pair = _near_pairs(qx, qy, r, valid[1:] & valid[:-1], inc)
+    supported = _either_side(pair)
+    # the next beam has no return or reads farther by a depth jump; a lone return (a false echo) is no edge
+    opens = valid[:-1] & supported[:-1] & ~pair & (~valid[1:] | farther)
     if not opens.any():
         return scan
     out = r.astype(float, copy=True)
@@ -128,15 +128,19 @@ def close_gaps(scan: Scan, mount: Pose2D, width_m: float) -> Scan:
     return dataclasses.replace(scan, ranges_m=out)
 
 
-def _neighbour_support(x: np.ndarray, y: np.ndarray, r: np.ndarray, adjacent: np.ndarray, inc: float) -> np.ndarray:
-    """End-points (in scan order) with a neighbour that is ``adjacent`` (a mask over consecutive pairs) and
-    within the depth-jump distance; the rest are lone returns, which on a real surface of any size (two beams
-    1 deg apart span 0.014 m at 0.4 m) are false echoes."""
+def _near_pairs(x: np.ndarray, y: np.ndarray, r: np.ndarray, adjacent: np.ndarray, inc: float) -> np.ndarray:
+    """Which consecutive end-points (in scan order) are ``adjacent`` (a mask over the pairs) and within the
+    depth-jump distance of each other."""
     with np.errstate(invalid="ignore"):  # beams without a return give NaN or inf, never adjacent
         d2 = (x[1:] - x[:-1]) ** 2 + (y[1:] - y[:-1]) ** 2
         jump = _JUMP_M + _JUMP_PER_RAD * np.maximum(r[1:], r[:-1]) * inc
-        pair = adjacent & (d2 <= jump * jump)
-    out = np.zeros(r.size, dtype=bool)
+        return adjacent & (d2 <= jump * jump)
+
+
+def _either_side(pair: np.ndarray) -> np.ndarray:
+    """End-points in a near pair (:func:`_near_pairs`) on either side; the rest are lone returns, which on a real
+    surface of any size (two beams 1 deg apart span 0.014 m at 0.4 m) are false echoes."""
+    out = np.zeros(pair.size + 1, dtype=bool)
     out[1:] |= pair
     out[:-1] |= pair
     return out
@@ -149,7 +153,8 @@ def supported_points(points: ScanPoints) -> np.ndarray:
     if xy.shape[0] < 2:
         return np.zeros(xy.shape[0], dtype=bool)
     adjacent = np.abs(np.diff(points.beam_index)) == 1
-    return _neighbour_support(xy[:, 0], xy[:, 1], np.hypot(xy[:, 0], xy[:, 1]), adjacent, points.increment_rad)
+    return _either_side(_near_pairs(xy[:, 0], xy[:, 1], np.hypot(xy[:, 0], xy[:, 1]), adjacent,
+                                    points.increment_rad))
 
 
 def sample_ranges(points: ScanPoints, alpha_rad: np.ndarray) -> np.ndarray:

@@ -51,7 +51,7 @@ def _near(ranges: np.ndarray, a: int, b: int, inc: float, directions: np.ndarray
 @njit(cache=True)
 def supported(ranges: np.ndarray, k: int, range_min: float, range_max: float, inc: float,
               directions: np.ndarray) -> bool:
-    """perception._neighbour_support for beam ``k``: a valid return with a valid neighbouring beam near it."""
+    """perception close_gaps' support for beam ``k``: a valid return with a valid neighbouring beam near it."""
     if not is_valid(ranges[k], range_min, range_max):
         return False
     if k > 0 and is_valid(ranges[k - 1], range_min, range_max) and _near(ranges, k - 1, k, inc, directions):
