@@ -95,10 +95,14 @@ _REASONS = {
 
 def reason_text(code: int, arg: int, params: FollowerParams) -> str:
     """The reference controller's switch reason for a (code, argument) pair written by the kernel."""
-    return _REASONS[int(code)].format(mode=Mode(int(arg)).name.lower() if code == W_GUARD_INVADED else "",
-                                      timeout=params.scan_timeout_s, count=int(arg),
-                                      orbit=params.supervisor.small_orbit_m, stuck=params.supervisor.stuck_s,
-                                      side="right" if arg == RIGHT else "left")
+    return _reason_text(int(code), int(arg), params.scan_timeout_s, params.supervisor.small_orbit_m,
+                        params.supervisor.stuck_s)
+
+
+@functools.lru_cache(maxsize=1024)  # a batch asks for the same few texts thousands of times
+def _reason_text(code: int, arg: int, timeout_s: float, orbit_m: float, stuck_s: float) -> str:
+    return _REASONS[code].format(mode=Mode(arg).name.lower() if code == W_GUARD_INVADED else "", timeout=timeout_s,
+                                 count=arg, orbit=orbit_m, stuck=stuck_s, side="right" if arg == RIGHT else "left")
 
 
 # -------------------------------------------------------------------------------------------------- packing

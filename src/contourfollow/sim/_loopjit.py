@@ -209,10 +209,10 @@ def robot_step(j, i, t, dt, kind, safe, feat_r, feat_c, gf, segs, start, items, 
             if math.isfinite(r):
                 a = lth + beam_angles[b]
                 cb, sb = (dx[b], dy[b]) if cast_dirs else (math.cos(a), math.sin(a))
-                kept[0, keep_slot, j, b] = lx + r * cb
-                kept[1, keep_slot, j, b] = ly + r * sb
+                kept[j, keep_slot, b, 0] = lx + r * cb
+                kept[j, keep_slot, b, 1] = ly + r * sb
             else:
-                kept[0, keep_slot, j, b] = np.nan
+                kept[j, keep_slot, b, 0] = np.nan
 
     if stop_on_collision and contact:
         active[j] = False

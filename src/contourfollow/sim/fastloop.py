@@ -94,6 +94,9 @@ def run(env: Any, batch: Any, *, lidar: LidarParams, robot: RobotParams, odometr
     # long enough to amortise the Python work per chunk, short enough to keep its records small
     chunk = max(1, min(max(_MIN_CHUNK, n_steps // 100), _CHUNK_ROBOT_STEPS // n_rob))
     every = scan_points_every
+    # one buffer for the kept end-points of every chunk (x, y as float32, what RunResult keeps; _keep copies
+    # them out)
+    buf = np.empty(n_rob * (-(-chunk // every) if every else 0) * n_beams * 2, np.float32)
     i = 0
     while i < n_steps:
         if not loop["active"].any():
@@ -102,14 +105,14 @@ def run(env: Any, batch: Any, *, lidar: LidarParams, robot: RobotParams, odometr
         m = i1 - i
         kept_steps = [s for s in range(i, i1) if every and s % every == 0]
         codes = np.zeros((2, n_rob, m), np.int64)
-        kept = np.empty((2, len(kept_steps), n_rob, n_beams))  # x, y of the laser end-points
+        kept = buf[:n_rob * len(kept_steps) * n_beams * 2].reshape(n_rob, len(kept_steps), n_beams, 2)
         nxt = kernel(i, i1, dt_s, every, *world, lid, lidar.beam_angles_rad(), gl, go, rob, odo,
                      stop_on_collision, bank.pf, bank.pi, bank.sf, bank.si, loop["pose"], loop["odom"],
                      loop["last_pose"], loop["v_prev"], loop["w_prev"], loop["in_contact"], loop["active"],
                      loop["collisions"], loop["collision_t"], rec, loop["pose_true"], loop["pose_odom"],
                      loop["mode"], loop["side"], loop["saturated"], loop["n_rec"], codes, kept)
         _events(batch, loop, codes, i, nxt, dt_s)
-        _keep(loop, kept, [s for s in kept_steps if s < nxt])
+        _keep(loop, kept, kept_steps)
         if progress is not None and nxt == i1:
             progress(i1 / n_steps)
         if nxt < i1:
@@ -126,21 +129,24 @@ def _events(batch: Any, loop: dict[str, Any], codes: np.ndarray, i0: int, i1: in
     md = loop["mode"][:, i0:i1].astype(np.int64)
     recorded = (i0 + np.arange(i1 - i0))[None, :] < n_rec[:, None]
     before = np.concatenate((prev_mode[:, None], md[:, :-1]), axis=1)
-    for j, q in zip(*np.nonzero(recorded & (md != before))):
-        if before[j, q] >= 0:
-            loop["events"][j].append(((i0 + q) * dt_s, int(before[j, q]), int(md[j, q]),
-                                      batch.reason(int(j), int(codes[0, j, q]), int(codes[1, j, q]))))
-        prev_mode[j] = md[j, q]
+    jj, qq = np.nonzero(recorded & (md != before) & (before >= 0))
+    for j, q, a, b, code, arg in zip(jj.tolist(), qq.tolist(), before[jj, qq].tolist(), md[jj, qq].tolist(),
+                                     codes[0, jj, qq].tolist(), codes[1, jj, qq].tolist()):
+        loop["events"][j].append(((i0 + q) * dt_s, a, b, batch.reason(j, code, arg)))
+    last = np.minimum(n_rec, i1) - 1 - i0  # each robot's mode at its last recorded step of the chunk
+    seen = last >= 0
+    prev_mode[seen] = md[seen, last[seen]]
 
 
 def _keep(loop: dict[str, Any], kept: np.ndarray, steps: list[int]) -> None:
-    """Append the kept laser end-points of steps ``steps`` (slots 0, 1, ... of ``kept``) to each robot's list, one
-    array per robot in step order, as the simulator's ``_keep_points`` does (the lists are joined at the end)."""
+    """Append the kept laser end-points of steps ``steps`` (slots 0, 1, ... of ``kept``, robot-major: ``kept[j,
+    slot, beam] = (x, y)``; slots of steps a robot did not record are ignored) to each robot's list, one array per
+    robot in step order, as the simulator's ``_keep_points`` does (the lists are joined at the end)."""
     if not steps:
         return
-    n_rec = loop["n_rec"]
-    recorded = np.array(steps)[:, None] < n_rec[None, :]  # (slot, robot)
-    for j in np.flatnonzero(recorded.any(axis=0)):
-        x, y = kept[0, :len(steps), j][recorded[:, j]], kept[1, :len(steps), j][recorded[:, j]]
-        hit = ~np.isnan(x)
-        loop["points"][j].append(np.column_stack((x[hit], y[hit])))
+    recorded = np.array(steps)[None, :] < loop["n_rec"][:, None]  # (robot, slot)
+    hit = ~np.isnan(kept[..., 0]) & recorded[:, :, None]
+    points = np.compress(hit.ravel(), kept.reshape(-1, 2), axis=0)  # robot by robot, in slot and beam order
+    bounds = np.concatenate(([0], np.cumsum(hit.reshape(hit.shape[0], -1).sum(axis=1))))
+    for j in np.flatnonzero(recorded.any(axis=1)).tolist():
+        loop["points"][j].append(points[bounds[j]:bounds[j + 1]])

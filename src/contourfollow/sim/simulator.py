@@ -337,7 +337,7 @@ def simulate_batch(
         meta: dict[str, Any] = {"name": name, "seed": int(seed), "robot_index": j,
                                 "d_des_m": _param(controllers[j], "d_des_m"), "v_mps": _param(controllers[j], "v_mps")}
         meta.update(dict(metadata or {}))
-        pts = np.concatenate(points[j]).astype(np.float32) if points[j] else np.zeros((0, 2), np.float32)
+        pts = np.concatenate(points[j]).astype(np.float32, copy=False) if points[j] else np.zeros((0, 2), np.float32)
         results.append(RunResult(
             t_s=np.arange(m) * dt_s, pose_true=pose_true[j, :m].copy(), pose_odom=pose_odom[j, :m].copy(),
             **{k: a[j, :m].copy() for k, a in rec.items()},
