@@ -142,8 +142,10 @@ class ContourFollower:
         estimate = self._estimate(obs, z, heading, t_s)
         d_wall = estimate.d_wall_m if estimate is not None else math.nan
         if mode_now is Mode.WALL_FOLLOWING and math.isfinite(mem.last_d_wall_m) and math.isfinite(d_wall) and \
-                abs(d_wall - mem.last_d_wall_m) > p.loss.jump_m and not obs.wall_lost:
-            # the fused distance jumped: the beams moved to another surface (an open corner seen at a grazing angle)
+                not obs.wall_lost and (abs(d_wall - mem.last_d_wall_m) > p.loss.jump_m or
+                                       mem.last_d_wall_m <= p.loss.drift_factor * p.d_des_m < d_wall):
+            # the fused distance jumped: the beams moved to another surface (an open corner seen at a grazing
+            # angle); or it drifted out past drift_factor d_des: an open corner the robot is rounding wide
             obs = dataclasses.replace(obs, wall_lost=True, wall_found=False)
         if mode_now is Mode.WALL_FOLLOWING and math.isfinite(d_wall) and not obs.wall_lost:
             # a point on the followed side nearer than the wall line: the line runs on past an open corner that

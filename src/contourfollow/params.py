@@ -172,7 +172,9 @@ class LossParams:
     all the wall beams 0..15 is below ``threshold_low`` with at least ``min_valid_beams`` returns (hysteresis: a
     wider window and a lower threshold). A missing perpendicular beam, or a wall farther than
     ``max_distance_factor * d_des``, is a loss too, and so is a jump of d_000 by more than ``jump_m`` from one scan
-    to the next (a step in the contour: a door recess, the end of a cabinet).
+    to the next (a step in the contour: a door recess, the end of a cabinet). While following, a fused wall distance
+    that grows past ``drift_factor * d_des`` is a loss as well (an open corner rounded wide, the wall drifting away
+    from the robot); one that is already beyond it, at a start, converges.
     """
 
     threshold_high: float = 0.12
@@ -181,10 +183,11 @@ class LossParams:
     lost_window_deg: int = 5
     max_distance_factor: float = 2.0
     min_valid_beams: int = 12
+    drift_factor: float = 1.5
 
     def __post_init__(self) -> None:
         _typed(self)
-        _positive(self, "threshold_high", "threshold_low", "max_distance_factor", "jump_m")
+        _positive(self, "threshold_high", "threshold_low", "max_distance_factor", "jump_m", "drift_factor")
         _check(self, "threshold_low", self.threshold_low <= self.threshold_high, "<= threshold_high")
         _check(self, "lost_window_deg", 2 <= self.lost_window_deg <= 45, "in [2, 45]")
         _check(self, "min_valid_beams", 3 <= self.min_valid_beams <= 46, "in [3, 46]")

@@ -290,9 +290,9 @@ def step(pf, pi, sf, si, ranges, angle_min, inc, range_min, range_max, stamp, ox
     has_est = estimate(pf, pi, sf, si, z, px, py, angles, d0, heading, t, est)
     d_wall = est[E_D_WALL] if has_est else math.nan
     last_d_wall = sf[S_LAST_D_WALL]
-    if mode_now == WF and math.isfinite(last_d_wall) and math.isfinite(d_wall) and \
-            abs(d_wall - last_d_wall) > pf[P_LOSS_JUMP] and not lost:
-        lost, found = True, False  # the fused distance jumped (follower.step)
+    if mode_now == WF and math.isfinite(last_d_wall) and math.isfinite(d_wall) and not lost and \
+            (abs(d_wall - last_d_wall) > pf[P_LOSS_JUMP] or last_d_wall <= pf[P_LOSS_DRIFT] * pf[P_D_DES] < d_wall):
+        lost, found = True, False  # the fused distance jumped or drifted out (follower.step)
     if mode_now == WF and math.isfinite(d_wall) and not lost:  # a side point nearer than the wall line
         rho = nearest_side_point(n, xy, beam, inc_abs, n_beams, sign, pf[P_LOSS_MAX_FACTOR] * pf[P_D_DES], 0.0)[0]
         if rho < d_wall - pf[P_LOSS_JUMP]:

@@ -93,3 +93,35 @@ def test_the_wall_found_again_starts_the_filter_at_its_own_angle() -> None:
     assert status.mode is Mode.WALL_FOLLOWING and status.switch_reason.startswith("wall found again")
     assert abs(status.estimate.theta_wall_rad) < 1e-9  # the wall runs along x (bent by the rate: 0.067 rad)
     assert status.estimate.theta_wall_rate_radps == 0.0
+
+
+@pytest.mark.parametrize("make", [ContourFollower, FastContourFollower])
+def test_a_wall_drifting_out_past_one_and_a_half_d_des_is_lost(make) -> None:
+    # Rounding an open corner that the 180 deg laser no longer sees (it is behind the robot), the perpendicular
+    # beam slides onto the next face and the fused distance grows smoothly, 0.03 m a scan (below jump_m): on a
+    # real map (nav2 depot) 0.41 -> 0.75 m in 2 s, the robot turning on a 1 m radius, 0.3 m out for 3-5 s. Past
+    # drift_factor (1.5) d_des the wall is lost, and the circle goes round the corner at d_des.
+    params = FollowerParams(d_des_m=0.4, v_mps=0.3, side="right")
+    if make is FastContourFollower and not has_numba():
+        pytest.skip("numba (the sim extra) is not installed")
+    ctrl = make(params)
+    modes = []
+    for k, d in enumerate(np.arange(0.40, 0.70, 0.03)):
+        _, status = ctrl.step(_wall_scan(float(d), None), Pose2D(0.03 * k, 0.0, 0.0), 0.1 * k)
+        modes.append((round(float(d), 2), status.mode))
+    first_lost = next(d for d, m in modes if m is not Mode.WALL_FOLLOWING)
+    assert first_lost == 0.61, modes  # the first scan beyond 0.6 m
+    assert all(m is Mode.WALL_FOLLOWING for d, m in modes if d < 0.6), modes
+
+
+@pytest.mark.parametrize("make", [ContourFollower, FastContourFollower])
+def test_a_wall_already_beyond_the_drift_limit_is_followed_in(make) -> None:
+    # the rule is a crossing: a robot that starts 0.7 m from the wall (d_des 0.4) follows it in, as the wall law
+    # does from anywhere within max_distance_factor d_des
+    params = FollowerParams(d_des_m=0.4, v_mps=0.3, side="right")
+    if make is FastContourFollower and not has_numba():
+        pytest.skip("numba (the sim extra) is not installed")
+    ctrl = make(params)
+    for k, d in enumerate(np.arange(0.70, 0.60, -0.01)):
+        _, status = ctrl.step(_wall_scan(float(d), None), Pose2D(0.03 * k, 0.0, 0.0), 0.1 * k)
+        assert status.mode is Mode.WALL_FOLLOWING, (d, status.switch_reason)
