@@ -23,6 +23,9 @@ from contourfollow.sim.simulator import simulate
 from contourfollow.sim.world import world_from_dict
 from contourfollow.types import Mode, Pose2D, Scan
 
+# the reference controller and the compiled one (which needs numba, the sim extra)
+BOTH = [ContourFollower, pytest.param(FastContourFollower, marks=pytest.mark.skipif(
+    not has_numba(), reason="numba (the sim extra) is not installed"))]
 RECESS = [[5.0, 5.0], [2.9, 5.0], [2.9, 5.25], [2.0, 5.25], [2.0, 5.0], [-2.0, 5.0]]
 
 
@@ -57,15 +60,12 @@ def _wall_scan(d_m: float, near_m: float | None) -> Scan:
     return Scan(ranges, -math.pi / 2, math.radians(1.0), 0.02, 8.0)
 
 
-@pytest.mark.parametrize("make", [ContourFollower, FastContourFollower])
+@pytest.mark.parametrize("make", BOTH)
 @pytest.mark.parametrize(("near_m", "lost"), [(0.55, True), (0.62, False)])
 def test_a_point_nearer_than_the_wall_line_is_a_loss_of_the_wall(make, near_m: float, lost: bool) -> None:
     # the line at 0.7 m runs on past an open corner, or something stands off the wall: more than jump_m (0.1 m)
     # nearer than the line, the wall is taken as lost and the circle goes round the nearer contour
-    params = FollowerParams(d_des_m=0.4, v_mps=0.3, side="right")
-    if make is FastContourFollower and not has_numba():
-        pytest.skip("numba (the sim extra) is not installed")
-    ctrl = make(params)
+    ctrl = make(FollowerParams(d_des_m=0.4, v_mps=0.3, side="right"))
     for k in range(5):
         _, status = ctrl.step(_wall_scan(0.7, None), Pose2D(0.03 * k, 0.0, 0.0), 0.1 * k)
         assert status.mode is Mode.WALL_FOLLOWING
@@ -95,16 +95,13 @@ def test_the_wall_found_again_starts_the_filter_at_its_own_angle() -> None:
     assert status.estimate.theta_wall_rate_radps == 0.0
 
 
-@pytest.mark.parametrize("make", [ContourFollower, FastContourFollower])
+@pytest.mark.parametrize("make", BOTH)
 def test_a_wall_drifting_out_past_one_and_a_half_d_des_is_lost(make) -> None:
     # Rounding an open corner that the 180 deg laser no longer sees (it is behind the robot), the perpendicular
     # beam slides onto the next face and the fused distance grows smoothly, 0.03 m a scan (below jump_m): on a
     # real map (nav2 depot) 0.41 -> 0.75 m in 2 s, the robot turning on a 1 m radius, 0.3 m out for 3-5 s. Past
     # drift_factor (1.5) d_des the wall is lost, and the circle goes round the corner at d_des.
-    params = FollowerParams(d_des_m=0.4, v_mps=0.3, side="right")
-    if make is FastContourFollower and not has_numba():
-        pytest.skip("numba (the sim extra) is not installed")
-    ctrl = make(params)
+    ctrl = make(FollowerParams(d_des_m=0.4, v_mps=0.3, side="right"))
     modes = []
     for k, d in enumerate(np.arange(0.40, 0.70, 0.03)):
         _, status = ctrl.step(_wall_scan(float(d), None), Pose2D(0.03 * k, 0.0, 0.0), 0.1 * k)
@@ -114,14 +111,11 @@ def test_a_wall_drifting_out_past_one_and_a_half_d_des_is_lost(make) -> None:
     assert all(m is Mode.WALL_FOLLOWING for d, m in modes if d < 0.6), modes
 
 
-@pytest.mark.parametrize("make", [ContourFollower, FastContourFollower])
+@pytest.mark.parametrize("make", BOTH)
 def test_a_wall_already_beyond_the_drift_limit_is_followed_in(make) -> None:
     # the rule is a crossing: a robot that starts 0.7 m from the wall (d_des 0.4) follows it in, as the wall law
     # does from anywhere within max_distance_factor d_des
-    params = FollowerParams(d_des_m=0.4, v_mps=0.3, side="right")
-    if make is FastContourFollower and not has_numba():
-        pytest.skip("numba (the sim extra) is not installed")
-    ctrl = make(params)
+    ctrl = make(FollowerParams(d_des_m=0.4, v_mps=0.3, side="right"))
     for k, d in enumerate(np.arange(0.70, 0.60, -0.01)):
         _, status = ctrl.step(_wall_scan(float(d), None), Pose2D(0.03 * k, 0.0, 0.0), 0.1 * k)
         assert status.mode is Mode.WALL_FOLLOWING, (d, status.switch_reason)
