@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 from numpy.typing import ArrayLike
 
@@ -17,10 +19,50 @@ def wrap_angle(angle_rad: ArrayLike) -> np.ndarray | float:
     -1.570796
     """
     a = np.asarray(angle_rad, dtype=float)
-    w = np.pi - np.mod(np.pi - a, 2.0 * np.pi)
+    inside = (a > -np.pi) & (a <= np.pi)  # returned as they are (the formula could move them by an ulp)
+    w = np.where(inside, a, np.pi - np.mod(np.pi - a, 2.0 * np.pi))
     if w.ndim == 0:
         return float(w)
     return w
+
+
+def norm(x: ArrayLike, y: ArrayLike) -> np.ndarray | float:
+    """Length of ``(x, y)``: ``sqrt(x^2 + y^2)``, and ``hypot`` only where the squares would overflow or underflow.
+
+    Within an ulp of ``hypot`` and a quarter of its cost (glibc's hypot is correctly rounded); the compiled
+    controller computes the same bits, so the two break ties between equal distances alike.
+
+    Examples
+    --------
+    >>> norm(3.0, 4.0), float(norm(1e300, 1e300)) > 1e300
+    (5.0, True)
+    """
+    if isinstance(x, float) and isinstance(y, float):
+        s = x * x + y * y
+        return math.sqrt(s) if 1e-290 < s < 1e290 else math.hypot(x, y)
+    x, y = np.asarray(x, dtype=float), np.asarray(y, dtype=float)
+    with np.errstate(over="ignore", under="ignore", invalid="ignore"):
+        s = x * x + y * y
+        return np.where((s > 1e-290) & (s < 1e290), np.sqrt(s), np.hypot(x, y))
+
+
+def fan_directions(headings_rad: ArrayLike, offsets_rad: ArrayLike) -> tuple[np.ndarray, np.ndarray]:
+    """Unit vectors ``(cos, sin)``, each ``(n, k)``, of the rays at angles ``headings[i] + offsets[j]``.
+
+    Each offset's unit vector is rotated by the heading (two trigonometric calls a heading, not two a ray); the
+    result is within an ulp or two of ``cos``/``sin`` of the sum. The simulated laser casts along these vectors and
+    the compiled loop computes the same products in the same order, so both see the same rays.
+
+    Examples
+    --------
+    >>> c, s = fan_directions([0.5], [0.0, np.pi / 2])
+    >>> bool(np.allclose(c, np.cos([[0.5, 0.5 + np.pi / 2]])) and np.allclose(s, np.sin([[0.5, 0.5 + np.pi / 2]])))
+    True
+    """
+    h = np.asarray(headings_rad, dtype=float).reshape(-1, 1)
+    off = np.asarray(offsets_rad, dtype=float).reshape(1, -1)
+    ch, sh, co, so = np.cos(h), np.sin(h), np.cos(off), np.sin(off)
+    return ch * co - sh * so, sh * co + ch * so
 
 
 def compose(a: Pose2D, b: Pose2D) -> Pose2D:

@@ -17,7 +17,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from contourfollow.geometry import wrap_angle
+from contourfollow.geometry import norm, wrap_angle
 from contourfollow.laws import stopping_distance
 from contourfollow.params import FollowerParams, GuardZoneParams, LossParams
 from contourfollow.types import Pose2D, Scan, Side, WallObservation
@@ -153,7 +153,7 @@ def supported_points(points: ScanPoints) -> np.ndarray:
     if xy.shape[0] < 2:
         return np.zeros(xy.shape[0], dtype=bool)
     adjacent = np.abs(np.diff(points.beam_index)) == 1
-    return _either_side(_near_pairs(xy[:, 0], xy[:, 1], np.hypot(xy[:, 0], xy[:, 1]), adjacent,
+    return _either_side(_near_pairs(xy[:, 0], xy[:, 1], norm(xy[:, 0], xy[:, 1]), adjacent,
                                     points.increment_rad))
 
 
@@ -175,7 +175,7 @@ def sample_ranges(points: ScanPoints, alpha_rad: np.ndarray) -> np.ndarray:
     if n == 1:
         i = j = np.zeros_like(j)
     pa, pb = xy[i], xy[j]
-    ra, rb = np.hypot(pa[:, 0], pa[:, 1]), np.hypot(pb[:, 0], pb[:, 1])
+    ra, rb = norm(pa[:, 0], pa[:, 1]), norm(pb[:, 0], pb[:, 1])
     # a paper beam on a scanner beam: within 1e-6 rad (ROS stores angle_min in float32, 4e-8 rad off -pi/2)
     tol = 1e-6
     exact_a, exact_b = np.abs(b[i] - phi) <= tol, np.abs(b[j] - phi) <= tol
@@ -188,7 +188,7 @@ def sample_ranges(points: ScanPoints, alpha_rad: np.ndarray) -> np.ndarray:
     d = pb - pa
     adjacent = np.abs(points.beam_index[j] - points.beam_index[i]) == 1
     close = (b[j] - b[i]) <= 3.0 * points.increment_rad + tol
-    no_jump = np.hypot(d[:, 0], d[:, 1]) <= _JUMP_M + _JUMP_PER_RAD * np.maximum(ra, rb) * points.increment_rad
+    no_jump = norm(d[:, 0], d[:, 1]) <= _JUMP_M + _JUMP_PER_RAD * np.maximum(ra, rb) * points.increment_rad
     ux, uy = np.cos(phi), np.sin(phi)
     den = ux * d[:, 1] - uy * d[:, 0]
     with np.errstate(divide="ignore", invalid="ignore"):
@@ -250,7 +250,7 @@ def _chords(ranges_m: np.ndarray, alphas_rad: np.ndarray) -> np.ndarray:
     """Length of the chord from the perpendicular beam's end-point to each beam's end-point (NaN if missing)."""
     phi = alphas_rad - np.pi / 2
     px, py = ranges_m * np.cos(phi), ranges_m * np.sin(phi)
-    return np.hypot(px - px[0], py - py[0])
+    return norm(px - px[0], py - py[0])
 
 
 def guard_zone(
@@ -266,7 +266,7 @@ def guard_zone(
     if np.count_nonzero(inside) < max(1, min_points):
         return False, float("nan"), float("nan")
     pts = xy[inside]
-    r = np.hypot(pts[:, 0], pts[:, 1])
+    r = norm(pts[:, 0], pts[:, 1])
     j = int(np.argmin(r))
     return True, float(np.arctan2(pts[j, 1], pts[j, 0])), float(r[j])
 
@@ -279,7 +279,7 @@ def nearest_side_point(points: ScanPoints, side_sign: int, max_range_m: float,
     where the contour's tangent is perpendicular to the beam (``edge_rad = 0`` takes the nearest point
     wherever it is). Lone returns (false echoes, :func:`supported_points`) are not candidates."""
     xy = points.xy_m
-    r = np.hypot(xy[:, 0], xy[:, 1])
+    r = norm(xy[:, 0], xy[:, 1])
     ok = (side_sign * xy[:, 1] < 0.0) & (r <= max_range_m) & supported_points(points)
     if not ok.any():
         return math.nan, math.nan
@@ -329,7 +329,7 @@ def free_along_arc(xy_m: np.ndarray, v_mps: float, omega_radps: float, half_widt
         band = (x > 0.0) & (np.abs(y) <= half_width_m)
         return float(x[band].min() - half_width_m) if band.any() else math.inf
     radius = 1.0 / curvature
-    band = np.abs(np.hypot(x, y - radius) - abs(radius)) <= half_width_m
+    band = np.abs(norm(x, y - radius) - abs(radius)) <= half_width_m
     # angle swept round the centre from the robot (at -pi/2 from it for a left turn, +pi/2 for a right turn)
     swept = np.mod((np.arctan2(y - radius, x) + math.copysign(math.pi / 2, radius)) * math.copysign(1.0, radius),
                    2.0 * math.pi)

@@ -22,7 +22,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, replace
 
-from contourfollow.geometry import wrap_angle
+from contourfollow.geometry import norm, wrap_angle
 from contourfollow.params import SupervisorParams
 from contourfollow.types import Mode
 
@@ -79,7 +79,7 @@ def track_orbit(orbit: OrbitState, x_m: float, y_m: float, heading_rad: float, r
     pocket of clutter (the other way). Leaving the disc moves the anchor to the current position and starts
     again from zero, so a wall, a room, or an object larger than the disc, never completes the turn.
     """
-    if not math.isfinite(orbit.anchor_x_m) or math.hypot(x_m - orbit.anchor_x_m, y_m - orbit.anchor_y_m) > radius_m:
+    if not math.isfinite(orbit.anchor_x_m) or norm(x_m - orbit.anchor_x_m, y_m - orbit.anchor_y_m) > radius_m:
         return OrbitState(x_m, y_m, heading_rad, 0.0)
     turned = orbit.turned_rad + float(wrap_angle(heading_rad - orbit.heading_rad))
     return OrbitState(orbit.anchor_x_m, orbit.anchor_y_m, heading_rad, turned)
@@ -109,7 +109,7 @@ def track_progress(progress: ProgressState, x_m: float, y_m: float, t_s: float, 
     if stuck_s <= 0.0:
         return progress, False
     if not math.isfinite(progress.anchor_x_m) or \
-            math.hypot(x_m - progress.anchor_x_m, y_m - progress.anchor_y_m) > radius_m:
+            norm(x_m - progress.anchor_x_m, y_m - progress.anchor_y_m) > radius_m:
         return ProgressState(x_m, y_m, t_s), False
     if t_s - progress.anchor_t_s >= stuck_s:
         return ProgressState(x_m, y_m, t_s), True
@@ -185,7 +185,7 @@ def transition(
     if state.mode is Mode.CIRCLE and inp.wall_found and aligned and dwell >= p.min_dwell_s:
         if state.searching:
             away = not math.isfinite(state.left_x_m) or \
-                math.hypot(inp.x_m - state.left_x_m, inp.y_m - state.left_y_m) >= p.small_orbit_m
+                norm(inp.x_m - state.left_x_m, inp.y_m - state.left_y_m) >= p.small_orbit_m
             if away:
                 return SupervisorState(Mode.WALL_FOLLOWING, inp.t_s, "wall found: following it"), True
             return state, False

@@ -17,7 +17,10 @@ _TWO_PI = 2.0 * math.pi
 
 @njit(cache=True, inline="always")
 def wrap_angle(a: float) -> float:
-    """geometry.wrap_angle: pi - mod(pi - a, 2 pi), with numpy's floating-point mod (sign of the divisor)."""
+    """geometry.wrap_angle: an angle in (-pi, pi] as it is, else pi - mod(pi - a, 2 pi) with numpy's
+    floating-point mod (sign of the divisor)."""
+    if -_PI < a <= _PI:
+        return a
     m = np.fmod(_PI - a, _TWO_PI)
     if m != 0.0:
         if m < 0.0:
@@ -25,6 +28,15 @@ def wrap_angle(a: float) -> float:
     else:
         m = 0.0
     return _PI - m
+
+
+@njit(cache=True, inline="always")
+def norm(x: float, y: float) -> float:
+    """geometry.norm of two floats."""
+    s = x * x + y * y
+    if 1e-290 < s < 1e290:
+        return math.sqrt(s)
+    return math.hypot(x, y)
 
 
 @njit(cache=True)

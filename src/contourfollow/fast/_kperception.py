@@ -12,7 +12,7 @@ import math
 import numpy as np
 from numba import njit
 
-from contourfollow.fast._kgeom import wrap_angle
+from contourfollow.fast._kgeom import norm, wrap_angle
 from contourfollow.perception import _JUMP_M, _JUMP_PER_RAD, _MAX_EXTRAP_RAD
 
 _DEG = np.pi / 180.0
@@ -174,9 +174,10 @@ def searchsorted_left(b: np.ndarray, n: int, x: float) -> int:
 
 @njit(cache=True)
 def sample_range(n: int, xy: np.ndarray, b: np.ndarray, beam: np.ndarray, inc: float, n_beams: int,
-                 phi: float) -> float:
+                 phi: float, cos_phi: float, sin_phi: float) -> float:
     """perception.sample_ranges at one ray angle ``phi``: the range where the ray from the robot centre crosses
-    the chord between the neighbouring end-points (exact on a return; NaN when there is no usable chord)."""
+    the chord between the neighbouring end-points (exact on a return; NaN when there is no usable chord);
+    ``cos_phi, sin_phi``: the cosine and sine of ``phi``."""
     if n == 0:
         return math.nan
     j = min(max(searchsorted_left(b, n, phi), 1), max(n - 1, 1))
@@ -184,7 +185,7 @@ def sample_range(n: int, xy: np.ndarray, b: np.ndarray, beam: np.ndarray, inc: f
     if n == 1:
         i = j = 0
     pax, pay, pbx, pby = xy[i, 0], xy[i, 1], xy[j, 0], xy[j, 1]
-    ra, rb = math.hypot(pax, pay), math.hypot(pbx, pby)
+    ra, rb = norm(pax, pay), norm(pbx, pby)
     tol = 1e-6  # on a scanner beam (float32 angle_min of ROS data: 4e-8 rad off), as perception.sample_ranges
     if abs(b[i] - phi) <= tol:  # exact_a wins over exact_b, which wins over the chord
         return ra
@@ -197,22 +198,26 @@ def sample_range(n: int, xy: np.ndarray, b: np.ndarray, beam: np.ndarray, inc: f
     dx, dy = pbx - pax, pby - pay
     adjacent = abs(beam[j] - beam[i]) == 1
     close = (b[j] - b[i]) <= 3.0 * inc + tol
-    no_jump = math.hypot(dx, dy) <= _JUMP_M + _JUMP_PER_RAD * max(ra, rb) * inc
-    den = math.cos(phi) * dy - math.sin(phi) * dx
+    no_jump = norm(dx, dy) <= _JUMP_M + _JUMP_PER_RAD * max(ra, rb) * inc
+    den = cos_phi * dy - sin_phi * dx
     if not (inside and adjacent and close and no_jump and abs(den) > 1e-12):
         return math.nan
     t = (pax * dy - pay * dx) / den
     return t if t > 0 else math.nan
 
 
-@njit(cache=True)
-def side_phis(side: int, last_beam: int) -> np.ndarray:
-    """perception.side_alphas_rad minus 90 deg: ray angles of beams 0..last (right) or 180..180-last (left)."""
-    phi = np.empty(last_beam + 1)
-    for k in range(last_beam + 1):
-        alpha = (k * 1.0 if side == 1 else 180.0 - k) * _DEG
-        phi[k] = alpha - _HALF_PI
-    return phi
+def _side_tables() -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """perception.side_alphas_rad minus 90 deg, with its cosines and sines: row 0 the ray angles of beams 0..45 of
+    the right side, row 1 of beams 180..135 of the left (last_beam_deg is at most 45). Computed once: numba
+    compiles module arrays in as constants, and the trigonometry of these angles was a tenth of a step."""
+    phi = np.empty((2, 46))
+    for k in range(46):
+        phi[0, k] = (k * 1.0) * _DEG - _HALF_PI
+        phi[1, k] = (180.0 - k) * _DEG - _HALF_PI
+    return phi, np.cos(phi), np.sin(phi)
+
+
+_PHI, _PHI_COS, _PHI_SIN = _side_tables()
 
 
 @njit(cache=True)
@@ -281,7 +286,7 @@ def guard_zone(n: int, xy: np.ndarray, d_front: float, d_lat: float, min_points:
     for q in range(n):
         x, y = xy[q, 0], xy[q, 1]
         if x > 0.0 and x <= d_front and abs(y) <= d_lat:
-            rq = math.hypot(x, y)
+            rq = norm(x, y)
             if inside == 0 or rq < best:
                 best, bx, by = rq, x, y
             inside += 1
@@ -295,7 +300,7 @@ def _point_supported(n: int, xy: np.ndarray, beam: np.ndarray, inc: float, q: in
     """perception.supported_points for point ``q`` (range ``rq``)."""
     for o in (q - 1, q + 1):
         if 0 <= o < n and abs(beam[o] - beam[q]) == 1:
-            ro = math.hypot(xy[o, 0], xy[o, 1])
+            ro = norm(xy[o, 0], xy[o, 1])
             jump = _JUMP_M + _JUMP_PER_RAD * max(rq, ro) * inc
             dx, dy = xy[o, 0] - xy[q, 0], xy[o, 1] - xy[q, 1]
             if dx * dx + dy * dy <= jump * jump:
@@ -314,7 +319,7 @@ def nearest_side_point(n: int, xy: np.ndarray, beam: np.ndarray, inc: float, n_b
     for q in range(n):
         x, y = xy[q, 0], xy[q, 1]
         if sign * y < 0.0:  # the followed side only (and its ranges only)
-            rq = math.hypot(x, y)
+            rq = norm(x, y)
             if rq <= max_range and rq < best and _point_supported(n, xy, beam, inc, q, rq):
                 best, bx, by, bbeam = rq, x, y, beam[q]
     edge = edge_rad / inc
@@ -339,7 +344,7 @@ def free_along_arc(n: int, xy: np.ndarray, v: float, omega: float, half_width: f
     turn = math.copysign(1.0, radius)
     for i in range(n):
         x, y = xy[i, 0], xy[i, 1]
-        if abs(math.hypot(x, y - radius) - abs(radius)) <= half_width:
+        if abs(norm(x, y - radius) - abs(radius)) <= half_width:
             swept = ((math.atan2(y - radius, x) + math.copysign(_HALF_PI, radius)) * turn) % (2.0 * math.pi)
             if swept < math.pi:
                 best = min(best, abs(radius) * swept)
@@ -347,13 +352,16 @@ def free_along_arc(n: int, xy: np.ndarray, v: float, omega: float, half_width: f
 
 
 @njit(cache=True)
-def sample_side(n: int, xy: np.ndarray, b: np.ndarray, beam: np.ndarray, inc: float, n_beams: int,
-                phi: np.ndarray, r: np.ndarray, px: np.ndarray, py: np.ndarray) -> None:
-    """The sampled ranges ``r`` of one side and their robot-frame end-points ``px, py`` (NaN where missing)."""
-    for k in range(phi.size):
-        r[k] = sample_range(n, xy, b, beam, inc, n_beams, phi[k])
-        px[k] = r[k] * math.cos(phi[k])
-        py[k] = r[k] * math.sin(phi[k])
+def sample_side(n: int, xy: np.ndarray, b: np.ndarray, beam: np.ndarray, inc: float, n_beams: int, side: int,
+                r: np.ndarray, px: np.ndarray, py: np.ndarray) -> None:
+    """The sampled ranges ``r`` of one side (``r.size`` beams from 0) and their robot-frame end-points ``px, py``
+    (NaN where missing)."""
+    row = 0 if side == 1 else 1
+    for k in range(r.size):
+        c, s = _PHI_COS[row, k], _PHI_SIN[row, k]
+        r[k] = sample_range(n, xy, b, beam, inc, n_beams, _PHI[row, k], c, s)
+        px[k] = r[k] * c
+        py[k] = r[k] * s
 
 
 @njit(cache=True)
@@ -364,8 +372,7 @@ def observe(n: int, xy: np.ndarray, b: np.ndarray, beam: np.ndarray, inc: float,
             ) -> tuple[float, float, bool, bool, bool, float, float]:
     """perception.observe: fills the per-beam arrays (ranges, end-points, chords, wall angles) and returns
     ``(d000, loss_statistic, wall_lost, wall_found, guard_hit, impact_angle, impact_range)``."""
-    phi = side_phis(side, last_beam)
-    sample_side(n, xy, b, beam, inc, n_beams, phi, r, px, py)
+    sample_side(n, xy, b, beam, inc, n_beams, side, r, px, py)
     beam_wall_angles(r, px, py, heading, angles)
     stat_near = loss_statistic(r, px, py, lost_window)
     stat_full = loss_statistic(r, px, py, last_beam)
@@ -375,7 +382,7 @@ def observe(n: int, xy: np.ndarray, b: np.ndarray, beam: np.ndarray, inc: float,
     for k in range(last_beam + 1):
         if math.isfinite(r[k]):
             valid += 1
-        chord[k] = math.hypot(px[k] - px[0], py[k] - py[0])
+        chord[k] = norm(px[k] - px[0], py[k] - py[0])
     lost = too_far or stat_near > th_high
     found = (not too_far) and valid >= min_valid and stat_full < th_low
     hit, bearing, rng = guard_zone(n, xy, d_front, d_lat, min_points)

@@ -13,7 +13,7 @@ import math
 import numpy as np
 from numba import njit
 
-from contourfollow.fast._kgeom import wrap_angle
+from contourfollow.fast._kgeom import norm, wrap_angle
 from contourfollow.fast.layout import (
     CIRCLE,
     P_SUP_ANGLE,
@@ -79,7 +79,7 @@ def set_state(sf: np.ndarray, si: np.ndarray, mode: int, entered_s: float, reaso
 @njit(cache=True)
 def track_orbit(sf: np.ndarray, x: float, y: float, heading: float, radius: float) -> None:
     """supervisor.track_orbit in place."""
-    if not math.isfinite(sf[S_ORBIT_X]) or math.hypot(x - sf[S_ORBIT_X], y - sf[S_ORBIT_Y]) > radius:
+    if not math.isfinite(sf[S_ORBIT_X]) or norm(x - sf[S_ORBIT_X], y - sf[S_ORBIT_Y]) > radius:
         sf[S_ORBIT_X], sf[S_ORBIT_Y], sf[S_ORBIT_HEADING], sf[S_ORBIT_TURNED] = x, y, heading, 0.0
         return
     sf[S_ORBIT_TURNED] = sf[S_ORBIT_TURNED] + wrap_angle(heading - sf[S_ORBIT_HEADING])
@@ -91,7 +91,7 @@ def track_progress(sf: np.ndarray, x: float, y: float, t_s: float, radius: float
     """supervisor.track_progress in place; returns whether the robot is stuck."""
     if stuck_s <= 0.0:
         return False
-    if not math.isfinite(sf[S_PROGRESS_X]) or math.hypot(x - sf[S_PROGRESS_X], y - sf[S_PROGRESS_Y]) > radius:
+    if not math.isfinite(sf[S_PROGRESS_X]) or norm(x - sf[S_PROGRESS_X], y - sf[S_PROGRESS_Y]) > radius:
         sf[S_PROGRESS_X], sf[S_PROGRESS_Y], sf[S_PROGRESS_T] = x, y, t_s
         return False
     if t_s - sf[S_PROGRESS_T] >= stuck_s:
@@ -156,7 +156,7 @@ def transition(pf: np.ndarray, sf: np.ndarray, si: np.ndarray, t_s: float, headi
     if mode == CIRCLE and wall_found and aligned and dwell >= pf[P_SUP_DWELL]:
         if si[T_SUP_SEARCHING]:
             left_x, left_y = sf[S_SUP_LEFT_X], sf[S_SUP_LEFT_Y]
-            if not math.isfinite(left_x) or math.hypot(x - left_x, y - left_y) >= pf[P_SUP_SMALL_ORBIT]:
+            if not math.isfinite(left_x) or norm(x - left_x, y - left_y) >= pf[P_SUP_SMALL_ORBIT]:
                 set_state(sf, si, WF, t_s, W_WALL_FOUND, 0, _NAN, _NAN, _NAN, False)
                 return True
             return False

@@ -20,6 +20,7 @@ import numpy as np
 from numba import njit, prange
 
 from contourfollow.fast._kfollower import shared_directions
+from contourfollow.fast._kgeom import wrap_angle
 from contourfollow.fast._kfollower import step as controller_step
 from contourfollow.fast.layout import O_D_ERR, O_D_WALL, O_OMEGA, O_THETA_ERR, O_THETA_WALL, O_V, R_MODE, \
     R_REASON, R_REASON_ARG, R_SATURATED, R_SIDE, N_OB, N_OF, N_OI
@@ -40,18 +41,6 @@ def np_clip(x: float, lo: float, hi: float) -> float:
     return m if m < hi else hi
 
 
-@njit(cache=True, inline="always")
-def wrap(a: float) -> float:
-    """geometry.wrap_angle."""
-    m = np.fmod(math.pi - a, 2.0 * math.pi)
-    if m != 0.0:
-        if m < 0.0:
-            m += 2.0 * math.pi
-    else:
-        m = 0.0
-    return math.pi - m
-
-
 @njit(cache=True)
 def integrate_unicycle(x: float, y: float, th: float, v: float, w: float, dt: float) -> tuple[float, float, float]:
     """robot.integrate_unicycle for one pose (numpy's sinc: sin(pi x)/(pi x), eps at 0)."""
@@ -60,7 +49,7 @@ def integrate_unicycle(x: float, y: float, th: float, v: float, w: float, dt: fl
     yy = px if px != 0.0 else _EPS
     chord = v * dt * (math.sin(yy) / yy)
     mid = th + half
-    return x + chord * math.cos(mid), y + chord * math.sin(mid), wrap(th + 2.0 * half)
+    return x + chord * math.cos(mid), y + chord * math.sin(mid), wrap_angle(th + 2.0 * half)
 
 
 @njit(cache=True)
@@ -107,10 +96,20 @@ def side_distance(kind, safe, gf, segs, start, items, sf, si, x, y, th, sign, ma
     return side_distance_one(safe, u, v, th - gf[2], sign, max_m / gf[3]) * gf[3]
 
 
+@njit(cache=True, inline="always")
+def fan(h, beam_cs, dx, dy):
+    """geometry.fan_directions of one heading: the beams' unit vectors ``beam_cs`` (cos, sin) rotated by ``h``."""
+    ch, sh = math.cos(h), math.sin(h)
+    for b in range(beam_cs.shape[1]):
+        dx[b] = ch * beam_cs[0, b] - sh * beam_cs[1, b]
+        dy[b] = sh * beam_cs[0, b] + ch * beam_cs[1, b]
+
+
 @njit(cache=True)
-def cast_scan(kind, safe, gf, segs, start, items, sf, si, ox, oy, th, beam_angles, range_max, out, dx, dy):
-    """env.cast of one scan from ``(ox, oy)`` at world angles ``th + beam_angles`` (OccupancyGrid.cast: in cells
-    and back; SegmentWorld.cast: raycast.cast_fast); ``dx``, ``dy``: scratch for the grid's ray directions."""
+def cast_scan(kind, safe, gf, segs, start, items, sf, si, ox, oy, th, beam_angles, beam_cs, range_max, out, dx,
+              dy):
+    """The laser's cast of one scan from ``(ox, oy)`` at world angles ``th + beam_angles`` (OccupancyGrid.cast_fan:
+    in cells and back, ``dx``, ``dy`` the ray directions; SegmentWorld.cast: raycast.cast_fast)."""
     if kind == SEGMENTS:
         for b in range(beam_angles.size):
             out[b] = segment_ray(segs, start, items, sf[0], sf[1], sf[2], si[0], si[1], ox, oy, th + beam_angles[b],
@@ -118,9 +117,7 @@ def cast_scan(kind, safe, gf, segs, start, items, sf, si, ox, oy, th, beam_angle
         return
     u, v = to_cells(gf, ox, oy)
     tmax = range_max / gf[3]
-    for b in range(beam_angles.size):
-        a = (th + beam_angles[b]) - gf[2]
-        dx[b], dy[b] = math.cos(a), math.sin(a)
+    fan(th - gf[2], beam_cs, dx, dy)
     grid_scan(safe, u, v, dx, dy, tmax, out)
     for b in range(beam_angles.size):
         out[b] *= gf[3]
@@ -128,7 +125,7 @@ def cast_scan(kind, safe, gf, segs, start, items, sf, si, ox, oy, th, beam_angle
 
 @njit(cache=True)
 def robot_step(j, i, t, dt, kind, safe, feat_r, feat_c, gf, segs, start, items, sf, si,
-               lid, beam_angles, gl, go, rob, odo, stop_on_collision,
+               lid, beam_angles, beam_cs, gl, go, rob, odo, stop_on_collision,
                pf, pi, cs, ci, pose, odom, last_pose, v_prev, w_prev, in_contact, active, collisions, collision_t,
                rec, pose_true, pose_odom, mode, side, saturated, n_rec, codes, kept, keep_slot, q, directions,
                scratch):
@@ -163,8 +160,8 @@ def robot_step(j, i, t, dt, kind, safe, feat_r, feat_c, gf, segs, start, items, 
     lx, ly, lth = x + c * lid[5] - s * lid[6], y + s * lid[5] + c * lid[6], th + lid[7]
     ranges, of, oi, ob = scratch[0][j], scratch[1][j], scratch[2][j], scratch[3][j]
     dx, dy = scratch[4][j], scratch[5][j]
-    cast_scan(kind, safe, gf, segs, start, items, sf, si, lx, ly, lth, beam_angles, lid[3] + 4.0 * lid[4], ranges,
-              dx, dy)
+    cast_scan(kind, safe, gf, segs, start, items, sf, si, lx, ly, lth, beam_angles, beam_cs, lid[3] + 4.0 * lid[4],
+              ranges, dx, dy)
     noisy = lid[4] > 0
     gen = gl[j]  # once: an item of a typed list costs ~40 ns to take
     for b in range(beam_angles.size):
@@ -202,15 +199,14 @@ def robot_step(j, i, t, dt, kind, safe, feat_r, feat_c, gf, segs, start, items, 
     codes[0, j, q], codes[1, j, q] = oi[R_REASON], oi[R_REASON_ARG]
     n_rec[j] = i + 1
     if keep_slot >= 0:  # simulator._keep_points: the laser end-points in the world frame, NaN for no return
-        # a grid without yaw cast along these very angles (a - 0.0 == a): its directions are the same numbers
-        cast_dirs = kind == GRID and gf[2] == 0.0
+        # a grid without yaw cast along these very directions (lth - 0.0 == lth)
+        if not (kind == GRID and gf[2] == 0.0):
+            fan(lth, beam_cs, dx, dy)
         for b in range(beam_angles.size):
             r = ranges[b]
             if math.isfinite(r):
-                a = lth + beam_angles[b]
-                cb, sb = (dx[b], dy[b]) if cast_dirs else (math.cos(a), math.sin(a))
-                kept[j, keep_slot, b, 0] = lx + r * cb
-                kept[j, keep_slot, b, 1] = ly + r * sb
+                kept[j, keep_slot, b, 0] = lx + r * dx[b]
+                kept[j, keep_slot, b, 1] = ly + r * dy[b]
             else:
                 kept[j, keep_slot, b, 0] = np.nan
 
@@ -249,7 +245,7 @@ def keep_slots(i0, i1, every):
 
 @njit(cache=True)
 def run_robot(j, i0, i1, dt, kind, safe, feat_r, feat_c, gf, segs, start, items, sf, si,
-              lid, beam_angles, gl, go, rob, odo, stop_on_collision, pf, pi, cs, ci, pose, odom,
+              lid, beam_angles, beam_cs, gl, go, rob, odo, stop_on_collision, pf, pi, cs, ci, pose, odom,
               last_pose, v_prev, w_prev, in_contact, active, collisions, collision_t, rec, pose_true, pose_odom,
               mode, side, saturated, n_rec, codes, kept, slots, directions, scratch):
     """Steps ``i0 .. i1 - 1`` of robot ``j`` while it is active."""
@@ -257,7 +253,7 @@ def run_robot(j, i0, i1, dt, kind, safe, feat_r, feat_c, gf, segs, start, items,
         if not active[j]:
             return
         robot_step(j, i, i * dt, dt, kind, safe, feat_r, feat_c, gf, segs, start, items, sf, si, lid,
-                   beam_angles, gl, go, rob, odo, stop_on_collision, pf, pi, cs, ci, pose, odom,
+                   beam_angles, beam_cs, gl, go, rob, odo, stop_on_collision, pf, pi, cs, ci, pose, odom,
                    last_pose, v_prev, w_prev, in_contact, active, collisions, collision_t, rec, pose_true,
                    pose_odom, mode, side, saturated, n_rec, codes, kept, slots[i - i0], i - i0, directions,
                    scratch)
@@ -274,7 +270,7 @@ def chunk_end(i0, i1, active, n_rec):
 
 @njit(cache=True)
 def run_steps(i0, i1, dt, every, kind, safe, feat_r, feat_c, gf, segs, start, items, sf, si,
-              lid, beam_angles, gl, go, rob, odo, stop_on_collision, pf, pi, cs, ci, pose, odom,
+              lid, beam_angles, beam_cs, gl, go, rob, odo, stop_on_collision, pf, pi, cs, ci, pose, odom,
               last_pose, v_prev, w_prev, in_contact, active, collisions, collision_t, rec, pose_true, pose_odom,
               mode, side, saturated, n_rec, codes, kept):
     """Steps ``i0 .. i1 - 1`` for every active robot; returns the next step (earlier when none is active).
@@ -285,16 +281,16 @@ def run_steps(i0, i1, dt, every, kind, safe, feat_r, feat_c, gf, segs, start, it
     scratch = make_scratch(pose.shape[0], beam_angles.size)
     slots = keep_slots(i0, i1, every)
     for j in range(pose.shape[0]):
-        run_robot(j, i0, i1, dt, kind, safe, feat_r, feat_c, gf, segs, start, items, sf, si, lid, beam_angles, gl,
-                  go, rob, odo, stop_on_collision, pf, pi, cs, ci, pose, odom, last_pose, v_prev, w_prev, in_contact,
-                  active, collisions, collision_t, rec, pose_true, pose_odom, mode, side, saturated, n_rec, codes,
-                  kept, slots, directions, scratch)
+        run_robot(j, i0, i1, dt, kind, safe, feat_r, feat_c, gf, segs, start, items, sf, si, lid, beam_angles, beam_cs,
+                  gl, go, rob, odo, stop_on_collision, pf, pi, cs, ci, pose, odom, last_pose, v_prev, w_prev,
+                  in_contact, active, collisions, collision_t, rec, pose_true, pose_odom, mode, side, saturated, n_rec,
+                  codes, kept, slots, directions, scratch)
     return chunk_end(i0, i1, active, n_rec)
 
 
 @njit(cache=True, parallel=True)
 def run_steps_parallel(i0, i1, dt, every, kind, safe, feat_r, feat_c, gf, segs, start, items, sf, si,
-                       lid, beam_angles, gl, go, rob, odo, stop_on_collision, pf, pi, cs, ci, pose, odom,
+                       lid, beam_angles, beam_cs, gl, go, rob, odo, stop_on_collision, pf, pi, cs, ci, pose, odom,
                        last_pose, v_prev, w_prev, in_contact, active, collisions, collision_t, rec, pose_true,
                        pose_odom, mode, side, saturated, n_rec, codes, kept):
     """:func:`run_steps` with the robots spread over numba's threads."""
@@ -303,7 +299,7 @@ def run_steps_parallel(i0, i1, dt, every, kind, safe, feat_r, feat_c, gf, segs, 
     slots = keep_slots(i0, i1, every)
     for j in prange(pose.shape[0]):  # an unsigned index: made int64 for the typed lists
         run_robot(np.int64(j), i0, i1, dt, kind, safe, feat_r, feat_c, gf, segs, start, items, sf, si, lid,
-                  beam_angles, gl, go, rob, odo, stop_on_collision, pf, pi, cs, ci, pose, odom, last_pose, v_prev,
-                  w_prev, in_contact, active, collisions, collision_t, rec, pose_true, pose_odom, mode, side,
+                  beam_angles, beam_cs, gl, go, rob, odo, stop_on_collision, pf, pi, cs, ci, pose, odom, last_pose,
+                  v_prev, w_prev, in_contact, active, collisions, collision_t, rec, pose_true, pose_odom, mode, side,
                   saturated, n_rec, codes, kept, slots, directions, scratch)
     return chunk_end(i0, i1, active, n_rec)

@@ -13,13 +13,7 @@ import math
 import numpy as np
 from numba import njit
 
-_TWO_PI = 2.0 * math.pi
-
-
-@njit(cache=True, inline="always")
-def _wrap(a: float) -> float:
-    """(-pi, pi], the formula of :func:`contourfollow.geometry.wrap_angle`."""
-    return math.pi - ((math.pi - a) % _TWO_PI)
+from contourfollow.fast._kgeom import wrap_angle
 
 
 @njit(cache=True, inline="always")
@@ -30,7 +24,7 @@ def _integrate(p: np.ndarray, v: float, w: float, dt: float) -> None:
     mid = p[2] + half
     p[0] = p[0] + chord * math.cos(mid)
     p[1] = p[1] + chord * math.sin(mid)
-    p[2] = _wrap(p[2] + 2.0 * half)
+    p[2] = wrap_angle(p[2] + 2.0 * half)
 
 
 @njit(cache=True)

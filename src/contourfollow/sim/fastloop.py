@@ -86,6 +86,8 @@ def run(env: Any, batch: Any, *, lidar: LidarParams, robot: RobotParams, odometr
                     nan if robot.alpha_max_radps2 is None else robot.alpha_max_radps2, robot.radius_m])
     odo = np.array([odometry.v_noise_frac, odometry.omega_noise_frac, odometry.v_scale, odometry.omega_scale])
     world = _world(env)
+    beams = lidar.beam_angles_rad()
+    beam_cs = np.vstack((np.cos(beams), np.sin(beams)))  # the beams' unit vectors, as geometry.fan_directions
     rec = tuple(loop["rec"][name] for name in REC_NAMES)
     kernel = k.run_steps_parallel if parallel else k.run_steps
     from numba.typed import List
@@ -106,7 +108,7 @@ def run(env: Any, batch: Any, *, lidar: LidarParams, robot: RobotParams, odometr
         kept_steps = [s for s in range(i, i1) if every and s % every == 0]
         codes = np.zeros((2, n_rob, m), np.int64)
         kept = buf[:n_rob * len(kept_steps) * n_beams * 2].reshape(n_rob, len(kept_steps), n_beams, 2)
-        nxt = kernel(i, i1, dt_s, every, *world, lid, lidar.beam_angles_rad(), gl, go, rob, odo,
+        nxt = kernel(i, i1, dt_s, every, *world, lid, beams, beam_cs, gl, go, rob, odo,
                      stop_on_collision, bank.pf, bank.pi, bank.sf, bank.si, loop["pose"], loop["odom"],
                      loop["last_pose"], loop["v_prev"], loop["w_prev"], loop["in_contact"], loop["active"],
                      loop["collisions"], loop["collision_t"], rec, loop["pose_true"], loop["pose_odom"],

@@ -31,6 +31,7 @@ import numpy as np
 import yaml
 
 from contourfollow.errors import InputError
+from contourfollow.geometry import fan_directions
 from contourfollow.sim import gridcast
 
 _MAP_KEYS = ("image", "resolution", "origin", "negate", "occupied_thresh", "free_thresh", "mode")
@@ -144,6 +145,16 @@ class OccupancyGrid:
         else:
             cells = gridcast.cast_fast_cells(self._safe, u, v, ang, tmax, parallel=parallel)
         return cells * self.resolution_m
+
+    def cast_fan(self, origins_xy: np.ndarray, headings_rad: np.ndarray, offsets_rad: np.ndarray,
+                 range_max_m: float) -> np.ndarray:
+        """:meth:`cast` of the rays at world angles ``headings[i] + offsets[j]`` (a laser's beams), along the unit
+        vectors of :func:`~contourfollow.geometry.fan_directions` (``(n, k)`` ranges, m): what the simulated laser
+        casts, two trigonometric calls a scan instead of two a ray."""
+        u, v = self._to_cells(origins_xy)
+        dx, dy = fan_directions(np.asarray(headings_rad, dtype=float).ravel() - self.origin_yaw_rad, offsets_rad)
+        return gridcast.cast_fast_dirs(self._safe, u, v, dx, dy, float(range_max_m) / self.resolution_m) * \
+            self.resolution_m
 
     def clearance(self, points_xy: np.ndarray) -> np.ndarray:
         """Distance (m) from each point to the nearest obstacle cell's boundary; 0 inside one or off the map."""

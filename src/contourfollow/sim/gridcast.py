@@ -144,11 +144,18 @@ def cast_exact_cells(safe: np.ndarray, u0: np.ndarray, v0: np.ndarray, ang: np.n
         Range (cells) to the entry of the first occupied cell; ``inf`` beyond ``tmax``; 0 from inside one.
     """
     ang = np.asarray(ang, dtype=float)
-    n, k = ang.shape
+    return cast_exact_dirs(safe, u0, v0, np.cos(ang), np.sin(ang), tmax)
+
+
+def cast_exact_dirs(safe: np.ndarray, u0: np.ndarray, v0: np.ndarray, dx: np.ndarray, dy: np.ndarray,
+                    tmax: float) -> np.ndarray:
+    """:func:`cast_exact_cells` along the unit vectors ``(dx, dy)`` (n, k) instead of angles."""
+    dx, dy = np.asarray(dx, dtype=float), np.asarray(dy, dtype=float)
+    n, k = dx.shape
     H, W = safe.shape
     u = np.repeat(np.asarray(u0, dtype=float), k)
     v = np.repeat(np.asarray(v0, dtype=float), k)
-    a = ang.ravel()
+    dx, dy = dx.ravel(), dy.ravel()
     out = np.full(n * k, np.inf)
     inside = (u >= 0.0) & (u < W) & (v >= 0.0) & (v < H)
     ix = np.where(inside, np.floor(np.where(inside, u, 0.0)), 0).astype(np.int64)
@@ -156,8 +163,7 @@ def cast_exact_cells(safe: np.ndarray, u0: np.ndarray, v0: np.ndarray, ang: np.n
     blocked = ~inside | (safe[iy, ix] < 0.0)
     out[blocked] = 0.0
     live = np.flatnonzero(~blocked)
-    u, v, a, ix, iy = u[live], v[live], a[live], ix[live], iy[live]
-    dx, dy = np.cos(a), np.sin(a)
+    u, v, dx, dy, ix, iy = u[live], v[live], dx[live], dy[live], ix[live], iy[live]
     sx = np.where(dx > 0.0, 1, -1)
     sy = np.where(dy > 0.0, 1, -1)
     bx = (dx > 0.0).astype(np.int64)
@@ -188,14 +194,21 @@ def cast_fast_cells(safe: np.ndarray, u0: np.ndarray, v0: np.ndarray, ang: np.nd
 
     ``parallel=True`` spreads the origins over numba's threads (worth it for batches of hundreds of scans).
     """
+    ang = np.asarray(ang, dtype=float)
+    return cast_fast_dirs(safe, u0, v0, np.cos(ang), np.sin(ang), tmax, parallel)
+
+
+def cast_fast_dirs(safe: np.ndarray, u0: np.ndarray, v0: np.ndarray, dx: np.ndarray, dy: np.ndarray, tmax: float,
+                   parallel: bool = False) -> np.ndarray:
+    """:func:`cast_fast_cells` along the unit vectors ``(dx, dy)`` (n, k) instead of angles."""
     jit = _jit()
-    ang = np.ascontiguousarray(ang, dtype=np.float64)
     if jit is None:
-        return cast_exact_cells(safe, u0, v0, ang, tmax)
-    out = np.empty(ang.shape)
+        return cast_exact_dirs(safe, u0, v0, dx, dy, tmax)
+    dx, dy = np.ascontiguousarray(dx, dtype=np.float64), np.ascontiguousarray(dy, dtype=np.float64)
+    out = np.empty(dx.shape)
     kernel = jit.cast_batch_parallel if parallel else jit.cast_batch
     kernel(safe, np.ascontiguousarray(u0, dtype=np.float64), np.ascontiguousarray(v0, dtype=np.float64),
-           np.cos(ang), np.sin(ang), float(tmax), out)
+           dx, dy, float(tmax), out)
     return out
 
 

@@ -19,6 +19,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from contourfollow.errors import InputError
+from contourfollow.geometry import fan_directions
 from contourfollow.sim.environment import Environment
 from contourfollow.sim.robot import step_kernels
 from contourfollow.types import Pose2D, Scan
@@ -104,9 +105,12 @@ def simulate_scans(
         Unused here (kept so the call matches :func:`simulate_scan`).
     """
     lp = laser_poses(poses, params)
-    angles = lp[:, 2:3] + params.beam_angles_rad()[None, :]
-    margin = 4.0 * params.sigma_m
-    r = np.asarray(env.cast(lp[:, :2], angles, params.range_max_m + margin), dtype=float)
+    beams, reach = params.beam_angles_rad(), params.range_max_m + 4.0 * params.sigma_m
+    cast_fan = getattr(env, "cast_fan", None)  # a grid casts along fan_directions (as the compiled loop does)
+    if cast_fan is not None:
+        r = np.asarray(cast_fan(lp[:, :2], lp[:, 2], beams, reach), dtype=float)
+    else:
+        r = np.asarray(env.cast(lp[:, :2], lp[:, 2:3] + beams[None, :], reach), dtype=float)
     n, k = r.shape
     z = None
     if params.sigma_m > 0:
@@ -159,8 +163,8 @@ def endpoints_world(ranges_m: np.ndarray, poses: np.ndarray, params: LidarParams
     """World-frame end-points ``(m, 2)`` of all finite beams of ``ranges_m (n, k)`` seen from robot ``poses (n, 3)``."""
     r = np.asarray(ranges_m, dtype=float).reshape(-1, params.n_beams)
     lp = laser_poses(poses, params)
-    a = lp[:, 2:3] + params.beam_angles_rad()[None, :]
+    c, s = fan_directions(lp[:, 2], params.beam_angles_rad())
     ok = np.isfinite(r)
-    x = lp[:, 0:1] + r * np.cos(a)
-    y = lp[:, 1:2] + r * np.sin(a)
+    x = lp[:, 0:1] + r * c
+    y = lp[:, 1:2] + r * s
     return np.column_stack((x[ok], y[ok]))

@@ -27,6 +27,7 @@ from typing import Any, Protocol
 import numpy as np
 
 from contourfollow.errors import InputError
+from contourfollow.geometry import fan_directions
 from contourfollow.sim import fastloop
 from contourfollow.sim.environment import Environment
 from contourfollow.sim.fault_runtime import FaultRuntime
@@ -397,10 +398,10 @@ class _Threaded:
 def _keep_points(points: list[list[np.ndarray]], idx: np.ndarray, ranges: np.ndarray, p: np.ndarray,
                  lidar: LidarParams) -> None:
     lp = laser_poses(p, lidar)
-    a = lp[:, 2:3] + lidar.beam_angles_rad()[None, :]
+    c, s = fan_directions(lp[:, 2], lidar.beam_angles_rad())
     ok = np.isfinite(ranges)
-    x = lp[:, 0:1] + np.where(ok, ranges, 0.0) * np.cos(a)
-    y = lp[:, 1:2] + np.where(ok, ranges, 0.0) * np.sin(a)
+    x = lp[:, 0:1] + np.where(ok, ranges, 0.0) * c
+    y = lp[:, 1:2] + np.where(ok, ranges, 0.0) * s
     for q, j in enumerate(idx):
         m = ok[q]
         points[j].append(np.column_stack((x[q, m], y[q, m])))

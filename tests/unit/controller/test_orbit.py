@@ -26,8 +26,9 @@ def _points(ranges: np.ndarray) -> perception.ScanPoints:
 
 def test_nearest_side_point_takes_the_followed_side_within_range() -> None:
     r = np.full(181, np.inf)
-    # objects two beams wide (a lone return is a false echo) 60 deg right and 60 deg left
-    r[30:32], r[150:152] = 0.5, 0.3
+    # objects two beams wide (a lone return is a false echo) 60 deg right and 60 deg left, nearest at 60 deg (equal
+    # ranges would be a tie decided by the last bit of the distances)
+    r[30:32], r[150:152] = (0.5, 0.51), (0.3, 0.31)
     rho, beta = perception.nearest_side_point(_points(r), +1, 0.8)
     assert (rho, beta) == pytest.approx((0.5, math.radians(-60.0)))
     rho, beta = perception.nearest_side_point(_points(r), -1, 0.8)
