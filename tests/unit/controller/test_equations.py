@@ -15,7 +15,7 @@ from helpers_wall import make_scan, scan_of_lines
 
 from contourfollow import laws, perception, saturation, supervisor
 from contourfollow.follower import ContourFollower
-from contourfollow.geometry import wrap_angle
+from contourfollow.geometry import norm, wrap_angle
 from contourfollow.params import TurnLawParams, WallLawParams, preset
 from contourfollow.types import Pose2D, Side
 
@@ -49,6 +49,23 @@ def test_wrap_angle_array_keeps_shape() -> None:
     out = wrap_angle(np.array([[4.0, -4.0], [0.1, 2 * math.pi + 0.1]]))
     assert out.shape == (2, 2)
     np.testing.assert_allclose(out, [[4.0 - 2 * math.pi, -4.0 + 2 * math.pi], [0.1, 0.1]], atol=1e-12)
+
+
+def test_wrap_angle_returns_an_angle_in_the_interval_as_it_is() -> None:
+    a = np.random.default_rng(0).uniform(-math.pi, math.pi, 10_000)
+    assert np.array_equal(wrap_angle(a), a)  # pi - mod(pi - a, 2 pi) would move most of them by an ulp
+    assert all(wrap_angle(float(x)) == float(x) for x in a[:100])
+
+
+def test_norm_is_hypot_within_an_ulp_everywhere() -> None:
+    rng = np.random.default_rng(1)
+    scale = 10.0 ** rng.uniform(-320, 308, 20_000)  # subnormal to near overflow
+    x, y = rng.standard_normal(20_000) * scale, rng.standard_normal(20_000) * scale
+    ref = np.hypot(x, y)
+    assert np.all(np.abs(norm(x, y) - ref) <= 2.0 * np.spacing(ref))
+    assert norm(3.0, 4.0) == 5.0 and norm(1e300, 1e300) == math.hypot(1e300, 1e300)
+    assert norm(0.0, 0.0) == 0.0 and norm(math.inf, math.nan) == math.inf and math.isnan(norm(math.nan, 1.0))
+    assert all(norm(float(a), float(b)) == v for a, b, v in zip(x[:200], y[:200], norm(x[:200], y[:200])))
 
 
 # --------------------------------------------------------------------------- eqs. 2-3 per-beam wall angles

@@ -96,6 +96,24 @@ def test_fast_equals_exact_on_real_maps(folder: str, name: str) -> None:
     assert 0.5 < np.median(exact[finite]) < 8.0
 
 
+def test_cast_fan_is_the_cast_along_each_heading_plus_the_beams() -> None:
+    grid = load_map(shipped_map("willow"))
+    rng = np.random.default_rng(5)
+    centres = grid.cell_centres().reshape(-1, 2)
+    free = centres[grid.clearance(centres) > 0.3]
+    origins = free[rng.choice(len(free), 2000, replace=False)]
+    headings, beams = rng.uniform(-math.pi, math.pi, 2000), np.deg2rad(np.arange(-90, 91))
+    by_angle = grid.cast(origins, headings[:, None] + beams[None, :], 8.0)
+    fan = grid.cast_fan(origins, headings, beams, 8.0)
+    assert fan.shape == (2000, 181) and np.array_equal(np.isinf(by_angle), np.isinf(fan))
+    finite = np.isfinite(fan)
+    diff = np.abs(by_angle[finite] - fan[finite])
+    # the rotated unit vectors are within an ulp or two of cos/sin of the sum: the same rays, save one that grazes
+    # a cell corner now and then and enters the next cell instead
+    assert np.mean(diff < 1e-9) > 0.9999 and diff.max() < 1.5 * grid.resolution_m
+    assert 1.0 < np.median(fan[finite]) < 8.0
+
+
 @pytest.mark.parametrize("increment_deg", [0.25, 1.0, 7.0, 45.0])
 def test_scans_of_consecutive_beams_equal_the_exact_walk(increment_deg: float) -> None:
     # The fast caster marches packets of neighbouring beams together before each goes on alone: fine and coarse
