@@ -29,7 +29,7 @@ def wrap_angle(angle_rad: ArrayLike) -> np.ndarray | float:
 def norm(x: ArrayLike, y: ArrayLike) -> np.ndarray | float:
     """Length of ``(x, y)``: ``sqrt(x^2 + y^2)``, and ``hypot`` only where the squares would overflow or underflow.
 
-    Within two ulps of ``hypot`` and several times cheaper than glibc's correctly rounded one (it was a sixth of a
+    Within two ulps of ``hypot`` and several times cheaper than glibc's correctly rounded one (6 % of a
     simulated robot-step); the compiled controller computes the same bits, so the two break ties between equal
     distances alike.
 
