@@ -16,7 +16,7 @@ from contourfollow.params import FollowerParams
 from contourfollow.sim.simulator import simulate
 from contourfollow.sim.world import world_from_dict
 from contourfollow.supervisor import ProgressState
-from contourfollow.types import Pose2D
+from contourfollow.types import Mode, Pose2D
 
 
 def _track(points: list[tuple[float, float, float]], radius_m: float = 1.5,
@@ -63,10 +63,14 @@ def test_in_a_closet_the_robot_switches_side_every_stuck_s() -> None:
     r = _closet_run(ContourFollower(_params("auto")))
     assert not r.collided
     changes = r.t_s[1:][np.diff(r.side_sign) != 0]
-    # never 1.5 m from where it started: the other side at 30, 60 and 90 s (a switch that lands in a re-orientation
-    # keeps the mode, so not every one is a recorded mode switch; the one at 60 s is)
+    # never 1.5 m from where it started: the other side at 30, 60 and 90 s
     assert changes.tolist() == pytest.approx([30.0, 60.0, 90.0], abs=0.11)
-    assert any(why == "no progress: within 1.5 m for 30 s, following the right side" for why in r.switch_reason)
+    # each a recorded switch for that reason, or one that landed in a re-orientation (the guard zone occupied in
+    # the same step: the mode stays, and so does its reason)
+    stuck = "no progress: within 1.5 m for 30 s, following the "
+    for t in changes:
+        recorded = any(abs(ts - t) < 0.11 and why.startswith(stuck) for ts, why in zip(r.switch_t_s, r.switch_reason))
+        assert recorded or r.mode[int(np.argmin(np.abs(r.t_s - t)))] == Mode.REORIENTATION, t
     forced = _closet_run(ContourFollower(_params("right")))
     assert not any(why.startswith("no progress") for why in forced.switch_reason)
     assert np.all(forced.side_sign == 1)
