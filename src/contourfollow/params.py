@@ -92,13 +92,12 @@ class TurnLawParams:
     ``K_theta_radps`` defaults to the default turn-rate limit (1 rad/s): re-orientation is a turn on the spot
     (v = 0), so every second it takes is lost progress, and with K <= omega_max the law stays saturation-free. At
     0.5 rad/s re-orientation took 30-45 % of the time on the real maps (docs/theory.md). ``k_theta_per_rad`` 6
-    (the slope K k = 6 /s, 0.6 a 0.1 s step): the turn keeps three quarters of its full rate until 10 deg from its
-    target instead of 19 deg; with 3, the robots on the real maps that fell short of the progress asked for spent a third of their
-    time re-orienting, and 28 of 1536 map runs failed the acceptance against 12 with 6 (docs/theory.md section 8).
+    instead of 3 took the real-map runs failing the acceptance from 28 to 12 of 1536, but with a 0.2 s actuator lag
+    64 of 160 paper-scenario runs lost their accuracy (7 with 3): not kept (docs/theory.md section 8).
     """
 
     K_theta_radps: float = 1.0
-    k_theta_per_rad: float = 6.0
+    k_theta_per_rad: float = 3.0
 
     def __post_init__(self) -> None:
         _typed(self)
