@@ -160,11 +160,13 @@ def simulate_scan(env: Environment, pose: Pose2D, params: LidarParams, rng: np.r
 
 
 def endpoints_world(ranges_m: np.ndarray, poses: np.ndarray, params: LidarParams) -> np.ndarray:
-    """World-frame end-points ``(m, 2)`` of all finite beams of ``ranges_m (n, k)`` seen from robot ``poses (n, 3)``."""
+    """World-frame end-points ``(m, 2)`` of all finite beams of ``ranges_m (n, k)`` seen from robot ``poses (n, 3)``,
+    robot by robot in beam order."""
     r = np.asarray(ranges_m, dtype=float).reshape(-1, params.n_beams)
     lp = laser_poses(poses, params)
     c, s = fan_directions(lp[:, 2], params.beam_angles_rad())
     ok = np.isfinite(r)
+    r = np.where(ok, r, 0.0)  # no inf * 0 where a direction component is 0
     x = lp[:, 0:1] + r * c
     y = lp[:, 1:2] + r * s
     return np.column_stack((x[ok], y[ok]))

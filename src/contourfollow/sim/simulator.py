@@ -27,12 +27,11 @@ from typing import Any, Protocol
 import numpy as np
 
 from contourfollow.errors import InputError
-from contourfollow.geometry import fan_directions
 from contourfollow.sim import fastloop
 from contourfollow.sim.environment import Environment
 from contourfollow.sim.fault_runtime import FaultRuntime
 from contourfollow.sim.faults import FaultSet
-from contourfollow.sim.lidar import LidarParams, laser_poses, to_scan
+from contourfollow.sim.lidar import LidarParams, endpoints_world, to_scan
 from contourfollow.sim.result import RunResult
 from contourfollow.sim.robot import OdometryModel, RobotParams, advance_odometry, integrate_unicycle, limit_command
 from contourfollow.types import Command, Pose2D, Status
@@ -397,11 +396,6 @@ class _Threaded:
 
 def _keep_points(points: list[list[np.ndarray]], idx: np.ndarray, ranges: np.ndarray, p: np.ndarray,
                  lidar: LidarParams) -> None:
-    lp = laser_poses(p, lidar)
-    c, s = fan_directions(lp[:, 2], lidar.beam_angles_rad())
-    ok = np.isfinite(ranges)
-    x = lp[:, 0:1] + np.where(ok, ranges, 0.0) * c
-    y = lp[:, 1:2] + np.where(ok, ranges, 0.0) * s
-    for q, j in enumerate(idx):
-        m = ok[q]
-        points[j].append(np.column_stack((x[q, m], y[q, m])))
+    pts = endpoints_world(ranges, p, lidar)
+    for j, part in zip(idx, np.split(pts, np.cumsum(np.isfinite(ranges).sum(axis=1))[:-1])):
+        points[j].append(part)
