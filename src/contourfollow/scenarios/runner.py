@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
-from collections.abc import Callable
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass
 from typing import Any
 
@@ -13,7 +13,7 @@ import numpy as np
 from contourfollow import metrics as metrics_mod
 from contourfollow.errors import InputError
 from contourfollow.fast import FastContourFollower
-from contourfollow.params import FollowerParams, preset
+from contourfollow.params import FollowerParams, from_dict, preset
 from contourfollow.scenarios import Scenario, build_dataclass
 from contourfollow.sim.environment import Environment
 from contourfollow.sim.faults import FaultSet
@@ -78,11 +78,18 @@ def build_env(scenario: Scenario) -> Environment:
 
 
 def controller_params(scenario: Scenario, *, preset_name: str | None = None, speed_mps: float | None = None,
-                      distance_m: float | None = None, side: str | None = None) -> FollowerParams:
-    """The scenario's controller parameters with command-line overrides (a preset keeps the scenario's d and v)."""
+                      distance_m: float | None = None, side: str | None = None,
+                      params: Mapping[str, Any] | None = None) -> FollowerParams:
+    """The scenario's controller parameters with command-line overrides (a preset keeps the scenario's d and v).
+
+    ``params`` is a nested mapping of parameter overrides (as in a parameter YAML file, e.g.
+    ``{"turn": {"k_theta_per_rad": 6.0}}``), applied after the preset and before speed, distance and side.
+    """
     p = scenario.controller
     if preset_name is not None:
         p = dataclasses.replace(preset(preset_name), d_des_m=p.d_des_m, v_mps=p.v_mps, side=p.side)
+    if params:
+        p = from_dict(dict(params), base=p, source=f"{scenario.source}: parameter overrides")
     changes: dict[str, Any] = {}
     if speed_mps is not None:
         changes["v_mps"] = speed_mps
@@ -105,6 +112,7 @@ def run(
     speed_mps: float | None = None,
     distance_m: float | None = None,
     side: str | None = None,
+    params: Mapping[str, Any] | None = None,
     progress: Callable[[float], None] | None = None,
     controller: Controller | None = None,
     env: Environment | None = None,
@@ -124,7 +132,7 @@ def run(
     if faults is not None and not isinstance(faults, FaultSet):
         raise InputError(f"faults of run must be a FaultSet (FaultSet.parse({{...}})); got {type(faults).__name__}")
     params = controller_params(scenario, preset_name=preset_name, speed_mps=speed_mps, distance_m=distance_m,
-                               side=side)
+                               side=side, params=params)
     env = build_env(scenario) if env is None else env
     robot = build_dataclass(RobotParams, scenario.robot, f"{scenario.source}: robot")
     lidar = build_dataclass(LidarParams, scenario.lidar, f"{scenario.source}: lidar")

@@ -13,7 +13,8 @@ A campaign file::
       frozen: {default: 1.0, ladder: [2.0, 5.0], fields: {restamp: false}}
     variants:                      # controller variations (default: one variant 'default' with no change)
       default: {}
-      fast: {speed_mps: 0.3}       # keys: preset, speed_mps, distance_m, side
+      fast: {speed_mps: 0.3}       # keys: preset, speed_mps, distance_m, side, params
+      stiff: {params: {turn: {k_theta_per_rad: 6.0}}}   # params: overrides as in a parameter file
 
 Unknown keys are errors naming the file and the key, with a did-you-mean suggestion. :func:`expand` turns a
 campaign into :class:`RunSpec` s, each with a unique ``key`` (the primary key of the results store).
@@ -30,11 +31,12 @@ from typing import Any
 
 from contourfollow.errors import InputError
 from contourfollow.inputs import check_keys, did_you_mean, read_yaml
+from contourfollow.params import from_dict
 from contourfollow.sim.faults import FAULTS, FaultSet
 
 _KEYS = ("name", "description", "scenarios", "seeds", "duration_s", "baseline", "faults", "variants")
 _FAULT_KEYS = ("default", "ladder", "fields")
-_VARIANT_KEYS = ("preset", "speed_mps", "distance_m", "side")
+_VARIANT_KEYS = ("preset", "speed_mps", "distance_m", "side", "params")
 
 
 @dataclass(frozen=True)
@@ -168,6 +170,8 @@ def parse(data: Any, source: str = "campaign") -> Campaign:
         if not isinstance(ov, Mapping):
             raise InputError(f"variants.{vname} in {source} must be a mapping")
         check_keys(ov, _VARIANT_KEYS, f"{source}: variants.{vname}")
+        if "params" in ov:  # checked now rather than in every run
+            from_dict(ov["params"] or {}, source=f"{source}: variants.{vname}.params")
         variants[str(vname)] = {("preset_name" if k == "preset" else k): v for k, v in ov.items()}
     return Campaign(str(data.get("name", Path(source).stem)), str(data.get("description", "")), source,
                     tuple(scenarios), seeds, duration, tuple(settings), variants)

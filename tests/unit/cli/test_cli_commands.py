@@ -9,6 +9,7 @@ import numpy as np
 import pytest
 
 from contourfollow.cli import COMMANDS, RecordingController, main
+from contourfollow.errors import InputError
 from contourfollow.follower import ContourFollower
 from contourfollow.params import preset
 from contourfollow.saturation import analyse
@@ -100,6 +101,16 @@ def test_start_auto_overrides_the_scenario_start(tmp_path) -> None:
     trace = np.genfromtxt(out_dir / "trace.csv", delimiter=",", names=True)
     sc = load("straight-wall")
     assert (trace["x_true_m"][0], trace["y_true_m"][0]) != pytest.approx((sc.start.x_m, sc.start.y_m))
+
+
+def test_parameter_overrides_apply_after_the_preset_and_before_the_speed() -> None:
+    sc = load("straight-wall")
+    p = runner.controller_params(sc, preset_name="paper-cf", speed_mps=0.25,
+                                 params={"turn": {"k_theta_per_rad": 7.5}, "v_mps": 0.1})
+    assert (p.turn.k_theta_per_rad, p.turn.K_theta_radps, p.v_mps) == (7.5, 0.25, 0.25)  # K of paper-cf kept
+    assert p.wall == runner.controller_params(sc, preset_name="paper-cf").wall
+    with pytest.raises(InputError, match="unknown key 'trun' in .*parameter overrides"):
+        runner.controller_params(sc, params={"trun": {}})
 
 
 def test_recording_controller_records_and_changes_nothing() -> None:

@@ -25,6 +25,8 @@ def test_expansion_counts_and_unique_keys() -> None:
     frozen = next(s for s in specs if s.setting.fault == "frozen")
     assert frozen.setting.faults.faults[0].restamp is True
     assert next(s for s in specs if s.variant == "fast").overrides == {"speed_mps": 0.25}
+    stiff = campaign.parse({**BASE, "variants": {"stiff": {"params": {"turn": {"k_theta_per_rad": 6.0}}}}}, "c.yaml")
+    assert campaign.expand(stiff)[0].overrides == {"params": {"turn": {"k_theta_per_rad": 6.0}}}
     small = campaign.expand(c, seeds=1, max_duration_s=2.0)
     assert len(small) == 2 * 2 * 5 and {s.duration_s for s in small} == {2.0}
     assert not {s.key for s in small} & {s.key for s in specs}  # shortened runs have their own keys
@@ -43,6 +45,9 @@ def test_expansion_counts_and_unique_keys() -> None:
     ({"faults": {"dropout": {"default": 0.1, "fields": {"prob": 0.2}}}}, "must not set the level 'prob'"),
     ({"faults": {"frozen": {"default": 1.0, "fields": {"restamp": "yes"}}}}, "restamp of FrozenScanner"),
     ({"variants": {"a": {"speed": 0.3}}}, "unknown key 'speed' in c.yaml: variants.a (did you mean 'speed_mps'?)"),
+    ({"variants": {"a": {"params": {"trun": {}}}}},
+     "unknown key 'trun' in c.yaml: variants.a.params (did you mean 'turn'?)"),
+    ({"variants": {"a": {"params": {"turn": {"k_theta_per_rad": -1.0}}}}}, "k_theta_per_rad of TurnLawParams"),
     ({"scenarios": ["straight-wal"]}, "unknown scenario 'straight-wal' (did you mean 'straight-wall'?)"),
     ({"seeds": 0}, "seeds in c.yaml must be >= 1"),
     ({"seeds": [1, -2]}, "seeds in c.yaml must be a count >= 1 or a list of ints >= 0"),
