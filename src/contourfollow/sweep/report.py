@@ -176,12 +176,24 @@ def markdown(rows: Sequence[Row], *, title: str, command: str, notes: Sequence[s
               "p95 above the scenario's `settled_p95_max_m` (or no settled sample), or a progress failure (laps, "
               "reach/return, path length, idle time). Rates are over scenarios x seeds.", ""]
     durations = by(rows, "scenario")
-    lines += ["| scenario | simulated s per run | baseline (no fault) runs broken |", "|---|---|---|"]
+    lines += ["| scenario | simulated s per run | baseline (no fault) runs broken | broken baseline runs (seed: what) |",
+              "|---|---|---|---|"]
     for scen in scenarios:
         base = [r for r in durations[(scen,)] if not r["fault"]]
         g = group(base)
         dur = max(float(r["duration_s"]) for r in durations[(scen,)])  # runs that collided stopped early
-        lines.append(f"| {scen} | {dur:g} | {g.broke}/{g.runs} |")
+        which = ", ".join(f"{r['seed']}: {r['broke_by']}" for r in sorted(base, key=lambda r: r["seed"]) if r["broke"])
+        lines.append(f"| {scen} | {dur:g} | {g.broke}/{g.runs} | {which or '-'} |")
+    if faults:
+        lines += _fault_sections(rows, faults, scenarios)
+    if plots:
+        lines += ["", "## Plots", ""] + [f"![{p}]({p})" for p in plots]
+    return "\n".join(lines) + "\n"
+
+
+def _fault_sections(rows: Sequence[Row], faults: Sequence[str], scenarios: Sequence[str]) -> list[str]:
+    """Acceptance at the default fault levels, where each fault starts to break, the ladders."""
+    lines: list[str] = []
     dflt = [r for r in rows if r["fault"] and r["is_default"]]
     hits = [r for r in dflt if r.get("collided")]
     lines += ["", "## Acceptance: collisions at the default fault levels", ""]
@@ -221,6 +233,4 @@ def markdown(rows: Sequence[Row], *, title: str, command: str, notes: Sequence[s
         which = "; ".join(f"{s}: {','.join(str(r['seed']) for r in sorted(b, key=lambda r: r['seed']))}"
                           for (s,), b in sorted(bad.items()))
         lines.append(f"| {fault} | {level:g} " + _cells(g) + f" {which or '-'} |")
-    if plots:
-        lines += ["", "## Plots", ""] + [f"![{p}]({p})" for p in plots]
-    return "\n".join(lines) + "\n"
+    return lines

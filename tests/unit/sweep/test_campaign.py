@@ -85,6 +85,17 @@ def test_shipped_robustness_campaign_covers_every_fault_and_paper_scenario() -> 
     assert all(sum(1 for s in c.settings if s.fault == f) >= 3 for f in FAULTS)  # a ladder for each
 
 
+def test_shipped_maps_campaign_runs_the_shipped_maps_without_faults() -> None:
+    from pathlib import Path
+
+    from contourfollow.scenarios import load
+
+    c = campaign.load(Path(__file__).resolve().parents[3] / "campaigns" / "maps.yaml")
+    specs = campaign.expand(c)
+    assert len(specs) == 2 * 20 and {s.setting.fault for s in specs} == {""}
+    assert all(load(s).map_path is not None and load(s).duration_s == 600 for s in c.scenarios)
+
+
 def test_store_records_each_key_once_and_flattens_metrics(tmp_path) -> None:  # type: ignore[no-untyped-def]
     assert flatten({"a": {"b": 1.5, "c": None}, "ok": True, "l": [1]}) == {"a__b": 1.5, "a__c": None, "ok": 1,
                                                                           "l": "[1]"}
@@ -118,3 +129,16 @@ def test_break_levels_count_only_runs_the_fault_broke() -> None:
     assert break_levels(rows) == {"dropout": {"s": (0.3, 0.3)}, "latency": {"s": (None, 0.1)}}
     g = group([r for r in rows if r["fault"] == "dropout"])
     assert (g.runs, g.broke, g.accuracy_fail, g.p95_median_mm) == (4, 3, 3, 15.0)
+
+
+def test_report_of_a_campaign_without_faults_lists_the_broken_runs_and_no_fault_tables() -> None:
+    from contourfollow.sweep.report import markdown
+
+    rows = [{"key": f"m{seed}", "scenario": "mymap", "variant": "default", "fault": "", "fault_level": 0.0,
+             "is_default": 1, "seed": seed, "broke": int(seed == 2), "collided": 0, "duration_s": 600.0,
+             "broke_by": "progress" if seed == 2 else "", "distance_error_m__p95": 0.03} for seed in range(4)]
+    text = markdown(rows, title="t", command="c", notes=[], plots=[])
+    assert "| mymap | 600 | 1/4 | 2: progress |" in text
+    assert "## Ladders" not in text and "default fault levels" not in text
+    with_fault = rows + [{**rows[0], "key": "f0", "fault": "dropout", "fault_level": 0.1}]
+    assert "## Ladders" in markdown(with_fault, title="t", command="c", notes=[], plots=[])
