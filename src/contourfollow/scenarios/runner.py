@@ -181,7 +181,10 @@ def check_acceptance(out: RunOutput) -> list[str]:
         fails.append(f"collisions {m.collisions} > {acc.collisions_max}")
     p95 = m.distance_error_m.p95
     limit = settled_p95_limit_m(out)
-    if not (p95 <= limit):
+    if math.isnan(p95):  # every sample is in a transient or outside wall following
+        fails.append(f"settled distance error p95 undefined: no settled sample (the robot never settled on a "
+                     f"wall; limit {limit:.4f} m)")
+    elif not p95 <= limit:
         fails.append(f"settled distance error p95 {p95:.4f} m > {limit:.4f} m")
     if acc.min_laps is not None and not (m.laps >= acc.min_laps):
         fails.append(f"laps {m.laps:.2f} < {acc.min_laps}")

@@ -142,3 +142,16 @@ def test_report_of_a_campaign_without_faults_lists_the_broken_runs_and_no_fault_
     assert "## Ladders" not in text and "default fault levels" not in text
     with_fault = rows + [{**rows[0], "key": "f0", "fault": "dropout", "fault_level": 0.1}]
     assert "## Ladders" in markdown(with_fault, title="t", command="c", notes=[], plots=[])
+
+
+def test_a_run_that_never_settles_fails_on_accuracy_with_a_message_that_says_so() -> None:
+    from contourfollow.scenarios import load
+    from contourfollow.scenarios.runner import check_acceptance, run
+    from contourfollow.sweep.execute import breaks
+
+    out = run(load("straight-wall"), 0, duration_s=2.0)  # shorter than the settling time: no settled sample
+    assert out.metrics.distance_error_m.n == 0
+    fails = check_acceptance(out)
+    assert fails[0] == ("settled distance error p95 undefined: no settled sample (the robot never settled on a "
+                        "wall; limit 0.0200 m)")
+    assert breaks(fails) == ["accuracy", "progress"]  # progress: 2 s does not reach the end of the wall
