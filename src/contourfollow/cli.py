@@ -30,7 +30,7 @@ import importlib.util
 import sys
 from collections.abc import Callable, Sequence
 from pathlib import Path
-from typing import NoReturn
+from typing import Any, NoReturn
 
 from contourfollow import bench, cli_compare, cli_mapping, cli_output, cli_replay
 from contourfollow.errors import InputError
@@ -161,6 +161,7 @@ def _run_and_write(scenario_arg: str, args: argparse.Namespace, default_out: Pat
                          progress=progress, controller=recorder, faults=faults, **overrides)
     for note in getattr(out.env, "warnings", ()):
         sys.stderr.write(f"{PROG}: warning: {note}\n")
+    out = _with_acceptance(out, getattr(args, "duration", None))
     outputs = _write_outputs(out, out_dir, plot=plot, animate=animate, bag=bag, recorder=recorder)
     rows = cli_output.summary_rows(out.metrics, omega_max_radps=out.params.limits.omega_max_radps,
                                    n_steps=out.result.n_steps, outputs=outputs, d_des_m=out.params.d_des_m)
@@ -168,6 +169,18 @@ def _run_and_write(scenario_arg: str, args: argparse.Namespace, default_out: Pat
         rows.insert(5, ("faults", FaultSet.parse(out.metrics.extra["faults"]).label()))
     cli_output.print_table(f"contourfollow run: {scenario.name}", rows)
     return 0
+
+
+def _with_acceptance(out: Any, duration_s: float | None) -> Any:
+    """The run with its scenario's acceptance verdict in the metrics (``acceptance``: passed, failures, and whether
+    progress was judged: not when ``--duration`` cut the run short of the scenario's duration)."""
+    from contourfollow.scenarios import runner
+
+    fails = runner.judged_failures(out, duration_s)
+    verdict = {"passed": not fails, "failures": fails,
+               "progress_judged": duration_s is None or duration_s >= out.scenario.duration_s - 1e-9}
+    return dataclasses.replace(out, metrics=dataclasses.replace(out.metrics,
+                                                                extra={**out.metrics.extra, "acceptance": verdict}))
 
 
 def _write_outputs(out: object, out_dir: Path, *, plot: bool, animate: bool, bag: Path | None,

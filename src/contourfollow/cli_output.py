@@ -150,6 +150,10 @@ def summary_rows(m: Metrics, *, omega_max_radps: float, n_steps: int, outputs: S
     ]
     if math.isfinite(m.laps):
         rows.append(("laps", f"{m.laps:.2f}"))
+    verdict = m.extra.get("acceptance")
+    if verdict is not None:
+        text = "passed" if verdict["passed"] else "FAILED: " + "; ".join(verdict["failures"])
+        rows.append(("acceptance", text + ("" if verdict["progress_judged"] else " (progress not judged: --duration)")))
     rows += [(name, str(path)) for name, path in outputs]
     return rows
 

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
-from collections.abc import Callable, Mapping
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
 from typing import Any
 
@@ -171,6 +171,26 @@ def pick_start(scenario: Scenario, env: Environment, params: FollowerParams, rob
     side = params.side if params.side != "auto" else "right"
     rng = np.random.default_rng(np.random.SeedSequence([int(seed), 0x5717]))
     return auto_start(env, rng, params.d_des_m, side, robot.radius_m)
+
+
+def failure_kinds(fails: Sequence[str]) -> list[str]:
+    """What acceptance failures say broke, in order: ``collision``, ``accuracy`` (settled p95) or ``progress``."""
+    kinds = []
+    for f in fails:
+        kind = "collision" if f.startswith("collisions") else "accuracy" if f.startswith("settled") else "progress"
+        if kind not in kinds:
+            kinds.append(kind)
+    return kinds
+
+
+def judged_failures(out: RunOutput, duration_s: float | None, fails: Sequence[str] | None = None) -> list[str]:
+    """``fails`` (default: :func:`check_acceptance`), without the progress criteria when ``duration_s`` (the duration
+    asked for) cuts the run short of the scenario's own: laps, reach and return, path length and idle time cannot
+    be judged then."""
+    fails = check_acceptance(out) if fails is None else list(fails)
+    if duration_s is not None and duration_s < out.scenario.duration_s - 1e-9:
+        fails = [f for f in fails if failure_kinds([f]) != ["progress"]]
+    return fails
 
 
 def check_acceptance(out: RunOutput) -> list[str]:

@@ -26,16 +26,6 @@ Row = dict[str, Any]
 CONNECT_TIMEOUT_S = 10.0  # to reach a Dask scheduler
 
 
-def breaks(fails: Sequence[str]) -> list[str]:
-    """What a run's acceptance failures say broke: ``collision``, ``accuracy`` (settled p95) or ``progress``."""
-    kinds = []
-    for f in fails:
-        kind = "collision" if f.startswith("collisions") else "accuracy" if f.startswith("settled") else "progress"
-        if kind not in kinds:
-            kinds.append(kind)
-    return kinds
-
-
 def run_one(spec: RunSpec) -> Row:
     """Run one campaign run and return its store row (key fields, flattened metrics, what broke)."""
     from contourfollow.scenarios import load
@@ -45,10 +35,7 @@ def run_one(spec: RunSpec) -> Row:
     out = runner.run(load(spec.scenario), spec.seed, duration_s=spec.duration_s, faults=spec.setting.faults,
                      **spec.overrides)
     fails = runner.check_acceptance(out)
-    judged = fails
-    if spec.duration_s is not None and spec.duration_s < out.scenario.duration_s - 1e-9:
-        # a run cut short of the scenario's duration cannot be judged on progress (laps, reach, path length)
-        judged = [f for f in fails if breaks([f]) != ["progress"]]
+    judged = runner.judged_failures(out, spec.duration_s, fails)
     doc = out.metrics.to_dict()
     doc.pop("faults", None)
     hit = ""
@@ -59,7 +46,7 @@ def run_one(spec: RunSpec) -> Row:
         "key": spec.key, "scenario": out.scenario.name, "variant": spec.variant, "fault": spec.setting.fault,
         "fault_level": spec.setting.level, "is_default": int(spec.setting.is_default),
         "faults": spec.setting.label, "seed": spec.seed, "duration_s": float(out.result.duration_s),
-        "broke": int(bool(judged)), "broke_by": ",".join(breaks(judged)), "fails": "; ".join(fails),
+        "broke": int(bool(judged)), "broke_by": ",".join(runner.failure_kinds(judged)), "fails": "; ".join(fails),
         "wall_s": time.perf_counter() - t0, "metrics_json": json.dumps(doc), "collided_with": hit,
     }
     for k, v in flatten(doc).items():

@@ -73,6 +73,9 @@ def test_run_writes_outputs_and_summary(tmp_path, capsys: pytest.CaptureFixture[
     assert stderr == ""
     m = json.loads((out_dir / "metrics.json").read_text())
     assert m["scenario"] == "straight-wall" and m["seed"] == 3 and m["duration_s"] == 5.0
+    # 5 s is within the settling time and short of the scenario's 150 s: accuracy fails, progress is not judged
+    assert m["acceptance"] == {"passed": False, "progress_judged": False, "failures": [
+        "settled distance error p95 undefined: no settled sample (the robot never settled on a wall; limit 0.0200 m)"]}
     rows = (out_dir / "trace.csv").read_text().splitlines()
     assert len(rows) == 1 + 50
     assert not (out_dir / "plot.png").exists()
@@ -80,7 +83,7 @@ def test_run_writes_outputs_and_summary(tmp_path, capsys: pytest.CaptureFixture[
     # long output paths are folded over several table lines: compare without blanks and cell borders
     flat = "".join(ch for ch in stdout if not ch.isspace() and ch not in "│┃")
     for text in ("straight-wall", "min clearance", "settled error", "saturated steps", "path length",
-                 "metrics.json", "trace.csv", str(out_dir / "metrics.json")):
+                 "acceptance", "FAILED: settled distance error p95 undefined", "metrics.json", "trace.csv", str(out_dir / "metrics.json")):
         assert text.replace(" ", "") in flat
 
 

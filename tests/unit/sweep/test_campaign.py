@@ -146,12 +146,13 @@ def test_report_of_a_campaign_without_faults_lists_the_broken_runs_and_no_fault_
 
 def test_a_run_that_never_settles_fails_on_accuracy_with_a_message_that_says_so() -> None:
     from contourfollow.scenarios import load
-    from contourfollow.scenarios.runner import check_acceptance, run
-    from contourfollow.sweep.execute import breaks
+    from contourfollow.scenarios.runner import check_acceptance, failure_kinds, judged_failures, run
 
     out = run(load("straight-wall"), 0, duration_s=2.0)  # shorter than the settling time: no settled sample
     assert out.metrics.distance_error_m.n == 0
     fails = check_acceptance(out)
     assert fails[0] == ("settled distance error p95 undefined: no settled sample (the robot never settled on a "
                         "wall; limit 0.0200 m)")
-    assert breaks(fails) == ["accuracy", "progress"]  # progress: 2 s does not reach the end of the wall
+    assert failure_kinds(fails) == ["accuracy", "progress"]  # progress: 2 s does not reach the end of the wall
+    assert judged_failures(out, 2.0) == fails[:1]  # asked for 2 s: progress is not judged
+    assert judged_failures(out, None) == fails
