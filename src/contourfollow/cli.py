@@ -177,8 +177,7 @@ def _with_acceptance(out: Any, duration_s: float | None) -> Any:
     from contourfollow.scenarios import runner
 
     fails = runner.judged_failures(out, duration_s)
-    verdict = {"passed": not fails, "failures": fails,
-               "progress_judged": duration_s is None or duration_s >= out.scenario.duration_s - 1e-9}
+    verdict = {"passed": not fails, "failures": fails, "progress_judged": runner.progress_judged(out, duration_s)}
     return dataclasses.replace(out, metrics=dataclasses.replace(out.metrics,
                                                                 extra={**out.metrics.extra, "acceptance": verdict}))
 

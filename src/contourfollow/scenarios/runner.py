@@ -183,12 +183,16 @@ def failure_kinds(fails: Sequence[str]) -> list[str]:
     return kinds
 
 
+def progress_judged(out: RunOutput, duration_s: float | None) -> bool:
+    """Whether a run asked for ``duration_s`` can be judged on progress: not when that cuts it short of the
+    scenario's own duration (laps, reach and return, path length and idle time need the whole run)."""
+    return duration_s is None or duration_s >= out.scenario.duration_s - 1e-9
+
+
 def judged_failures(out: RunOutput, duration_s: float | None, fails: Sequence[str] | None = None) -> list[str]:
-    """``fails`` (default: :func:`check_acceptance`), without the progress criteria when ``duration_s`` (the duration
-    asked for) cuts the run short of the scenario's own: laps, reach and return, path length and idle time cannot
-    be judged then."""
+    """``fails`` (default: :func:`check_acceptance`), without the progress ones unless :func:`progress_judged`."""
     fails = check_acceptance(out) if fails is None else list(fails)
-    if duration_s is not None and duration_s < out.scenario.duration_s - 1e-9:
+    if not progress_judged(out, duration_s):
         fails = [f for f in fails if failure_kinds([f]) != ["progress"]]
     return fails
 

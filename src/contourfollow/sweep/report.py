@@ -176,8 +176,8 @@ def markdown(rows: Sequence[Row], *, title: str, command: str, notes: Sequence[s
               "p95 above the scenario's `settled_p95_max_m` (or no settled sample), or a progress failure (laps, "
               "reach/return, path length, idle time). Rates are over scenarios x seeds.", ""]
     durations = by(rows, "scenario")
-    lines += ["| scenario | simulated s per run | baseline (no fault) runs broken | broken baseline runs (seed: what) |",
-              "|---|---|---|---|"]
+    lines += ["| scenario | simulated s per run | baseline (no fault) runs broken | broken baseline runs "
+              "(seed: what) |", "|---|---|---|---|"]
     for scen in scenarios:
         base = [r for r in durations[(scen,)] if not r["fault"]]
         g = group(base)

@@ -83,7 +83,8 @@ def test_run_writes_outputs_and_summary(tmp_path, capsys: pytest.CaptureFixture[
     # long output paths are folded over several table lines: compare without blanks and cell borders
     flat = "".join(ch for ch in stdout if not ch.isspace() and ch not in "│┃")
     for text in ("straight-wall", "min clearance", "settled error", "saturated steps", "path length",
-                 "acceptance", "FAILED: settled distance error p95 undefined", "metrics.json", "trace.csv", str(out_dir / "metrics.json")):
+                 "acceptance", "FAILED: settled distance error p95 undefined", "metrics.json", "trace.csv",
+                 str(out_dir / "metrics.json")):
         assert text.replace(" ", "") in flat
 
 
