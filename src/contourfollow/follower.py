@@ -151,7 +151,7 @@ class ContourFollower:
             # a point on the followed side nearer than the wall line: the line runs on past an open corner that
             # is already beside or behind the robot (or something stands off the wall); the circle goes round it
             rho, _ = perception.nearest_side_point(points, sign, p.loss.max_distance_factor * p.d_des_m, 0.0)
-            if rho < d_wall - p.loss.jump_m:
+            if rho < d_wall - p.loss.nearer_m:
                 obs = dataclasses.replace(obs, wall_lost=True, wall_found=False)
         mem.last_d_wall_m = d_wall
         radius = p.supervisor.small_orbit_m

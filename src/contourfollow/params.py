@@ -176,12 +176,19 @@ class LossParams:
     ``max_distance_factor * d_des``, is a loss too, and so is a jump of d_000 by more than ``jump_m`` from one scan
     to the next (a step in the contour: a door recess, the end of a cabinet). While following, a fused wall distance
     that grows past ``drift_factor * d_des`` is a loss as well (an open corner rounded wide, the wall drifting away
-    from the robot); one that is already beyond it, at a start, converges.
+    from the robot); one that is already beyond it, at a start, converges. A return on the followed side nearer than
+    the fused wall line by more than ``nearer_m`` is a loss (the line runs on past an open corner beside the
+    robot). On maps of 0.1 m cells whose walls run slanted to the grid set ``nearer_m`` to 0.13: with 0.1 each step
+    of a wall's staircase, with range noise, reads as an open corner about half the time (measured: 8 -> 1 of 192
+    runs failing the real-map acceptance on two such maps; Willow, 0.1 m cells but walls along the grid, 7 of 384
+    either way); on the Intel map (0.05 m) 0.13 left more runs trapped in pockets (14 -> 27 of 384), so the default
+    stays 0.1 (docs/theory.md section 8).
     """
 
     threshold_high: float = 0.12
     threshold_low: float = 0.06
     jump_m: float = 0.1
+    nearer_m: float = 0.1
     lost_window_deg: int = 5
     max_distance_factor: float = 2.0
     min_valid_beams: int = 12
@@ -189,7 +196,7 @@ class LossParams:
 
     def __post_init__(self) -> None:
         _typed(self)
-        _positive(self, "threshold_high", "threshold_low", "max_distance_factor", "jump_m", "drift_factor")
+        _positive(self, "threshold_high", "threshold_low", "max_distance_factor", "jump_m", "nearer_m", "drift_factor")
         _check(self, "threshold_low", self.threshold_low <= self.threshold_high, "<= threshold_high")
         _check(self, "lost_window_deg", 2 <= self.lost_window_deg <= 45, "in [2, 45]")
         _check(self, "min_valid_beams", 3 <= self.min_valid_beams <= 46, "in [3, 46]")

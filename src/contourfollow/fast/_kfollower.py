@@ -295,7 +295,7 @@ def step(pf, pi, sf, si, ranges, angle_min, inc, range_min, range_max, stamp, ox
         lost, found = True, False  # the fused distance jumped or drifted out (follower.step)
     if mode_now == WF and math.isfinite(d_wall) and not lost:  # a side point nearer than the wall line
         rho = nearest_side_point(n, xy, beam, inc_abs, n_beams, sign, pf[P_LOSS_MAX_FACTOR] * pf[P_D_DES], 0.0)[0]
-        if rho < d_wall - pf[P_LOSS_JUMP]:
+        if rho < d_wall - pf[P_LOSS_NEARER]:
             lost, found = True, False
     sf[S_LAST_D_WALL] = d_wall
     radius = pf[P_SUP_SMALL_ORBIT]

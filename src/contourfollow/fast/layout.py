@@ -36,7 +36,7 @@ NL_MAX = 46
  P_LOSS_HIGH, P_LOSS_LOW, P_LOSS_JUMP, P_LOSS_MAX_FACTOR,
  P_SUP_DWELL, P_SUP_TOL, P_SUP_ANGLE, P_SUP_MARGIN, P_SUP_MIN_REORIENT, P_SUP_MIN_TURN, P_SUP_SMALL_ORBIT,
  P_V_MAX, P_OMEGA_MAX, P_RADIUS, P_RATE_BOUND, P_D_FRONT, P_V_CIRCLE, P_ACCEL, P_SUP_STUCK, P_LOSS_DRIFT,
- N_PF) = range(44)
+ P_LOSS_NEARER, N_PF) = range(45)
 
 # -------------------------------------------------------------------------------------------- integer parameters
 (Q_FIRST_BEAM, Q_LAST_BEAM, Q_LOST_WINDOW, Q_MIN_VALID, Q_MAX_REJECTED, Q_FROZEN_COUNT, Q_SIDE,
@@ -117,7 +117,7 @@ _FLOAT_FIELDS: dict[str, int] = {
     "kalman.r_init_rad2": P_KF_R_INIT, "kalman.p_init_rad2": P_KF_P_INIT, "kalman.gate_rad": P_KF_GATE,
     "kalman.rate_tau_s": P_KF_TAU, "guard.d_lat_m": P_GUARD_LAT, "guard.d_front_min_m": P_GUARD_FRONT_MIN,
     "guard.d_front_max_m": P_GUARD_FRONT_MAX, "loss.threshold_high": P_LOSS_HIGH, "loss.threshold_low": P_LOSS_LOW,
-    "loss.jump_m": P_LOSS_JUMP, "loss.max_distance_factor": P_LOSS_MAX_FACTOR, "loss.drift_factor": P_LOSS_DRIFT,
+    "loss.jump_m": P_LOSS_JUMP, "loss.nearer_m": P_LOSS_NEARER, "loss.max_distance_factor": P_LOSS_MAX_FACTOR, "loss.drift_factor": P_LOSS_DRIFT,
     "supervisor.min_dwell_s": P_SUP_DWELL, "supervisor.reacquire_tol_m": P_SUP_TOL,
     "supervisor.reacquire_angle_rad": P_SUP_ANGLE, "supervisor.guard_exit_margin_m": P_SUP_MARGIN,
     "supervisor.min_reorient_s": P_SUP_MIN_REORIENT, "supervisor.min_turn_rad": P_SUP_MIN_TURN,

@@ -61,11 +61,15 @@ def _wall_scan(d_m: float, near_m: float | None) -> Scan:
 
 
 @pytest.mark.parametrize("make", BOTH)
-@pytest.mark.parametrize(("near_m", "lost"), [(0.55, True), (0.62, False)])
-def test_a_point_nearer_than_the_wall_line_is_a_loss_of_the_wall(make, near_m: float, lost: bool) -> None:
-    # the line at 0.7 m runs on past an open corner, or something stands off the wall: more than jump_m (0.1 m)
-    # nearer than the line, the wall is taken as lost and the circle goes round the nearer contour
-    ctrl = make(FollowerParams(d_des_m=0.4, v_mps=0.3, side="right"))
+@pytest.mark.parametrize(("near_m", "nearer_m", "lost"), [(0.55, 0.1, True), (0.585, 0.1, True), (0.62, 0.1, False),
+                                                           (0.585, 0.13, False), (0.55, 0.13, True)])
+def test_a_point_nearer_than_the_wall_line_is_a_loss_of_the_wall(make, near_m: float, nearer_m: float,
+                                                                  lost: bool) -> None:
+    # the line at 0.7 m runs on past an open corner, or something stands off the wall: more than loss.nearer_m
+    # (0.1 m) nearer than the line, the wall is taken as lost and the circle goes round the nearer contour; with
+    # nearer_m 0.13 (for coarse maps) a return 0.115 m nearer is a step of the wall's staircase, not a corner
+    p = FollowerParams(d_des_m=0.4, v_mps=0.3, side="right")
+    ctrl = make(dataclasses.replace(p, loss=dataclasses.replace(p.loss, nearer_m=nearer_m)))
     for k in range(5):
         _, status = ctrl.step(_wall_scan(0.7, None), Pose2D(0.03 * k, 0.0, 0.0), 0.1 * k)
         assert status.mode is Mode.WALL_FOLLOWING
