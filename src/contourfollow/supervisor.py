@@ -160,9 +160,9 @@ def transition(
         occupied = inp.guard_hit_grown if state.turned_rad < 2.0 * math.pi else inp.guard_hit
         if not occupied and dwell >= p.min_reorient_s:
             return SupervisorState(Mode.WALL_FOLLOWING, inp.t_s, "guard zone clear: following the wall"), True
-        if occupied and abs(wrap_angle(state.theta_target_rad - inp.heading_rad)) < 0.05:
-            # reached theta_d but the (grown) zone is still occupied: update theta_d (the paper's "updated so as to
-            # attain an open area"); turn at least min_turn further
+        if occupied and abs(wrap_angle(state.theta_target_rad - inp.heading_rad)) < p.retarget_rad:
+            # (nearly) reached theta_d but the (grown) zone is still occupied: update theta_d (the paper's "updated
+            # so as to attain an open area"); turn at least min_turn further
             impact = inp.impact_angle_rad if math.isfinite(inp.impact_angle_rad) else inp.heading_rad
             target = reorientation_target(impact, side_sign, inp.heading_rad, p.min_turn_rad)
             return replace(state, theta_target_rad=target), False

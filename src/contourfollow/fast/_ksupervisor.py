@@ -20,6 +20,7 @@ from contourfollow.fast.layout import (
     P_SUP_DWELL,
     P_SUP_MIN_REORIENT,
     P_SUP_MIN_TURN,
+    P_SUP_RETARGET,
     P_SUP_SMALL_ORBIT,
     P_SUP_TOL,
     REORIENT,
@@ -134,7 +135,7 @@ def transition(pf: np.ndarray, sf: np.ndarray, si: np.ndarray, t_s: float, headi
         if not occupied and dwell >= pf[P_SUP_MIN_REORIENT]:
             set_state(sf, si, WF, t_s, W_GUARD_CLEAR, 0, _NAN, _NAN, _NAN, False)
             return True
-        if occupied and abs(wrap_angle(sf[S_SUP_TARGET] - heading)) < 0.05:
+        if occupied and abs(wrap_angle(sf[S_SUP_TARGET] - heading)) < pf[P_SUP_RETARGET]:
             at = impact if math.isfinite(impact) else heading
             sf[S_SUP_TARGET] = reorientation_target(at, sign, heading, pf[P_SUP_MIN_TURN])
         return False

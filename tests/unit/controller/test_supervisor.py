@@ -120,6 +120,38 @@ def test_reorientation_updates_target_when_reached_but_zone_still_occupied() -> 
     assert new.theta_target_rad == 1.0
 
 
+@pytest.mark.parametrize("retarget, heading, expect_new", [(0.05, 0.7, False), (0.35, 0.7, True), (0.35, 0.6, False)])
+def test_retarget_rad_sets_how_near_theta_d_a_blocked_turn_takes_a_new_one(retarget: float, heading: float,
+                                                                            expect_new: bool) -> None:
+    # theta_d = 1.0 and the zone still occupied: 0.3 rad short of it (heading 0.7) is near enough with 0.35,
+    # not with the default 0.05; 0.4 short (heading 0.6) is not near enough with either
+    p = dataclasses.replace(P, retarget_rad=retarget)
+    s = dataclasses.replace(S_RE, theta_target_rad=1.0)
+    new, did = supervisor.transition(s, inp(t=9.5, heading=heading, guard=True, impact=0.8), +1, 0.0, p)
+    assert did is False and new.mode is RE
+    if expect_new:  # impact + 90 deg = 2.37, more than min_turn (0.35) beyond the heading
+        assert new.theta_target_rad == pytest.approx(0.8 + math.pi / 2)
+    else:
+        assert new.theta_target_rad == 1.0
+    fast = pytest.importorskip("contourfollow.fast._ksupervisor")
+    from contourfollow.fast import layout
+    from contourfollow.params import FollowerParams
+
+    pf, _ = layout.pack_params(FollowerParams(supervisor=p))
+    sf, si = layout.fresh_state(0)
+    fast.set_state(sf, si, layout.REORIENT, 9.0, layout.W_GUARD_INVADED, layout.WF, math.nan, 1.0, math.nan, False)
+    fast.transition(pf, sf, si, 9.5, heading, True, True, 0.8, False, False, math.nan, math.nan, +1, 0.0, 0.0, 0.0,
+                    False)
+    assert sf[layout.S_SUP_TARGET] == pytest.approx(new.theta_target_rad)
+
+
+def test_retarget_rad_must_be_positive() -> None:
+    from contourfollow.errors import InputError
+
+    with pytest.raises(InputError, match="retarget_rad"):
+        SupervisorParams(retarget_rad=0.0)
+
+
 def test_initial_state() -> None:
     s = supervisor.initial_state(2.0, True, 0.4)
     assert (s.mode, s.entered_s, s.searching) == (WF, 2.0, False)

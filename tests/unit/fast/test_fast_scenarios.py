@@ -69,3 +69,25 @@ def test_the_scenario_runs_exercised_every_behaviour_and_switch(recorded_run) ->
     assert {"guard zone invaded from wall_following: possible crash", "guard zone clear: following the wall",
             "wall lost: performing the circle", "wall found again with d~ close to d~_lost"} <= {
         st.switch_reason for st in statuses}
+
+
+def test_fast_step_equals_the_reference_step_with_the_sustained_reorientation_turn() -> None:
+    # supervisor.retarget_rad = min_turn_rad (docs/theory.md section 8) in both controllers
+    scenario = load("door-trap")
+    params = controller_params(scenario, params={"supervisor": {"retarget_rad": 0.35}})
+    rec = Recorder(ContourFollower(params))
+    run(scenario, 0, duration_s=70.0, controller=rec)
+    inputs = [(scan, odom, t) for scan, odom, t, _ in rec.log]
+    assert sum(st.mode is Mode.REORIENTATION for *_, (_, st) in rec.log) >= 20  # it did re-orient
+    assert stepwise_differences(FastContourFollower(params), ContourFollower(params), inputs) == []
+
+
+def test_sustained_turn_shortens_reorientation_without_losing_accuracy() -> None:
+    # measured on the door trap, 120 s, seed 0: 7.7 s re-orienting with retarget_rad 0.05, 6.7 s with 0.35
+    scenario = load("door-trap")
+    outs = {rt: run(scenario, 0, duration_s=120.0, params={"supervisor": {"retarget_rad": rt}}) for rt in (0.05, 0.35)}
+    ro_s = {rt: float((out.result.mode == int(Mode.REORIENTATION)).sum()) * 0.1 for rt, out in outs.items()}
+    assert ro_s[0.05] > 3.0
+    assert ro_s[0.35] < 0.93 * ro_s[0.05], ro_s
+    assert outs[0.35].metrics.path_length_m > outs[0.05].metrics.path_length_m
+    assert outs[0.35].metrics.distance_error_m.p95 < 0.05
