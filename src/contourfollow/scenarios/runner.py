@@ -231,7 +231,7 @@ def check_acceptance(out: RunOutput) -> list[str]:
     if acc.max_idle_s is not None:
         idle = longest_idle_s(r, acc.idle_distance_m)
         if idle > acc.max_idle_s:
-            fails.append(f"{idle:.0f} s without moving {acc.idle_distance_m} m (limit {acc.max_idle_s} s)")
+            fails.append(f"{idle:.0f} s without moving {acc.idle_distance_m:g} m (limit {acc.max_idle_s:g} s)")
     return fails
 
 

@@ -156,3 +156,16 @@ def test_a_run_that_never_settles_fails_on_accuracy_with_a_message_that_says_so(
     assert failure_kinds(fails) == ["accuracy", "progress"]  # progress: 2 s does not reach the end of the wall
     assert judged_failures(out, 2.0) == fails[:1]  # asked for 2 s: progress is not judged
     assert judged_failures(out, None) == fails
+
+
+def test_the_idle_failure_prints_its_numbers_alike_from_an_integer_or_a_float() -> None:
+    import dataclasses
+
+    from contourfollow.scenarios import load
+    from contourfollow.scenarios.runner import check_acceptance, run
+
+    sc = load("straight-wall")
+    for idle_s, dist_m in ((1, 5), (1.0, 5.0)):  # as YAML gives them: 1 or 1.0
+        acc = dataclasses.replace(sc.acceptance, max_idle_s=idle_s, idle_distance_m=dist_m)
+        out = run(dataclasses.replace(sc, acceptance=acc), 0, duration_s=10.0)  # 10 s at 0.15 m/s: 1.5 m
+        assert [f for f in check_acceptance(out) if "without moving" in f] == ["10 s without moving 5 m (limit 1 s)"]
