@@ -129,20 +129,27 @@ def test_retarget_rad_sets_how_near_theta_d_a_blocked_turn_takes_a_new_one(retar
     s = dataclasses.replace(S_RE, theta_target_rad=1.0)
     new, did = supervisor.transition(s, inp(t=9.5, heading=heading, guard=True, impact=0.8), +1, 0.0, p)
     assert did is False and new.mode is RE
-    if expect_new:  # impact + 90 deg = 2.37, more than min_turn (0.35) beyond the heading
-        assert new.theta_target_rad == pytest.approx(0.8 + math.pi / 2)
-    else:
-        assert new.theta_target_rad == 1.0
+    # impact + 90 deg = 2.37, more than min_turn (0.35) beyond the heading
+    assert new.theta_target_rad == (pytest.approx(0.8 + math.pi / 2) if expect_new else 1.0)
+
+
+@pytest.mark.parametrize("retarget, heading", [(0.05, 0.7), (0.35, 0.7), (0.35, 0.6)])
+def test_compiled_supervisor_takes_a_new_target_as_near_theta_d_as_the_reference(retarget: float,
+                                                                                 heading: float) -> None:
     fast = pytest.importorskip("contourfollow.fast._ksupervisor")
     from contourfollow.fast import layout
     from contourfollow.params import FollowerParams
 
+    p = dataclasses.replace(P, retarget_rad=retarget)
+    ref, _ = supervisor.transition(dataclasses.replace(S_RE, theta_target_rad=1.0),
+                                   inp(t=9.5, heading=heading, guard=True, impact=0.8), +1, 0.0, p)
     pf, _ = layout.pack_params(FollowerParams(supervisor=p))
     sf, si = layout.fresh_state(0)
     fast.set_state(sf, si, layout.REORIENT, 9.0, layout.W_GUARD_INVADED, layout.WF, math.nan, 1.0, math.nan, False)
     fast.transition(pf, sf, si, 9.5, heading, True, True, 0.8, False, False, math.nan, math.nan, +1, 0.0, 0.0, 0.0,
                     False)
-    assert sf[layout.S_SUP_TARGET] == pytest.approx(new.theta_target_rad)
+    assert si[layout.T_SUP_MODE] == layout.REORIENT
+    assert sf[layout.S_SUP_TARGET] == pytest.approx(ref.theta_target_rad)
 
 
 def test_retarget_rad_must_be_positive() -> None:
