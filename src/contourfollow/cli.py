@@ -7,6 +7,7 @@
     contourfollow run SCENARIO|FILE [--out DIR] [--seed N] [--duration S] [--start X,Y,THETA_DEG|auto]
                       [--side right|left|auto] [--preset NAME] [--speed MPS] [--distance M] [--no-plot]
                       [--animate] [--bag FILE.mcap|.db3|.bag] [--fault NAME=LEVEL|NAME.FIELD=VALUE ...]
+                      [--param GROUP.NAME=VALUE ...]
     contourfollow check-gains [--preset NAME] [--omega-max RADPS] [--speed MPS]
     contourfollow sweep CAMPAIGN.yaml [--out DIR] [--workers N] [--scheduler ADDRESS] [--resume] [--seeds N]
                         [--ladder-seeds M] [--max-duration S] [--report FILE.md] [--no-plot]
@@ -140,6 +141,12 @@ def _run_and_write(scenario_arg: str, args: argparse.Namespace, default_out: Pat
             start = parse_start(start_text, "--start")
     overrides = {"preset_name": getattr(args, "preset", None), "speed_mps": getattr(args, "speed", None),
                  "distance_m": getattr(args, "distance", None), "side": getattr(args, "side", None)}
+    params = param_overrides(getattr(args, "param", None))
+    if params:
+        from contourfollow.params import from_dict
+
+        from_dict(params, base=scenario.controller, source="--param")  # an error in the user's words
+        overrides["params"] = params
     from contourfollow.sim.faults import FaultSet
 
     faults = FaultSet.from_cli(getattr(args, "fault", None))
@@ -162,6 +169,9 @@ def _run_and_write(scenario_arg: str, args: argparse.Namespace, default_out: Pat
     for note in getattr(out.env, "warnings", ()):
         sys.stderr.write(f"{PROG}: warning: {note}\n")
     out = _with_acceptance(out, getattr(args, "duration", None))
+    if params:  # what was changed, beside the results it gave
+        out = dataclasses.replace(out, metrics=dataclasses.replace(out.metrics,
+                                                                    extra={**out.metrics.extra, "params": params}))
     outputs = _write_outputs(out, out_dir, plot=plot, animate=animate, bag=bag, recorder=recorder)
     rows = cli_output.summary_rows(out.metrics, omega_max_radps=out.params.limits.omega_max_radps,
                                    n_steps=out.result.n_steps, outputs=outputs, d_des_m=out.params.d_des_m)
@@ -169,6 +179,34 @@ def _run_and_write(scenario_arg: str, args: argparse.Namespace, default_out: Pat
         rows.insert(5, ("faults", FaultSet.parse(out.metrics.extra["faults"]).label()))
     cli_output.print_table(f"contourfollow run: {scenario.name}", rows)
     return 0
+
+
+def param_overrides(items: Sequence[str] | None) -> dict[str, Any]:
+    """``--param GROUP.NAME=VALUE`` strings (values read as YAML) as the nested mapping of a parameter file, e.g.
+    ``["supervisor.retarget_rad=0.35"]`` -> ``{"supervisor": {"retarget_rad": 0.35}}``; the names and values are
+    checked when the controller's parameters are built (an unknown name is an error with a did-you-mean)."""
+    import yaml
+
+    out: dict[str, Any] = {}
+    for text in items or ():
+        key, sep, raw = str(text).partition("=")
+        path = [part.strip() for part in key.split(".")]
+        if not sep or not all(path) or not raw.strip():
+            raise InputError(f"--param must be NAME=VALUE or GROUP.NAME=VALUE (e.g. supervisor.retarget_rad=0.35); "
+                             f"got {text!r}")
+        try:
+            value = yaml.safe_load(raw)
+        except yaml.YAMLError:
+            raise InputError(f"--param value in {text!r} is not a number or word") from None
+        node = out
+        for part in path[:-1]:
+            node = node.setdefault(part, {})
+            if not isinstance(node, dict):
+                raise InputError(f"--param {key.strip()}: {part} is set to a value and used as a group")
+        if isinstance(node.get(path[-1]), dict):
+            raise InputError(f"--param {key.strip()}: {path[-1]} is a group of parameters, not a value")
+        node[path[-1]] = value
+    return out
 
 
 def _with_acceptance(out: Any, duration_s: float | None) -> Any:
@@ -284,6 +322,9 @@ def _add_run(p: argparse.ArgumentParser) -> None:
                    help="add a simulated fault, repeatable: dropout=0.1, latency=0.1, frozen.restamp=true, glass "
                         "(defaults); names: noise, dropout, spikes, mixed_pixels, frozen, blackout, latency, "
                         "odom_scale, slip, lag, rate_limit, glass, moving_obstacle")
+    p.add_argument("--param", action="append", metavar="GROUP.NAME=VALUE",
+                   help="override a controller parameter, repeatable, as in a parameter file: "
+                        "supervisor.retarget_rad=0.35, loss.nearer_m=0.13, v_mps=0.25")
 
 
 def _add_demo(p: argparse.ArgumentParser) -> None:
