@@ -25,6 +25,7 @@ import math
 import sys
 from collections.abc import Sequence
 from dataclasses import dataclass
+from pathlib import Path
 from types import SimpleNamespace
 from typing import Any
 
@@ -32,9 +33,10 @@ import numpy as np
 
 from contourfollow.errors import InputError
 from contourfollow.follower import ContourFollower
+from contourfollow.inputs import read_yaml
 from contourfollow.io import rosmsg
 from contourfollow.io.recording import poses_at
-from contourfollow.params import FollowerParams, preset
+from contourfollow.params import FollowerParams, from_dict, preset
 from contourfollow.types import STOP, Command, Mode, Pose2D, Side, Status
 
 PROG = "contourfollow-ros"
@@ -46,7 +48,9 @@ MISSING_RCLPY = (f"{PROG}: error: rclpy is not installed; it comes with ROS 2, n
 class NodeSettings:
     """The node's ROS parameters (names as declared; ``d_des_m``/``v_mps``/``accel_max_mps2`` of 0 keep the
     preset's value). ``accel_max_mps2`` is the deceleration the robot can count on: the controller's speed governor
-    keeps it able to stop before what lies ahead (``RobotLimits``; the preset's is 0.5 m/s^2).
+    keeps it able to stop before what lies ahead (``RobotLimits``; the preset's is 0.5 m/s^2). ``params_file``: a
+    YAML file of controller parameters, nested as in a parameter file (``supervisor: {retarget_rad: 0.35}``),
+    applied to the preset before the other overrides ('' for none).
 
     Examples
     --------
@@ -55,6 +59,7 @@ class NodeSettings:
     """
 
     preset: str = "default"
+    params_file: str = ""
     d_des_m: float = 0.0
     v_mps: float = 0.0
     accel_max_mps2: float = 0.0
@@ -82,8 +87,14 @@ class NodeSettings:
                 raise InputError(f"parameter {name} must be >= 0 (0 = the preset's); got {value}")
 
     def follower_params(self) -> FollowerParams:
-        """The controller parameters: the preset with the overrides and the laser mount."""
+        """The controller parameters: the preset, the parameter file, the overrides and the laser mount."""
         p = preset(self.preset)
+        if self.params_file:
+            path = Path(self.params_file)
+            data = read_yaml(path)
+            if not isinstance(data, dict):
+                raise InputError(f"parameter file {path} must hold a mapping of parameters; got {type(data).__name__}")
+            p = from_dict(data, base=p, source=str(path))
         changes: dict[str, Any] = {"side": self.side,
                                    "laser_mount": Pose2D(self.laser_x_m, self.laser_y_m, self.laser_yaw_rad)}
         if self.d_des_m > 0.0:

@@ -7,6 +7,7 @@ import importlib.metadata
 import importlib.util
 import json
 import math
+import re
 import subprocess
 import sys
 import types
@@ -142,6 +143,24 @@ def test_parameters() -> None:
         NodeSettings(scan_timeout_s=0.0)
     with pytest.raises(InputError, match="unknown preset 'fast'"):
         NodeSettings(preset="fast").follower_params()
+
+
+def test_parameter_file(tmp_path: Path) -> None:
+    f = tmp_path / "robot.yaml"
+    f.write_text("supervisor: {retarget_rad: 0.35}\nloss: {nearer_m: 0.13}\nd_des_m: 0.6\n")
+    p = settings_from_parameters({"params_file": str(f), "d_des_m": 0.45}).follower_params()
+    assert (p.supervisor.retarget_rad, p.loss.nearer_m) == (0.35, 0.13)
+    assert p.d_des_m == 0.45  # the node's own override comes after the file
+    assert NodeSettings(params_file=str(f)).follower_params().d_des_m == 0.6
+    assert NodeCore(NodeSettings(params_file=str(f))).params.supervisor.retarget_rad == 0.35
+    for text, needle in (("supervisor: {retrget_rad: 0.3}\n", "unknown key 'retrget_rad' in"),
+                         ("[1, 2]\n", "must hold a mapping of parameters; got list"),
+                         ("loss: {nearer_m: [\n", "malformed YAML in")):
+        f.write_text(text)
+        with pytest.raises(InputError, match=re.escape(needle)):
+            NodeSettings(params_file=str(f)).follower_params()
+    with pytest.raises(InputError, match="cannot read"):
+        NodeSettings(params_file=str(tmp_path / "missing.yaml")).follower_params()
 
 
 # --------------------------------------------------------------------------- the rclpy glue, against a stand-in
@@ -292,3 +311,4 @@ def test_without_rclpy_the_command_exits_2_with_one_line() -> None:
     assert proc.returncode == 2
     assert proc.stderr.splitlines() == [MISSING_RCLPY] and proc.stdout == ""
     assert "source /opt/ros/<distro>/setup.bash" in MISSING_RCLPY
+
