@@ -170,8 +170,7 @@ def _run_and_write(scenario_arg: str, args: argparse.Namespace, default_out: Pat
         sys.stderr.write(f"{PROG}: warning: {note}\n")
     out = _with_acceptance(out, getattr(args, "duration", None))
     if params:  # what was changed, beside the results it gave
-        out = dataclasses.replace(out, metrics=dataclasses.replace(out.metrics,
-                                                                    extra={**out.metrics.extra, "params": params}))
+        out = _with_extra(out, "params", params)
     outputs = _write_outputs(out, out_dir, plot=plot, animate=animate, bag=bag, recorder=recorder)
     rows = cli_output.summary_rows(out.metrics, omega_max_radps=out.params.limits.omega_max_radps,
                                    n_steps=out.result.n_steps, outputs=outputs, d_des_m=out.params.d_des_m)
@@ -216,8 +215,12 @@ def _with_acceptance(out: Any, duration_s: float | None) -> Any:
 
     fails = runner.judged_failures(out, duration_s)
     verdict = {"passed": not fails, "failures": fails, "progress_judged": runner.progress_judged(out, duration_s)}
-    return dataclasses.replace(out, metrics=dataclasses.replace(out.metrics,
-                                                                extra={**out.metrics.extra, "acceptance": verdict}))
+    return _with_extra(out, "acceptance", verdict)
+
+
+def _with_extra(out: Any, key: str, value: Any) -> Any:
+    """The run with ``value`` under ``key`` in its metrics' extra entries (written to metrics.json)."""
+    return dataclasses.replace(out, metrics=dataclasses.replace(out.metrics, extra={**out.metrics.extra, key: value}))
 
 
 def _write_outputs(out: object, out_dir: Path, *, plot: bool, animate: bool, bag: Path | None,
