@@ -140,6 +140,9 @@ def reference_rows(ref: Any, capacity: int) -> tuple[np.ndarray, np.ndarray]:
         L.S_LAST_D_WALL]] = (mem.last_d_err_m, mem.last_d000_m, mem.last_valid_scan_s, mem.repeats_stamp_s,
                              mem.repeat_heading_rad, mem.t_prev_s, mem.last_d_wall_m)
     si[L.T_REPEATS], si[L.T_STAMP_REPEATS] = mem.repeats, mem.stamp_repeats
+    r = mem.response
+    sf[[L.S_RESP_T, L.S_RESP_HEADING, L.S_RESP_RATE, L.S_RESP_COMMAND, L.S_RESP_SXY, L.S_RESP_SXX]] = (
+        r.t_s, r.heading_rad, r.rate_radps, r.command_radps, r.sxy, r.sxx)
     if mem.last_ranges is not None:
         n = mem.last_ranges.size
         si[L.T_HAS_LAST], si[L.T_LAST_N] = 1, n
@@ -162,8 +165,9 @@ def state_differences(fast: Any, ref: Any) -> list[str]:
     sf, si = bank.sf[fast._row], bank.si[fast._row]
     rf, ri = reference_rows(ref, bank.capacity)
     ints = [L.T_SIDE, L.T_SUP_SET, L.T_KF_INIT, L.T_HAS_LAST, L.T_LAST_N, L.T_REPEATS, L.T_STAMP_REPEATS]
-    plain = [L.S_LAST_D_ERR, L.S_LAST_D000, L.S_LAST_VALID_S, L.S_REPEATS_STAMP, L.S_T_PREV, L.S_LAST_D_WALL]
-    angles = [L.S_REPEAT_HEADING]
+    plain = [L.S_LAST_D_ERR, L.S_LAST_D000, L.S_LAST_VALID_S, L.S_REPEATS_STAMP, L.S_T_PREV, L.S_LAST_D_WALL,
+             L.S_RESP_T, L.S_RESP_RATE, L.S_RESP_COMMAND, L.S_RESP_SXY, L.S_RESP_SXX]
+    angles = [L.S_REPEAT_HEADING, L.S_RESP_HEADING]
     if ri[L.T_SUP_SET]:
         ints += [L.T_SUP_MODE, L.T_SUP_REASON, L.T_SUP_REASON_ARG, L.T_SUP_SEARCHING]
         plain += [L.S_SUP_ENTERED, L.S_SUP_D_ERR_LOST, L.S_SUP_LEFT_X, L.S_SUP_LEFT_Y, L.S_SUP_TURNED]

@@ -8,7 +8,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from contourfollow import estimation, laws, perception, supervisor
+from contourfollow import estimation, laws, perception, response, supervisor
 from contourfollow.errors import InputError
 from contourfollow.geometry import circular_mean, wrap_angle
 from contourfollow.params import FollowerParams
@@ -52,6 +52,7 @@ class _Memory:
     repeats_stamp_s: float = math.nan
     repeat_heading_rad: float = 0.0
     t_prev_s: float = -math.inf
+    response: response.ResponseState = dataclasses.field(default_factory=response.ResponseState)
 
 
 class ContourFollower:
@@ -85,6 +86,12 @@ class ContourFollower:
         """The followed side, once chosen."""
         return self._mem.side
 
+    @property
+    def turn_response(self) -> float:
+        """The measured fraction of a change of turn command the robot shows one step later (1: crisp; NaN
+        until a few seconds of steps have measured it; :mod:`contourfollow.response`)."""
+        return response.fraction(self._mem.response)
+
     # ------------------------------------------------------------------ step
     def step(self, scan: Scan, odom_pose: Pose2D, t_s: float) -> tuple[Command, Status]:
         """One control step: the command to apply until the next scan and what the controller did.
@@ -100,8 +107,10 @@ class ContourFollower:
             raise InputError(f"odom_pose must be a contourfollow.Pose2D; got {type(odom_pose).__name__}")
         check_time(t_s)
         p, mem = self.params, self._mem
+        mem.response = response.measure(mem.response, odom_pose.theta_rad, t_s)
         stop_reason = self._watchdog(scan, odom_pose, t_s)
         if stop_reason:
+            mem.response = response.commanded(mem.response, STOP.omega_radps)
             return STOP, self._stopped_status(stop_reason, t_s)
 
         # a gap the guard zone cannot pass through is wall (dotted glass, chair legs, SLAM specks)
@@ -163,6 +172,7 @@ class ContourFollower:
             d_err_m=estimate.d_err_m if estimate else math.nan,
             theta_err_raw_rad=float(wrap_angle(circular_mean(z) - heading)) if np.isfinite(z).any() else math.nan,
             x_m=odom_pose.x_m, y_m=odom_pose.y_m, small_object=supervisor.orbit_closed(mem.orbit, radius),
+            crisp=response.fraction(mem.response) >= sp.crisp_response,
         )
         mem.sup, switched = supervisor.transition(mem.sup, inp, sign, mem.last_d_err_m, p.supervisor)
         if switched and mem.sup.mode is Mode.WALL_FOLLOWING:
@@ -176,6 +186,7 @@ class ContourFollower:
         if estimate is not None and mem.sup.mode is Mode.WALL_FOLLOWING and not obs.wall_lost:
             mem.last_d_err_m = estimate.d_err_m
         mem.t_prev_s = t_s
+        mem.response = response.commanded(mem.response, cmd.omega_radps)
         lyap = laws.lyapunov(estimate.theta_err_rad, estimate.d_err_m, p.wall) if estimate else math.nan
         return cmd, Status(mem.sup.mode, side, estimate, obs, mem.sup.reason, mem.sup.entered_s, saturated, lyap)
 

@@ -212,13 +212,17 @@ class SupervisorParams:
     guard zone grows by this much while re-orienting, so that the robot leaves it only when it is clearly empty;
     ``min_reorient_s``: least time spent re-orienting; ``min_turn_rad``: the least turn a re-orientation target
     asks for (an obstacle beside the robot would otherwise ask for none); ``retarget_rad``: a re-orientation still
-    blocked within this of theta_d takes a new theta_d (at least ``min_turn_rad`` on). With 0.05 the turn slows
-    down towards each theta_d (the law's tail), so it leaves the zone turning slowly; ``min_turn_rad`` keeps it
+    blocked within this of theta_d takes a new theta_d (at least ``min_turn_rad`` on); ``retarget_crisp_rad`` takes its
+    place once the controller has measured that the robot follows its turn command crisply: the measured response
+    (:mod:`contourfollow.response`, the fraction of a change of turn command the odometry shows one step later;
+    1 - exp(-dt/tau) for a drive lagging by tau) is at least ``crisp_response``. With 0.05 the turn slows down
+    towards each theta_d (the law's tail) and leaves the zone turning slowly; with 0.35 (``min_turn_rad``) it keeps
     turning at K tanh(k min_turn) until the zone clears: in clutter re-orientation takes up to a third less time
-    (real maps 28 -> 21 of 1536 runs failing the acceptance, unseen maps 10 -> 2 of 768), but a robot whose turn lags
-    the command by 0.2 s then overshoots each exit (32 of 80 paper runs lost their accuracy, 3 with 0.05; none of
-    80 either way at 0.1 s). Set it to ``min_turn_rad`` on a robot that follows its turn command within 0.1 s
-    (docs/theory.md section 8). ``small_orbit_m``: when the robot turns
+    (real maps 28 -> 21 of 1536 runs failing the acceptance, unseen maps 10 -> 2 of 768), but a robot whose turn
+    lags the command by 0.2 s then overshoots each exit (32 of 80 paper runs lost their accuracy, 3 with 0.05).
+    ``crisp_response`` 0.9 counts the simulated default robot (1.00) as crisp and a 0.05 s lag (0.86), a 0.1 s lag
+    (0.63) or half its angular-acceleration limit (0.75-0.8) as not (docs/theory.md section 8); set
+    ``retarget_crisp_rad`` to ``retarget_rad`` to never sustain the turn. ``small_orbit_m``: when the robot turns
     once round (a net turn of 2 pi either way) without getting farther than this from where the turn began, it is
     going round an object too small to be a wall (a post, a speck in a map) or round a pocket of clutter: it
     leaves, drives straight and takes up a wall only once this far from where it left (0 turns the rule off).
@@ -235,6 +239,8 @@ class SupervisorParams:
     min_reorient_s: float = 0.2
     min_turn_rad: float = 0.35
     retarget_rad: float = 0.05
+    retarget_crisp_rad: float = 0.35
+    crisp_response: float = 0.9
     small_orbit_m: float = 1.5
     stuck_s: float = 30.0
 
@@ -242,7 +248,8 @@ class SupervisorParams:
         _typed(self)
         _non_negative(self, "min_dwell_s", "guard_exit_margin_m", "min_reorient_s", "min_turn_rad", "small_orbit_m",
                       "stuck_s")
-        _positive(self, "reacquire_tol_m", "reacquire_angle_rad", "retarget_rad")
+        _positive(self, "reacquire_tol_m", "reacquire_angle_rad", "retarget_rad", "retarget_crisp_rad")
+        _check(self, "crisp_response", 0.0 < self.crisp_response <= 1.0, "in (0, 1]")
 
 
 @dataclass(frozen=True)

@@ -43,6 +43,7 @@ class SupervisorInputs:
     x_m: float = 0.0  # odometry position
     y_m: float = 0.0
     small_object: bool = False  # a full turn round the followed contour within small_orbit_m (track_orbit)
+    crisp: bool = False  # the robot follows its turn command crisply (response.fraction >= crisp_response)
 
 
 @dataclass(frozen=True)
@@ -160,7 +161,8 @@ def transition(
         occupied = inp.guard_hit_grown if state.turned_rad < 2.0 * math.pi else inp.guard_hit
         if not occupied and dwell >= p.min_reorient_s:
             return SupervisorState(Mode.WALL_FOLLOWING, inp.t_s, "guard zone clear: following the wall"), True
-        if occupied and abs(wrap_angle(state.theta_target_rad - inp.heading_rad)) < p.retarget_rad:
+        retarget = p.retarget_crisp_rad if inp.crisp else p.retarget_rad
+        if occupied and abs(wrap_angle(state.theta_target_rad - inp.heading_rad)) < retarget:
             # (nearly) reached theta_d but the (grown) zone is still occupied: update theta_d (the paper's "updated
             # so as to attain an open area"); turn at least min_turn further
             impact = inp.impact_angle_rad if math.isfinite(inp.impact_angle_rad) else inp.heading_rad

@@ -13,6 +13,7 @@ import numpy as np
 from numba import njit, prange
 
 from contourfollow.fast import _kestimation as kf
+from contourfollow.fast import _kresponse
 from contourfollow.fast._kgeom import circular_mean, count_finite, pairwise_sum, wrap_angle
 from contourfollow.fast._klaws import circle_rate, heading_regulator, lyapunov, orbit_rate, stopping_speed, \
     wall_following
@@ -234,9 +235,11 @@ def step(pf, pi, sf, si, ranges, angle_min, inc, range_min, range_max, stamp, ox
          of, oi, ob, want_obs, directions):
     """ContourFollower.step: perception -> estimation -> supervisor -> law for one robot (``directions``: the
     scan layout's beam_directions table, or an empty (3, 0) array)."""
+    _kresponse.measure(sf, oth, t)
     reason, arg = watchdog(pf, pi, sf, si, ranges, range_min, range_max, stamp, ox, oy, oth, t)
     if reason != W_NONE:
         stopped_status(sf, si, reason, arg, t, of, oi)
+        sf[S_RESP_COMMAND] = 0.0
         return
     n_beams, inc_abs = ranges.size, abs(inc)
     if directions.shape[1] != n_beams:
@@ -306,7 +309,8 @@ def step(pf, pi, sf, si, ranges, angle_min, inc, range_min, range_max, stamp, ox
     small = radius > 0.0 and abs(sf[S_ORBIT_TURNED]) >= 2.0 * math.pi
     raw = wrap_angle(circular_mean(z, z.size) - heading) if count_finite(z, z.size) > 0 else math.nan
     switched = transition(pf, sf, si, t, heading, hit, grown, impact, lost, found,
-                          est[E_D_ERR] if has_est else math.nan, raw, sign, sf[S_LAST_D_ERR], ox, oy, small)
+                          est[E_D_ERR] if has_est else math.nan, raw, sign, sf[S_LAST_D_ERR], ox, oy, small,
+                          _kresponse.fraction(sf) >= pf[P_SUP_CRISP])
     if switched and si[T_SUP_MODE] == WF:
         for k in range(z.size):  # a new wall: the angles without the curvature correction (follower.step)
             z[k] = angles[pi[Q_FIRST_BEAM] + k]
@@ -320,6 +324,7 @@ def step(pf, pi, sf, si, ranges, angle_min, inc, range_min, range_max, stamp, ox
     if has_est and si[T_SUP_MODE] == WF and not lost:
         sf[S_LAST_D_ERR] = est[E_D_ERR]
     sf[S_T_PREV] = t
+    sf[S_RESP_COMMAND] = w
 
     of[O_V], of[O_OMEGA] = v, w
     of[O_THETA_WALL], of[O_RATE], of[O_D_WALL] = est[E_THETA], est[E_RATE], est[E_D_WALL]

@@ -21,6 +21,7 @@ from contourfollow.fast.layout import (
     P_SUP_MIN_REORIENT,
     P_SUP_MIN_TURN,
     P_SUP_RETARGET,
+    P_SUP_RETARGET_CRISP,
     P_SUP_SMALL_ORBIT,
     P_SUP_TOL,
     REORIENT,
@@ -122,7 +123,8 @@ def reorientation_target(impact: float, sign: int, heading: float, min_turn: flo
 @njit(cache=True)
 def transition(pf: np.ndarray, sf: np.ndarray, si: np.ndarray, t_s: float, heading: float, guard_hit: bool,
                guard_hit_grown: bool, impact: float, wall_lost: bool, wall_found: bool, d_err: float,
-               theta_err_raw: float, sign: int, last_d_err: float, x: float, y: float, small_object: bool) -> bool:
+               theta_err_raw: float, sign: int, last_d_err: float, x: float, y: float, small_object: bool,
+               crisp: bool) -> bool:
     """supervisor.transition: one step of the switching logic in place; returns whether the mode changed."""
     mode = si[T_SUP_MODE]
     dwell = t_s - sf[S_SUP_ENTERED]
@@ -135,7 +137,8 @@ def transition(pf: np.ndarray, sf: np.ndarray, si: np.ndarray, t_s: float, headi
         if not occupied and dwell >= pf[P_SUP_MIN_REORIENT]:
             set_state(sf, si, WF, t_s, W_GUARD_CLEAR, 0, _NAN, _NAN, _NAN, False)
             return True
-        if occupied and abs(wrap_angle(sf[S_SUP_TARGET] - heading)) < pf[P_SUP_RETARGET]:
+        retarget = pf[P_SUP_RETARGET_CRISP] if crisp else pf[P_SUP_RETARGET]
+        if occupied and abs(wrap_angle(sf[S_SUP_TARGET] - heading)) < retarget:
             at = impact if math.isfinite(impact) else heading
             sf[S_SUP_TARGET] = reorientation_target(at, sign, heading, pf[P_SUP_MIN_TURN])
         return False

@@ -20,6 +20,7 @@ from typing import Any
 
 import numpy as np
 
+from contourfollow import response
 from contourfollow.errors import InputError
 from contourfollow.follower import ContourFollower, check_params, check_time
 from contourfollow.fast import layout as L
@@ -127,6 +128,12 @@ class FastContourFollower:
         """The followed side, once chosen."""
         s = int(self._bank.si[self._row, L.T_SIDE])
         return None if s == 0 else (Side.RIGHT if s == L.RIGHT else Side.LEFT)
+
+    @property
+    def turn_response(self) -> float:
+        """As :attr:`ContourFollower.turn_response <contourfollow.follower.ContourFollower.turn_response>`."""
+        sf = self._bank.sf[self._row]
+        return response.fraction(response.ResponseState(sxy=float(sf[L.S_RESP_SXY]), sxx=float(sf[L.S_RESP_SXX])))
 
     def step(self, scan: Scan, odom_pose: Pose2D, t_s: float) -> tuple[Command, Status]:
         """One control step, as :meth:`ContourFollower.step <contourfollow.follower.ContourFollower.step>`.

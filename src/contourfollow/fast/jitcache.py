@@ -17,7 +17,8 @@ from pathlib import Path
 
 KERNEL_MODULES = (
     "contourfollow.fast._kgeom", "contourfollow.fast._kperception", "contourfollow.fast._kestimation",
-    "contourfollow.fast._ksupervisor", "contourfollow.fast._klaws", "contourfollow.fast._kfollower",
+    "contourfollow.fast._ksupervisor", "contourfollow.fast._klaws", "contourfollow.fast._kresponse",
+    "contourfollow.fast._kfollower", "contourfollow.response",
     "contourfollow.fast.layout", "contourfollow.types", "contourfollow.perception", "contourfollow.sim._gridjit",
     "contourfollow.sim._numba_kernels", "contourfollow.sim._loopjit",
 )

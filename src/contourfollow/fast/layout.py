@@ -36,7 +36,7 @@ NL_MAX = 46
  P_LOSS_HIGH, P_LOSS_LOW, P_LOSS_JUMP, P_LOSS_MAX_FACTOR,
  P_SUP_DWELL, P_SUP_TOL, P_SUP_ANGLE, P_SUP_MARGIN, P_SUP_MIN_REORIENT, P_SUP_MIN_TURN, P_SUP_SMALL_ORBIT,
  P_V_MAX, P_OMEGA_MAX, P_RADIUS, P_RATE_BOUND, P_D_FRONT, P_V_CIRCLE, P_ACCEL, P_SUP_STUCK, P_LOSS_DRIFT,
- P_LOSS_NEARER, P_SUP_RETARGET, N_PF) = range(46)
+ P_LOSS_NEARER, P_SUP_RETARGET, P_SUP_RETARGET_CRISP, P_SUP_CRISP, N_PF) = range(48)
 
 # -------------------------------------------------------------------------------------------- integer parameters
 (Q_FIRST_BEAM, Q_LAST_BEAM, Q_LOST_WINDOW, Q_MIN_VALID, Q_MAX_REJECTED, Q_FROZEN_COUNT, Q_SIDE,
@@ -47,7 +47,8 @@ NL_MAX = 46
  S_KF_THETA, S_KF_P, S_KF_RATE,
  S_LAST_D_ERR, S_LAST_D000, S_LAST_VALID_S, S_REPEATS_STAMP, S_REPEAT_HEADING, S_T_PREV, S_LAST_D_WALL,
  S_ORBIT_X, S_ORBIT_Y, S_ORBIT_HEADING, S_ORBIT_TURNED, S_PROGRESS_X, S_PROGRESS_Y, S_PROGRESS_T,
- S_SUP_TURNED, S_SUP_HEADING, S_KF_MEAN) = range(26)
+ S_SUP_TURNED, S_SUP_HEADING, S_RESP_T, S_RESP_HEADING, S_RESP_RATE, S_RESP_COMMAND, S_RESP_SXY, S_RESP_SXX,
+ S_KF_MEAN) = range(32)
 S_KF_R = S_KF_MEAN + NK_MAX
 S_KF_LOCAL = S_KF_R + NK_MAX
 S_KF_LOCAL_P = S_KF_LOCAL + NK_MAX
@@ -123,7 +124,8 @@ _FLOAT_FIELDS: dict[str, int] = {
     "supervisor.reacquire_angle_rad": P_SUP_ANGLE, "supervisor.guard_exit_margin_m": P_SUP_MARGIN,
     "supervisor.min_reorient_s": P_SUP_MIN_REORIENT, "supervisor.min_turn_rad": P_SUP_MIN_TURN,
     "supervisor.small_orbit_m": P_SUP_SMALL_ORBIT, "supervisor.stuck_s": P_SUP_STUCK,
-    "supervisor.retarget_rad": P_SUP_RETARGET,
+    "supervisor.retarget_rad": P_SUP_RETARGET, "supervisor.retarget_crisp_rad": P_SUP_RETARGET_CRISP,
+    "supervisor.crisp_response": P_SUP_CRISP,
     "limits.v_max_mps": P_V_MAX, "limits.omega_max_radps": P_OMEGA_MAX,
 }
 _INT_FIELDS: dict[str, int] = {
@@ -209,5 +211,6 @@ def fresh_state(capacity: int) -> tuple[np.ndarray, np.ndarray]:
     sf[S_LAST_VALID_S] = -math.inf
     sf[S_T_PREV] = -math.inf
     sf[S_REPEAT_HEADING] = 0.0
+    sf[S_RESP_SXY] = sf[S_RESP_SXX] = 0.0
     si = np.zeros(N_SI, np.int64)
     return sf, si

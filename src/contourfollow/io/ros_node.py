@@ -179,7 +179,7 @@ class NodeCore:
         if pose is None:
             return self._stop(f"no odometry within {self.settings.odom_tolerance_s:g} s of the scan", stamp)
         cmd, status = self.follower.step(scan, pose, stamp)
-        return NodeOutput(cmd, rosmsg.status_to_json(status, stamp), stamp)
+        return NodeOutput(cmd, rosmsg.status_to_json(status, stamp, self.follower.turn_response), stamp)
 
     def on_timer(self, now_s: float) -> NodeOutput | None:
         """Watchdog: a stop when no scan arrived for ``scan_timeout_s`` (or none yet), else None."""

@@ -271,12 +271,14 @@ def _finite_or_none(value: float | None) -> float | None:
     return value if math.isfinite(value) else None
 
 
-def status_to_json(status: Status, stamp_s: float | None = None) -> str:
+def status_to_json(status: Status, stamp_s: float | None = None, turn_response: float | None = None) -> str:
     """Compact JSON of a controller :class:`Status` for a ``std_msgs/msg/String``.
 
     Keys: ``mode`` (``"wall_following"``, ``"reorientation"``, ``"circle"``, ``"stopped"``), ``side``
     (``"right"``/``"left"``), ``d_wall_est_m`` and ``theta_err_rad`` (``null`` without an estimate or when not
-    finite), ``reason`` (the last switch reason), ``saturated`` (bool), and ``stamp_s`` when given.
+    finite), ``reason`` (the last switch reason), ``saturated`` (bool), and when given ``stamp_s`` and
+    ``turn_response`` (the controller's measure of how crisply the robot follows its turn command,
+    :mod:`contourfollow.response`; ``null`` until measured).
     """
     est = status.estimate
     doc: dict[str, Any] = {
@@ -289,6 +291,8 @@ def status_to_json(status: Status, stamp_s: float | None = None) -> str:
     }
     if stamp_s is not None:
         doc["stamp_s"] = _finite_or_none(stamp_s)
+    if turn_response is not None:
+        doc["turn_response"] = _finite_or_none(turn_response)
     return json.dumps(doc, separators=(",", ":"), allow_nan=False)
 
 

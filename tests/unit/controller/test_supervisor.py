@@ -133,21 +133,33 @@ def test_retarget_rad_sets_how_near_theta_d_a_blocked_turn_takes_a_new_one(retar
     assert new.theta_target_rad == (pytest.approx(0.8 + math.pi / 2) if expect_new else 1.0)
 
 
-@pytest.mark.parametrize("retarget, heading", [(0.05, 0.7), (0.35, 0.7), (0.35, 0.6)])
-def test_compiled_supervisor_takes_a_new_target_as_near_theta_d_as_the_reference(retarget: float,
+@pytest.mark.parametrize("crisp, heading, expect_new", [(False, 0.7, False), (True, 0.7, True), (True, 0.6, False)])
+def test_a_crisp_robot_re_targets_retarget_crisp_rad_short_of_theta_d(crisp: bool, heading: float,
+                                                                      expect_new: bool) -> None:
+    # the defaults: retarget_rad 0.05 for a robot not measured crisp, retarget_crisp_rad 0.35 for a crisp one
+    s = dataclasses.replace(S_RE, theta_target_rad=1.0)
+    got = dataclasses.replace(inp(t=9.5, heading=heading, guard=True, impact=0.8), crisp=crisp)
+    new, did = supervisor.transition(s, got, +1, 0.0, P)
+    assert did is False and new.mode is RE
+    assert new.theta_target_rad == (pytest.approx(0.8 + math.pi / 2) if expect_new else 1.0)
+
+
+@pytest.mark.parametrize("retarget, crisp, heading", [(0.05, False, 0.7), (0.35, False, 0.7), (0.35, False, 0.6),
+                                                       (0.05, True, 0.7), (0.05, True, 0.6)])
+def test_compiled_supervisor_takes_a_new_target_as_near_theta_d_as_the_reference(retarget: float, crisp: bool,
                                                                                  heading: float) -> None:
     fast = pytest.importorskip("contourfollow.fast._ksupervisor")
     from contourfollow.fast import layout
     from contourfollow.params import FollowerParams
 
     p = dataclasses.replace(P, retarget_rad=retarget)
-    ref, _ = supervisor.transition(dataclasses.replace(S_RE, theta_target_rad=1.0),
-                                   inp(t=9.5, heading=heading, guard=True, impact=0.8), +1, 0.0, p)
+    ref, _ = supervisor.transition(dataclasses.replace(S_RE, theta_target_rad=1.0), dataclasses.replace(
+        inp(t=9.5, heading=heading, guard=True, impact=0.8), crisp=crisp), +1, 0.0, p)
     pf, _ = layout.pack_params(FollowerParams(supervisor=p))
     sf, si = layout.fresh_state(0)
     fast.set_state(sf, si, layout.REORIENT, 9.0, layout.W_GUARD_INVADED, layout.WF, math.nan, 1.0, math.nan, False)
     fast.transition(pf, sf, si, 9.5, heading, True, True, 0.8, False, False, math.nan, math.nan, +1, 0.0, 0.0, 0.0,
-                    False)
+                    False, crisp)
     assert si[layout.T_SUP_MODE] == layout.REORIENT
     assert sf[layout.S_SUP_TARGET] == pytest.approx(ref.theta_target_rad)
 
@@ -157,6 +169,11 @@ def test_retarget_rad_must_be_positive() -> None:
 
     with pytest.raises(InputError, match="retarget_rad"):
         SupervisorParams(retarget_rad=0.0)
+    with pytest.raises(InputError, match="retarget_crisp_rad"):
+        SupervisorParams(retarget_crisp_rad=-0.1)
+    for bad in (0.0, 1.5):
+        with pytest.raises(InputError, match=r"crisp_response of SupervisorParams must be in \(0, 1\]"):
+            SupervisorParams(crisp_response=bad)
 
 
 def test_initial_state() -> None:
@@ -281,5 +298,5 @@ def test_compiled_supervisor_ends_a_reorientation_after_the_same_full_turn() -> 
     ref = _turn_in_place(0.1, 200, guard_at=1.0)
     for k, (h, mode) in enumerate(ref, start=1):
         fast.transition(pf, sf, si, 9.0 + 0.1 * k, float(np.angle(np.exp(1j * h))), h < 1.0, True, h - 0.5,
-                        False, False, math.nan, math.nan, +1, 0.0, 0.0, 0.0, False)
+                        False, False, math.nan, math.nan, +1, 0.0, 0.0, 0.0, False, False)
         assert si[layout.T_SUP_MODE] == int(mode), k

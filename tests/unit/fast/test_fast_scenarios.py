@@ -14,6 +14,7 @@ from __future__ import annotations
 import functools
 from collections.abc import Callable
 
+import numpy as np
 import pytest
 from helpers_fast import Recorder, replay_differences, stepwise_differences
 
@@ -21,6 +22,7 @@ from contourfollow.fast import FastContourFollower, has_numba
 from contourfollow.follower import ContourFollower
 from contourfollow.scenarios import load
 from contourfollow.scenarios.runner import controller_params, run
+from contourfollow.sim.faults import FaultSet
 from contourfollow.types import Mode
 
 pytestmark = pytest.mark.skipif(not has_numba(), reason="numba (the sim extra) is not installed")
@@ -71,23 +73,35 @@ def test_the_scenario_runs_exercised_every_behaviour_and_switch(recorded_run) ->
         st.switch_reason for st in statuses}
 
 
-def test_fast_step_equals_the_reference_step_with_the_sustained_reorientation_turn() -> None:
-    # supervisor.retarget_rad = min_turn_rad (docs/theory.md section 8) in both controllers
+def test_fast_step_equals_the_reference_step_on_a_lagging_robot() -> None:
+    # with a 0.2 s actuator lag the robot is not crisp: re-orientation re-targets retarget_rad short of theta_d
     scenario = load("door-trap")
-    params = controller_params(scenario, params={"supervisor": {"retarget_rad": 0.35}})
+    params = controller_params(scenario)
     rec = Recorder(ContourFollower(params))
-    run(scenario, 0, duration_s=70.0, controller=rec)
+    run(scenario, 0, duration_s=70.0, controller=rec, faults=FaultSet.parse({"lag": {}}))
     inputs = [(scan, odom, t) for scan, odom, t, _ in rec.log]
     assert sum(st.mode is Mode.REORIENTATION for *_, (_, st) in rec.log) >= 20  # it did re-orient
-    assert stepwise_differences(FastContourFollower(params), ContourFollower(params), inputs) == []
+    assert rec.inner.turn_response < 0.5
+    fast, ref = FastContourFollower(params), ContourFollower(params)
+    assert stepwise_differences(fast, ref, inputs) == []
+    assert fast.turn_response == pytest.approx(ref.turn_response, abs=1e-12)
 
 
-def test_sustained_turn_shortens_reorientation_without_losing_accuracy() -> None:
-    # measured on the door trap, 120 s, seed 0: 7.7 s re-orienting with retarget_rad 0.05, 6.7 s with 0.35
+def test_crisp_robot_sustains_the_reorientation_turn_and_a_lagging_one_does_not() -> None:
+    # measured on the door trap, 120 s, seed 0: 7.7 s re-orienting when re-targeting 0.05 rad short of each
+    # theta_d, 6.7 s 0.35 rad short (retarget_crisp_rad, taken once the robot is measured crisp)
     scenario = load("door-trap")
-    outs = {rt: run(scenario, 0, duration_s=120.0, params={"supervisor": {"retarget_rad": rt}}) for rt in (0.05, 0.35)}
-    ro_s = {rt: float((out.result.mode == int(Mode.REORIENTATION)).sum()) * 0.1 for rt, out in outs.items()}
-    assert ro_s[0.05] > 3.0
-    assert ro_s[0.35] < 0.93 * ro_s[0.05], ro_s
-    assert outs[0.35].metrics.path_length_m > outs[0.05].metrics.path_length_m
-    assert outs[0.35].metrics.distance_error_m.p95 < 0.05
+    slow = {"supervisor": {"retarget_crisp_rad": 0.05}}
+    ctrl = FastContourFollower(controller_params(scenario))
+    outs = {"default": run(scenario, 0, duration_s=120.0, controller=ctrl),
+            "slow": run(scenario, 0, duration_s=120.0, params=slow)}
+    assert ctrl.turn_response == pytest.approx(1.0, abs=0.05)
+    ro_s = {k: float((out.result.mode == int(Mode.REORIENTATION)).sum()) * 0.1 for k, out in outs.items()}
+    assert ro_s["slow"] > 3.0
+    assert ro_s["default"] < 0.93 * ro_s["slow"], ro_s
+    assert outs["default"].metrics.path_length_m > outs["slow"].metrics.path_length_m
+    assert outs["default"].metrics.distance_error_m.p95 < 0.05
+    # with a 0.2 s lag the robot never counts as crisp: the run is the one that never sustains the turn
+    lag = FaultSet.parse({"lag": {}})
+    lagged = [run(scenario, 0, duration_s=120.0, params=pr, faults=lag).result for pr in (None, slow)]
+    assert np.array_equal(lagged[0].pose_true, lagged[1].pose_true)

@@ -104,6 +104,9 @@ def test_status_json_is_compact_and_null_safe():
     assert doc["d_wall_est_m"] is None and doc["mode"] == "circle" and doc["side"] == "left"
     none = Status(Mode.STOPPED, Side.RIGHT, None, None, "watchdog", 0.0, False)
     assert json.loads(rosmsg.status_to_json(none))["theta_err_rad"] is None
+    assert "turn_response" not in json.loads(rosmsg.status_to_json(none))
+    assert json.loads(rosmsg.status_to_json(none, turn_response=0.39))["turn_response"] == 0.39
+    assert json.loads(rosmsg.status_to_json(none, turn_response=math.nan))["turn_response"] is None  # not measured
     assert rosmsg.string_msg(text, get_typestore(Stores.ROS2_HUMBLE)).data == text
     with pytest.raises(InputError, match="not JSON"):
         rosmsg.parse_status_json("{mode")

@@ -77,6 +77,8 @@ def test_follows_the_wall_and_matches_the_controller_step_by_step() -> None:
     assert doc["mode"] == "wall_following" and doc["side"] == "right"
     assert doc["d_wall_est_m"] == pytest.approx(WALL_M, abs=1e-3) and doc["stamp_s"] == pytest.approx(outs[-1][0])
     assert outs[-1][1].cmd.v_mps == pytest.approx(0.2) and abs(outs[-1][1].cmd.omega_radps) < 0.01
+    # straight along the wall the commands never change enough to measure how the robot turns
+    assert doc["turn_response"] is None and math.isnan(core.follower.turn_response)
 
 
 def test_pose_at_interpolates_odometry_in_stamp_order_and_forgets_old_samples() -> None:
