@@ -222,7 +222,11 @@ class SupervisorParams:
     lags the command by 0.2 s then overshoots each exit (32 of 80 paper runs lost their accuracy, 3 with 0.05).
     ``crisp_response`` 0.9 counts the simulated default robot (1.00) as crisp and a 0.05 s lag (0.86), a 0.1 s lag
     (0.63) or half its angular-acceleration limit (0.75-0.8) as not (docs/theory.md section 8); set
-    ``retarget_crisp_rad`` to ``retarget_rad`` to never sustain the turn. ``small_orbit_m``: when the robot turns
+    ``retarget_crisp_rad`` to ``retarget_rad`` to never sustain the turn. ``plain_zone_after_rad``: once a
+    re-orientation has turned this far (summed either way) without its grown zone ever empty, the zone without the
+    margin decides (pi, half a turn: with a full turn robots spun on the spot for a minute and more in narrow places,
+    where the plain zone is empty only over 10-30 degrees of heading that a turn at 1 rad/s passes in a few scans).
+    ``small_orbit_m``: when the robot turns
     once round (a net turn of 2 pi either way) without getting farther than this from where the turn began, it is
     going round an object too small to be a wall (a post, a speck in a map) or round a pocket of clutter: it
     leaves, drives straight and takes up a wall only once this far from where it left (0 turns the rule off).
@@ -241,6 +245,7 @@ class SupervisorParams:
     retarget_rad: float = 0.05
     retarget_crisp_rad: float = 0.35
     crisp_response: float = 0.9
+    plain_zone_after_rad: float = math.pi
     small_orbit_m: float = 1.5
     stuck_s: float = 30.0
 
@@ -248,7 +253,8 @@ class SupervisorParams:
         _typed(self)
         _non_negative(self, "min_dwell_s", "guard_exit_margin_m", "min_reorient_s", "min_turn_rad", "small_orbit_m",
                       "stuck_s")
-        _positive(self, "reacquire_tol_m", "reacquire_angle_rad", "retarget_rad", "retarget_crisp_rad")
+        _positive(self, "reacquire_tol_m", "reacquire_angle_rad", "retarget_rad", "retarget_crisp_rad",
+                  "plain_zone_after_rad")
         _check(self, "crisp_response", 0.0 < self.crisp_response <= 1.0, "in (0, 1]")
 
 

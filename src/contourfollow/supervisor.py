@@ -2,7 +2,8 @@
 
 - any behaviour -> re-orientation (sigma = 1) when the guard zone is invaded (a possible crash);
 - re-orientation -> wall following (sigma = 0) when the guard zone, grown by a margin, is empty again and the
-  robot has re-oriented for at least ``min_reorient_s`` (after a full turn, the zone without the margin);
+  robot has re-oriented for at least ``min_reorient_s`` (after half a turn, ``plain_zone_after_rad``, the zone
+  without the margin);
 - wall following -> circle (sigma = 2) when the wall is lost;
 - circle -> wall following when the wall is found again (a consistent line over all wall beams) with d~ within
   ``reacquire_tol_m`` of d~_lost and the robot within ``reacquire_angle_rad`` of parallel to it, after at least
@@ -156,9 +157,9 @@ def transition(
         step = abs(float(wrap_angle(inp.heading_rad - state.heading_prev_rad))) \
             if math.isfinite(state.heading_prev_rad) else 0.0
         state = replace(state, turned_rad=state.turned_rad + step, heading_prev_rad=inp.heading_rad)
-        # after a full turn without the grown zone ever empty (a notch where every heading has a point within
-        # the margin), the zone without the margin decides
-        occupied = inp.guard_hit_grown if state.turned_rad < 2.0 * math.pi else inp.guard_hit
+        # after half a turn (plain_zone_after_rad) without the grown zone ever empty (a notch, a narrow passage:
+        # every heading has a point within the margin), the zone without the margin decides
+        occupied = inp.guard_hit_grown if state.turned_rad < p.plain_zone_after_rad else inp.guard_hit
         if not occupied and dwell >= p.min_reorient_s:
             return SupervisorState(Mode.WALL_FOLLOWING, inp.t_s, "guard zone clear: following the wall"), True
         retarget = p.retarget_crisp_rad if inp.crisp else p.retarget_rad

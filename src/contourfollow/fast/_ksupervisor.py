@@ -20,6 +20,7 @@ from contourfollow.fast.layout import (
     P_SUP_DWELL,
     P_SUP_MIN_REORIENT,
     P_SUP_MIN_TURN,
+    P_SUP_PLAIN_AFTER,
     P_SUP_RETARGET,
     P_SUP_RETARGET_CRISP,
     P_SUP_SMALL_ORBIT,
@@ -132,8 +133,8 @@ def transition(pf: np.ndarray, sf: np.ndarray, si: np.ndarray, t_s: float, headi
         if math.isfinite(sf[S_SUP_HEADING]):
             sf[S_SUP_TURNED] += abs(wrap_angle(heading - sf[S_SUP_HEADING]))
         sf[S_SUP_HEADING] = heading
-        # after a full turn with the grown zone never empty, the zone without the margin decides
-        occupied = guard_hit_grown if sf[S_SUP_TURNED] < 2.0 * math.pi else guard_hit
+        # after plain_zone_after_rad turned with the grown zone never empty, the zone without the margin decides
+        occupied = guard_hit_grown if sf[S_SUP_TURNED] < pf[P_SUP_PLAIN_AFTER] else guard_hit
         if not occupied and dwell >= pf[P_SUP_MIN_REORIENT]:
             set_state(sf, si, WF, t_s, W_GUARD_CLEAR, 0, _NAN, _NAN, _NAN, False)
             return True

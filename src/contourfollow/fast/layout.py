@@ -36,7 +36,7 @@ NL_MAX = 46
  P_LOSS_HIGH, P_LOSS_LOW, P_LOSS_JUMP, P_LOSS_MAX_FACTOR,
  P_SUP_DWELL, P_SUP_TOL, P_SUP_ANGLE, P_SUP_MARGIN, P_SUP_MIN_REORIENT, P_SUP_MIN_TURN, P_SUP_SMALL_ORBIT,
  P_V_MAX, P_OMEGA_MAX, P_RADIUS, P_RATE_BOUND, P_D_FRONT, P_V_CIRCLE, P_ACCEL, P_SUP_STUCK, P_LOSS_DRIFT,
- P_LOSS_NEARER, P_SUP_RETARGET, P_SUP_RETARGET_CRISP, P_SUP_CRISP, N_PF) = range(48)
+ P_LOSS_NEARER, P_SUP_RETARGET, P_SUP_RETARGET_CRISP, P_SUP_CRISP, P_SUP_PLAIN_AFTER, N_PF) = range(49)
 
 # -------------------------------------------------------------------------------------------- integer parameters
 (Q_FIRST_BEAM, Q_LAST_BEAM, Q_LOST_WINDOW, Q_MIN_VALID, Q_MAX_REJECTED, Q_FROZEN_COUNT, Q_SIDE,
@@ -125,7 +125,7 @@ _FLOAT_FIELDS: dict[str, int] = {
     "supervisor.min_reorient_s": P_SUP_MIN_REORIENT, "supervisor.min_turn_rad": P_SUP_MIN_TURN,
     "supervisor.small_orbit_m": P_SUP_SMALL_ORBIT, "supervisor.stuck_s": P_SUP_STUCK,
     "supervisor.retarget_rad": P_SUP_RETARGET, "supervisor.retarget_crisp_rad": P_SUP_RETARGET_CRISP,
-    "supervisor.crisp_response": P_SUP_CRISP,
+    "supervisor.crisp_response": P_SUP_CRISP, "supervisor.plain_zone_after_rad": P_SUP_PLAIN_AFTER,
     "limits.v_max_mps": P_V_MAX, "limits.omega_max_radps": P_OMEGA_MAX,
 }
 _INT_FIELDS: dict[str, int] = {

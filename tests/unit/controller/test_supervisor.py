@@ -171,6 +171,8 @@ def test_retarget_rad_must_be_positive() -> None:
         SupervisorParams(retarget_rad=0.0)
     with pytest.raises(InputError, match="retarget_crisp_rad"):
         SupervisorParams(retarget_crisp_rad=-0.1)
+    with pytest.raises(InputError, match="plain_zone_after_rad of SupervisorParams must be > 0"):
+        SupervisorParams(plain_zone_after_rad=0.0)
     for bad in (0.0, 1.5):
         with pytest.raises(InputError, match=r"crisp_response of SupervisorParams must be in \(0, 1\]"):
             SupervisorParams(crisp_response=bad)
@@ -269,24 +271,38 @@ def _turn_in_place(step_rad: float, steps: int, guard_at: float) -> list[tuple[f
     return out
 
 
-def test_reorientation_after_a_full_turn_ends_on_the_zone_without_its_margin() -> None:
+def test_reorientation_after_half_a_turn_ends_on_the_zone_without_its_margin() -> None:
     # a notch: every heading has a point within d_lat + margin, some none within d_lat; the zone without the
-    # margin is empty from 1 rad on, but the grown zone decides until the robot has turned once round
+    # margin is empty from 1 rad on, but the grown zone decides until the robot has turned plain_zone_after_rad
+    assert P.plain_zone_after_rad == pytest.approx(math.pi)
     log = _turn_in_place(0.1, 200, guard_at=1.0)
     h_exit, mode = log[-1]
     assert mode is WF
-    assert h_exit == pytest.approx(2 * math.pi, abs=0.2)
+    assert h_exit == pytest.approx(math.pi, abs=0.2)
     assert all(m is RE for _, m in log[:-1])
-    # an empty zone is not enough before the full turn: the grown one is occupied, the robot keeps turning
-    assert all(m is RE for h, m in log if 1.0 <= h < 2 * math.pi - 0.1)
+    # an empty zone is not enough before half a turn: the grown one is occupied, the robot keeps turning
+    assert all(m is RE for h, m in log if 1.0 <= h < math.pi - 0.1)
+
+
+@pytest.mark.parametrize("after_rad", [1.0, 2 * math.pi])
+def test_plain_zone_after_rad_sets_the_turn_after_which_the_plain_zone_decides(after_rad: float) -> None:
+    p = dataclasses.replace(P, plain_zone_after_rad=after_rad)
+    state, h = dataclasses.replace(S_RE, theta_target_rad=math.pi), 0.0
+    for k in range(1, 200):
+        h = k * 0.1
+        i = inp(t=9.0 + 0.1 * k, heading=float(np.angle(np.exp(1j * h))), guard=False, grown=True, impact=h - 0.5)
+        state, _ = supervisor.transition(state, i, +1, 0.0, p)
+        if state.mode is not RE:
+            break
+    assert state.mode is WF and h == pytest.approx(after_rad, abs=0.2)
 
 
 def test_turn_is_summed_whichever_way_the_robot_turns() -> None:
     log = _turn_in_place(-0.1, 200, guard_at=-math.inf)  # the plain zone empty all the time
-    assert log[-1][1] is WF and abs(log[-1][0]) == pytest.approx(2 * math.pi, abs=0.2)
+    assert log[-1][1] is WF and abs(log[-1][0]) == pytest.approx(math.pi, abs=0.2)
 
 
-def test_compiled_supervisor_ends_a_reorientation_after_the_same_full_turn() -> None:
+def test_compiled_supervisor_ends_a_reorientation_after_the_same_turn() -> None:
     fast = pytest.importorskip("contourfollow.fast._ksupervisor")
     from contourfollow.fast import layout
     from contourfollow.params import FollowerParams
