@@ -6,7 +6,7 @@ a change of command one step later; a drive with a first-order lag of time const
 of it (0.39 at tau = 0.2 s and dt = 0.1 s, 0.63 at 0.1 s, 0.86 at 0.05 s). The *response* is the least-squares
 slope of the measured change of rate on the asked-for change (the command minus the last measured rate),
 with exponential forgetting, over the steps that asked for a change between :data:`STEP_MIN_RADPS` (above
-odometry noise) and :data:`STEP_MAX_RADPS` (below what a usual angular-acceleration limit lets through in 0.1 s,
+odometry noise) and :data:`STEP_MAX_RADPS` (what an angular-acceleration limit of 2 rad/s^2 lets through in 0.1 s,
 so that a crisp robot is not mistaken for a slow one while it rate-limits a large step).
 
 Noise in the measured rate enters both sides of the fit: it leaves a crisp robot's slope at 1 and pulls a lagging
