@@ -8,7 +8,7 @@
                       [--side right|left|auto] [--preset NAME] [--speed MPS] [--distance M] [--no-plot]
                       [--animate] [--bag FILE.mcap|.db3|.bag] [--fault NAME=LEVEL|NAME.FIELD=VALUE ...]
                       [--param GROUP.NAME=VALUE ...]
-    contourfollow check-gains [--preset NAME] [--omega-max RADPS] [--speed MPS]
+    contourfollow check-gains [--preset NAME] [--omega-max RADPS] [--speed MPS] [--distance M]
     contourfollow sweep CAMPAIGN.yaml [--out DIR] [--workers N] [--scheduler ADDRESS] [--resume] [--seeds N]
                         [--ladder-seeds M] [--max-duration S] [--report FILE.md] [--no-plot]
     contourfollow map-from-log LOG --out DIR [--resolution M] [--max-range M] [--no-return M] [--name NAME] [--laser front|rear]
@@ -28,6 +28,7 @@ from __future__ import annotations
 import argparse
 import dataclasses
 import importlib.util
+import math
 import sys
 from collections.abc import Callable, Sequence
 from pathlib import Path
@@ -294,9 +295,13 @@ def cmd_check_gains(args: argparse.Namespace) -> int:
     p = preset(args.preset)
     omega = p.limits.omega_max_radps if args.omega_max is None else args.omega_max
     speed = p.v_mps if args.speed is None else args.speed
+    distance = p.d_des_m if args.distance is None else args.distance
+    if not (math.isfinite(distance) and distance > 0):
+        raise InputError(f"--distance must be > 0; got {distance}")
     report = analyse(p.wall, omega, speed)
     w = p.wall
-    lines = cli_output.bound_lines(args.preset, report, w.K_theta_radps, w.k_theta_per_rad, w.k1_per_m2, w.d_s_m)
+    lines = cli_output.bound_lines(args.preset, report, w.K_theta_radps, w.k_theta_per_rad, w.k1_per_m2, w.d_s_m,
+                                   distance)
     sys.stdout.write("\n".join(lines) + "\n")
     return 0
 
@@ -342,6 +347,8 @@ def _add_check_gains(p: argparse.ArgumentParser) -> None:
     p.add_argument("--preset", default="default", metavar="NAME", help="parameter preset (default 'default')")
     p.add_argument("--omega-max", type=float, metavar="RADPS", help="turn-rate limit (default: the preset's)")
     p.add_argument("--speed", type=float, metavar="MPS", help="forward speed (default: the preset's v_mps)")
+    p.add_argument("--distance", type=float, metavar="M",
+                   help="desired distance, for the smallest round object followed (default: the preset's d_des_m)")
 
 
 Handler = Callable[[argparse.Namespace], int]

@@ -182,10 +182,20 @@ def print_table(title: str, rows: Sequence[tuple[str, str]], stream: IO[str] | N
 
 
 def bound_lines(preset_name: str, r: BoundReport, K_theta_radps: float, k_theta_per_rad: float, k1_per_m2: float,
-                d_s_m: float) -> list[str]:
-    """Plain ``label: value`` lines of a gain check (grep-friendly, also read by scripts)."""
+                d_s_m: float, d_des_m: float) -> list[str]:
+    """Plain ``label: value`` lines of a gain check (grep-friendly, also read by scripts).
+
+    The minimum wall radius is the radius of the robot's path; round a convex object followed at ``d_des_m`` the
+    object's own radius is that less d_des.
+    """
     need = r.heading_term_radps + r.distance_term_radps
     radius = f"{r.min_wall_radius_m:.3f} m" if math.isfinite(r.min_wall_radius_m) else "inf (no curvature admitted)"
+    if not math.isfinite(r.min_wall_radius_m):
+        smallest = "none (no curvature admitted)"
+    elif r.min_wall_radius_m <= d_des_m:
+        smallest = "any radius"
+    else:
+        smallest = f"radius {r.min_wall_radius_m - d_des_m:.3f} m (round a smaller one the robot passes wide)"
     return [
         f"preset: {preset_name}",
         f"gains: K = {K_theta_radps:.4g} rad/s, k = {k_theta_per_rad:.4g} /rad, k1 = {k1_per_m2:.4g} /m^2, "
@@ -198,6 +208,7 @@ def bound_lines(preset_name: str, r: BoundReport, K_theta_radps: float, k_theta_
         f"saturation-free: {'yes' if r.saturation_free else 'no'} (eq. 24: omega_max >= K + k1 d_s v)",
         f"admissible |theta_wall'|: {r.admissible_wall_rate_radps:.3f} rad/s (eq. 26: omega_max - K - k1 d_s v)",
         f"minimum wall radius: {radius}",
+        f"smallest round object at d_des {d_des_m:.3f} m: {smallest}",
         f"natural frequency: {r.natural_frequency_radps:.3f} rad/s (linearisation: sqrt(k1) v)",
         f"damping ratio: {r.damping_ratio:.3f} (K k / (2 sqrt(k1) v))",
     ]

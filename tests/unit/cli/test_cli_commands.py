@@ -45,12 +45,33 @@ def test_check_gains_default_prints_the_numbers_of_analyse(capsys: pytest.Captur
     assert math.isclose(r.admissible_wall_rate_radps, 1.0 - 0.35 - 0.105 * 0.2 / 0.09, abs_tol=1e-9)
 
 
+@pytest.mark.parametrize(("speed", "expected"), [
+    ("0.3", "radius 0.600 m (round a smaller one the robot passes wide)"),  # path radius 0.3 / 0.3 = 1.0 m
+    ("0.2", "radius 0.080 m (round a smaller one the robot passes wide)"),  # 0.2 / 0.41667 = 0.48 m
+    ("0.01", "any radius"),  # path radius 0.016 m, below d_des
+])
+def test_check_gains_names_the_smallest_round_object_followed_at_d_des(speed: str, expected: str,
+                                                                       capsys: pytest.CaptureFixture[str]) -> None:
+    assert main(["check-gains", "--speed", speed, "--distance", "0.4"]) == 0
+    out = capsys.readouterr().out
+    assert f"smallest round object at d_des 0.400 m: {expected}" in out
+
+
+def test_check_gains_smallest_object_defaults_to_the_preset_distance(capsys: pytest.CaptureFixture[str]) -> None:
+    p = preset("default")
+    r = analyse(p.wall, p.limits.omega_max_radps, p.v_mps)
+    assert (p.v_mps, p.d_des_m) == (0.2, 0.5) and r.min_wall_radius_m == pytest.approx(0.48)  # below d_des
+    assert main(["check-gains"]) == 0
+    assert "smallest round object at d_des 0.500 m: any radius" in capsys.readouterr().out
+
+
 def test_check_gains_low_omega_max_is_not_saturation_free(capsys: pytest.CaptureFixture[str]) -> None:
     assert main(["check-gains", "--omega-max", "0.4", "--speed", "0.5"]) == 0
     out = capsys.readouterr().out
     assert "saturation-free: no" in out
     assert "omega_max: 0.400 rad/s" in out and "speed v: 0.500 m/s" in out
     assert "minimum wall radius: inf" in out
+    assert "smallest round object at d_des 0.500 m: none (no curvature admitted)" in out
 
 
 def test_check_gains_paper_preset_uses_its_own_limits(capsys: pytest.CaptureFixture[str]) -> None:

@@ -29,6 +29,12 @@ def test_non_positive_omega_max(capsys: pytest.CaptureFixture[str]) -> None:
     assert "omega_max must be > 0" in _one_error_line(capsys)
 
 
+@pytest.mark.parametrize("value", ["0", "-1", "nan", "inf"])
+def test_non_positive_or_non_finite_distance_in_check_gains(value: str, capsys: pytest.CaptureFixture[str]) -> None:
+    assert main(["check-gains", "--distance", value]) == 2
+    assert "--distance must be > 0" in _one_error_line(capsys)
+
+
 def test_missing_file(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
     assert main(["run", str(tmp_path / "nope.yaml"), "--out", str(tmp_path / "o")]) == 2
     assert "not found" in _one_error_line(capsys)
