@@ -1,8 +1,8 @@
 """Shared test setup: make the closed-form geometry helpers in tests/ importable (``from helpers_wall import ...``),
 and run NumPy on the same maths as the compiled code.
 
-On a CPU with AVX-512, NumPy computes float64 ``sin``, ``cos``, ``arctan2``, ``exp``, ... with its own AVX-512
-kernels, which may differ from the C library's correctly rounded results by an ulp or a few; the compiled
+On a CPU with AVX-512, NumPy runs its own AVX-512 kernels, whose float64 results may differ from the C library's
+by an ulp (NumPy 2.4.6: ``arctan2`` on 7 % of random arguments; ``sin`` and ``cos`` agree); the compiled
 controller and loop call the C library. The tests that hold them to the reference bit for bit, or over a long
 closed-loop run within 1e-6 (where one ulp grows like any other perturbation), therefore run NumPy without those
 kernels. Nothing changes on CPUs without AVX-512, and outside the tests NumPy keeps them: there the reference and
