@@ -189,13 +189,12 @@ def bound_lines(preset_name: str, r: BoundReport, K_theta_radps: float, k_theta_
     object's own radius is that less d_des.
     """
     need = r.heading_term_radps + r.distance_term_radps
-    radius = f"{r.min_wall_radius_m:.3f} m" if math.isfinite(r.min_wall_radius_m) else "inf (no curvature admitted)"
     if not math.isfinite(r.min_wall_radius_m):
-        smallest = "none (no curvature admitted)"
-    elif r.min_wall_radius_m <= d_des_m:
-        smallest = "any radius"
+        radius, smallest = "inf (no curvature admitted)", "none (no curvature admitted)"
     else:
-        smallest = f"radius {r.min_wall_radius_m - d_des_m:.3f} m (round a smaller one the robot passes wide)"
+        radius = f"{r.min_wall_radius_m:.3f} m"
+        smallest = "any radius" if r.min_wall_radius_m <= d_des_m else \
+            f"radius {r.min_wall_radius_m - d_des_m:.3f} m (round a smaller one the robot passes wide)"
     return [
         f"preset: {preset_name}",
         f"gains: K = {K_theta_radps:.4g} rad/s, k = {k_theta_per_rad:.4g} /rad, k1 = {k1_per_m2:.4g} /m^2, "
