@@ -27,9 +27,9 @@ from collections.abc import Callable
 
 import numpy as np
 
-from contourfollow.fast import FastContourFollower, has_numba
-from contourfollow.follower import ContourFollower
-from contourfollow.params import FollowerParams, preset
+from contourfollow.controller.compiled import FastContourFollower, has_numba
+from contourfollow.controller.follower import ContourFollower
+from contourfollow.controller.params import FollowerParams, preset
 from contourfollow.types import Pose2D, Scan
 
 DEG = math.pi / 180.0

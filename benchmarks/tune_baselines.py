@@ -26,9 +26,9 @@ from datetime import datetime, timezone
 from pathlib import Path
 from typing import Any
 
-from contourfollow.baselines import make_controller
-from contourfollow.cli_output import atomic_path
-from contourfollow.comparison.runs import progress_failures
+from contourfollow.evaluation.baselines import make_controller
+from contourfollow.cli.output import atomic_path
+from contourfollow.evaluation.compare.runs import progress_failures
 from contourfollow.scenarios import load
 from contourfollow.scenarios.runner import run
 

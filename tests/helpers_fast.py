@@ -98,7 +98,7 @@ def replay_differences(fast: Any, log: list[tuple[Scan, Pose2D, float, tuple[Com
 # the step function itself, and comparing the states after it checks what each step remembers.
 
 def _layout():
-    from contourfollow.fast import layout
+    from contourfollow.controller.compiled import layout
 
     return layout
 

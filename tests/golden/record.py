@@ -22,7 +22,7 @@ from pathlib import Path
 import numpy as np
 
 from contourfollow import scenarios
-from contourfollow.params import FollowerParams
+from contourfollow.controller.params import FollowerParams
 from contourfollow.scenarios import build_dataclass
 from contourfollow.scenarios.runner import controller_params, run
 from contourfollow.sim.robot import RobotParams
@@ -103,7 +103,7 @@ def scenario_params(scenario: str) -> FollowerParams:
 
 
 def record_open(name: str, scenario: str, seed: int, duration_s: float, faults: dict) -> None:
-    from contourfollow.fast import FastContourFollower
+    from contourfollow.controller.compiled import FastContourFollower
 
     sc = scenarios.load(scenario)
     params = scenario_params(scenario)

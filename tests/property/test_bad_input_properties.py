@@ -18,9 +18,9 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 from contourfollow.errors import InputError
-from contourfollow.follower import ContourFollower
+from contourfollow.controller.follower import ContourFollower
 from contourfollow.io.rosmsg import msg_to_scan
-from contourfollow.params import preset
+from contourfollow.controller.params import preset
 from contourfollow.types import Pose2D, Scan
 
 COMMON = settings(deadline=None, suppress_health_check=[HealthCheck.too_slow, HealthCheck.data_too_large])

@@ -17,9 +17,9 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 from contourfollow.errors import InputError
-from contourfollow.follower import ContourFollower
-from contourfollow.geometry import wrap_angle
-from contourfollow.params import FollowerParams, preset
+from contourfollow.controller.follower import ContourFollower
+from contourfollow.controller.geometry import wrap_angle
+from contourfollow.controller.params import FollowerParams, preset
 from contourfollow.types import Mode, Pose2D, Scan
 
 # Sized so that the file runs in well under 30 s and one run feeds >= 10,000 scans to ContourFollower.step

@@ -18,9 +18,9 @@ from helpers_wall import scan_of_lines, unicycle
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from contourfollow.fast import FastContourFollower, has_numba
-from contourfollow.follower import ContourFollower
-from contourfollow.params import FollowerParams, preset
+from contourfollow.controller.compiled import FastContourFollower, has_numba
+from contourfollow.controller.follower import ContourFollower
+from contourfollow.controller.params import FollowerParams, preset
 from contourfollow.types import Pose2D, Scan
 
 pytestmark = pytest.mark.skipif(not has_numba(), reason="numba (the sim extra) is not installed")

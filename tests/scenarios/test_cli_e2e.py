@@ -17,7 +17,7 @@ STATS = ("mean", "rms", "p95", "max")
 
 
 def _cli(*args: str, cwd: Path) -> subprocess.CompletedProcess[str]:
-    return subprocess.run([sys.executable, "-m", "contourfollow.cli", *args], cwd=cwd, capture_output=True,
+    return subprocess.run([sys.executable, "-m", "contourfollow.cli.main", *args], cwd=cwd, capture_output=True,
                           text=True, timeout=120)
 
 

@@ -19,7 +19,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from contourfollow.cli import main
+from contourfollow.cli.main import main
 from contourfollow.scenarios import MAP_DEFAULTS, SHARED_ENV, load, shared_dir
 from contourfollow.scenarios.runner import RunOutput, build_env, check_acceptance, longest_idle_s, run
 

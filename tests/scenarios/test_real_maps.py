@@ -13,7 +13,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from contourfollow.cli import main
+from contourfollow.cli.main import main
 from contourfollow.scenarios import MAP_DEFAULTS, SHARED_ENV, load
 from contourfollow.scenarios.runner import build_env, check_acceptance, run, settled_p95_limit_m
 from contourfollow.sim.grid import shipped_map

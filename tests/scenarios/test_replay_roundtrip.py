@@ -18,13 +18,13 @@ import numpy as np
 import pytest
 import yaml
 
-from contourfollow import cli
-from contourfollow.cli import RecordingController, _bag_steps
-from contourfollow.follower import ContourFollower
+from contourfollow.cli import main as cli
+from contourfollow.cli.main import RecordingController, _bag_steps
+from contourfollow.controller.follower import ContourFollower
 from contourfollow.io import rosmsg
 from contourfollow.io.detect import read_log
 from contourfollow.io.rosbag import write_bag
-from contourfollow.replay import replay, replay_params
+from contourfollow.replay.run import replay, replay_params
 from contourfollow.scenarios import load, runner
 from contourfollow.types import Pose2D, Scan
 

@@ -12,8 +12,8 @@ from pathlib import Path
 
 import pytest
 
-from contourfollow.cli import main
-from contourfollow.sweep import campaign
+from contourfollow.cli.main import main
+from contourfollow.evaluation.sweep import campaign
 
 # long enough that the sweep cannot finish between the third recorded run and the signal (the compiled controller
 # makes a run take tens of milliseconds once the workers have compiled it)
@@ -62,7 +62,7 @@ def test_interrupted_sweep_resumes_with_every_run_recorded_once(tmp_path: Path, 
     assert len(expected) == 4 * 40
     out = tmp_path / "out"
     db = out / "results.sqlite"
-    cmd = [sys.executable, "-m", "contourfollow.cli", "sweep", str(yaml_path), "--out", str(out), "--workers", "2",
+    cmd = [sys.executable, "-m", "contourfollow.cli.main", "sweep", str(yaml_path), "--out", str(out), "--workers", "2",
            "--no-plot"]
     proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, start_new_session=True)
     try:
@@ -118,7 +118,7 @@ def test_sweep_on_a_dask_local_cluster(tmp_path: Path, capsys: pytest.CaptureFix
 
 def test_sweep_bad_input_is_one_line_exit_2(tmp_path: Path, capsys: pytest.CaptureFixture[str],
                                             monkeypatch: pytest.MonkeyPatch) -> None:
-    from contourfollow.sweep import execute
+    from contourfollow.evaluation.sweep import execute
 
     monkeypatch.setattr(execute, "CONNECT_TIMEOUT_S", 1.0)
     p = tmp_path / "c.yaml"

@@ -40,7 +40,7 @@ from pathlib import Path
 import numpy as np
 
 from contourfollow.errors import InputError
-from contourfollow.geometry import compose, inverse
+from contourfollow.controller.geometry import compose, inverse
 from contourfollow.io.recording import Recording, poses_at, sort_by_stamp
 from contourfollow.types import Pose2D, Scan
 

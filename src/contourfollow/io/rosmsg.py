@@ -278,7 +278,7 @@ def status_to_json(status: Status, stamp_s: float | None = None, turn_response: 
     (``"right"``/``"left"``), ``d_wall_est_m`` and ``theta_err_rad`` (``null`` without an estimate or when not
     finite), ``reason`` (the last switch reason), ``saturated`` (bool), and when given ``stamp_s`` and
     ``turn_response`` (the controller's measure of how crisply the robot follows its turn command,
-    :mod:`contourfollow.response`; ``null`` until measured).
+    :mod:`contourfollow.controller.response`; ``null`` until measured).
     """
     est = status.estimate
     doc: dict[str, Any] = {

@@ -32,8 +32,8 @@ from pathlib import Path
 from typing import Any
 
 from contourfollow.errors import InputError
-from contourfollow.inputs import check_keys, did_you_mean, read_yaml
-from contourfollow.params import FollowerParams, from_dict, preset
+from contourfollow.io.inputs import check_keys, did_you_mean, read_yaml
+from contourfollow.controller.params import FollowerParams, from_dict, preset
 from contourfollow.sim.faults import FaultSet
 from contourfollow.types import Pose2D
 

@@ -10,10 +10,10 @@ from typing import Any
 
 import numpy as np
 
-from contourfollow import metrics as metrics_mod
+from contourfollow.evaluation import metrics as metrics_mod
 from contourfollow.errors import InputError
-from contourfollow.fast import FastContourFollower
-from contourfollow.params import FollowerParams, from_dict, preset
+from contourfollow.controller.compiled import FastContourFollower
+from contourfollow.controller.params import FollowerParams, from_dict, preset
 from contourfollow.scenarios import Scenario, build_dataclass
 from contourfollow.sim.environment import Environment
 from contourfollow.sim.faults import FaultSet
@@ -121,7 +121,7 @@ def run(
     """Run ``scenario`` once with ``seed``; arguments override the scenario's own settings.
 
     ``controller`` replaces the contour follower (for baselines); it must have ``reset`` and ``step``. The default
-    is :class:`~contourfollow.fast.FastContourFollower` (the reference ContourFollower when numba is missing), with
+    is :class:`~contourfollow.controller.compiled.FastContourFollower` (the reference ContourFollower when numba is missing), with
     ``limits.accel_max_mps2`` set to the simulated robot's ``accel_max_mps2``.
     ``faults`` are added to the scenario's own (a kind in both takes the argument's settings); they are listed
     under ``faults`` in the metrics.

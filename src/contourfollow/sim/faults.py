@@ -48,7 +48,7 @@ from typing import Any, ClassVar
 import yaml
 
 from contourfollow.errors import InputError
-from contourfollow.inputs import check_keys, did_you_mean
+from contourfollow.io.inputs import check_keys, did_you_mean
 
 
 #: the range of a probability or a fraction: [0, 1]

@@ -31,7 +31,7 @@ import numpy as np
 import yaml
 
 from contourfollow.errors import InputError
-from contourfollow.geometry import fan_directions
+from contourfollow.controller.geometry import fan_directions
 from contourfollow.sim import gridcast
 
 _MAP_KEYS = ("image", "resolution", "origin", "negate", "occupied_thresh", "free_thresh", "mode")
@@ -149,7 +149,7 @@ class OccupancyGrid:
     def cast_fan(self, origins_xy: np.ndarray, headings_rad: np.ndarray, offsets_rad: np.ndarray,
                  range_max_m: float) -> np.ndarray:
         """:meth:`cast` of the rays at world angles ``headings[i] + offsets[j]`` (a laser's beams), along the unit
-        vectors of :func:`~contourfollow.geometry.fan_directions` (``(n, k)`` ranges, m): what the simulated laser
+        vectors of :func:`~contourfollow.controller.geometry.fan_directions` (``(n, k)`` ranges, m): what the simulated laser
         casts, two trigonometric calls a scan instead of two a ray."""
         u, v = self._to_cells(origins_xy)
         dx, dy = fan_directions(np.asarray(headings_rad, dtype=float).ravel() - self.origin_yaw_rad, offsets_rad)

@@ -19,7 +19,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from contourfollow.errors import InputError
-from contourfollow.geometry import fan_directions
+from contourfollow.controller.geometry import fan_directions
 from contourfollow.sim.environment import Environment
 from contourfollow.sim.robot import step_kernels
 from contourfollow.types import Pose2D, Scan

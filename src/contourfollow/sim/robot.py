@@ -17,7 +17,7 @@ from types import ModuleType
 import numpy as np
 
 from contourfollow.errors import InputError
-from contourfollow.geometry import wrap_angle
+from contourfollow.controller.geometry import wrap_angle
 
 
 def _bad(owner: object, name: str, allowed: str) -> InputError:

@@ -22,7 +22,7 @@ from typing import Any
 import numpy as np
 
 from contourfollow.errors import InputError
-from contourfollow.inputs import check_keys, did_you_mean
+from contourfollow.io.inputs import check_keys, did_you_mean
 from contourfollow.sim import raycast
 from contourfollow.sim.raycast import GridIndex
 

@@ -10,9 +10,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from contourfollow.bench import TARGETS, casting
-from contourfollow.bench.loop import map_params
-from contourfollow.cli import main
+from contourfollow.evaluation.bench import TARGETS, casting
+from contourfollow.evaluation.bench.loop import map_params
+from contourfollow.cli.main import main
 
 
 def test_bench_quick_writes_the_json_and_prints_the_tables(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
@@ -84,7 +84,7 @@ def test_the_references_agree_with_the_project_caster() -> None:
 
 def test_irsim_sees_the_same_map_as_our_simulator(tmp_path: Path) -> None:
     pytest.importorskip("irsim", reason="IR-SIM is not installed (optional extra: pip install 'contourfollow[irsim]')")
-    from contourfollow.bench import irsim
+    from contourfollow.evaluation.bench import irsim
     from contourfollow.sim.grid import OccupancyGrid
     from contourfollow.sim.lidar import LidarParams
     from contourfollow.sim.robot import RobotParams

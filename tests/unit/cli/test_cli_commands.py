@@ -8,11 +8,11 @@ import math
 import numpy as np
 import pytest
 
-from contourfollow.cli import COMMANDS, RecordingController, main
+from contourfollow.cli.main import COMMANDS, RecordingController, main
 from contourfollow.errors import InputError
-from contourfollow.follower import ContourFollower
-from contourfollow.params import preset
-from contourfollow.saturation import analyse
+from contourfollow.controller.follower import ContourFollower
+from contourfollow.controller.params import preset
+from contourfollow.controller.saturation import analyse
 from contourfollow.scenarios import list_scenarios, load
 from contourfollow.scenarios import runner
 

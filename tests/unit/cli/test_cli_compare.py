@@ -8,9 +8,9 @@ from pathlib import Path
 
 import pytest
 
-from contourfollow.baselines import controller_names
-from contourfollow.cli import main
-from contourfollow.comparison.table import HEADERS
+from contourfollow.evaluation.baselines import controller_names
+from contourfollow.cli.main import main
+from contourfollow.evaluation.compare.table import HEADERS
 
 SMALL = ["compare", "--scenarios", "straight-wall,box", "--seeds", "1", "--speeds", "paper,1.0", "--duration", "12"]
 
@@ -91,7 +91,7 @@ def test_bad_input_exits_2_with_one_line(tmp_path: Path, capsys: pytest.CaptureF
 
 def test_ctrl_c_keeps_the_finished_runs(tmp_path: Path, capsys: pytest.CaptureFixture[str],
                                         monkeypatch: pytest.MonkeyPatch) -> None:
-    from contourfollow.comparison import runs
+    from contourfollow.evaluation.compare import runs
 
     real, calls = runs.run_task, []
 
@@ -116,8 +116,7 @@ def test_ctrl_c_stops_the_worker_processes(tmp_path: Path, capsys: pytest.Captur
     import multiprocessing
     import time
 
-    from contourfollow import cli_compare
-
+    from contourfollow.cli import compare as cli_compare
     def interrupted(*args: object, **kwargs: object) -> None:
         time.sleep(0.5)  # the workers are running
         raise KeyboardInterrupt

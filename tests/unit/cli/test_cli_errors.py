@@ -6,7 +6,7 @@ from pathlib import Path
 
 import pytest
 
-from contourfollow.cli import main
+from contourfollow.cli.main import main
 
 
 def _one_error_line(capsys: pytest.CaptureFixture[str]) -> str:

@@ -7,7 +7,7 @@ from pathlib import Path
 
 import pytest
 
-from contourfollow.cli import main
+from contourfollow.cli.main import main
 
 
 def test_run_with_faults_records_them(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:

@@ -10,9 +10,9 @@ import numpy as np
 import pytest
 from helpers_room import POSES, room_ranges
 
-from contourfollow.cli import main
+from contourfollow.cli.main import main
 from contourfollow.io.carmen import carmen_beam_angles, read_carmen
-from contourfollow.mapping import FREE, MappingParams, map_from_recording
+from contourfollow.io.mapping import FREE, MappingParams, map_from_recording
 from contourfollow.sim.grid import load_map
 
 

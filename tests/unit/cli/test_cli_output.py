@@ -7,7 +7,9 @@ from pathlib import Path
 
 import pytest
 
-from contourfollow import cli_output, plotting
+from contourfollow.cli import output as cli_output
+
+from contourfollow.evaluation import plotting
 from contourfollow.scenarios import load
 from contourfollow.scenarios.runner import run
 

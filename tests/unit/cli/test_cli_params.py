@@ -7,7 +7,7 @@ from pathlib import Path
 
 import pytest
 
-from contourfollow.cli import main, param_overrides
+from contourfollow.cli.main import main, param_overrides
 from contourfollow.errors import InputError
 
 

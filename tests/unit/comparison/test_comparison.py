@@ -7,7 +7,7 @@ from pathlib import Path
 
 import pytest
 
-from contourfollow.comparison import runs, table
+from contourfollow.evaluation.compare import runs, table
 from contourfollow.errors import InputError
 from contourfollow.scenarios import builtin_names, load
 from contourfollow.scenarios.runner import run

@@ -13,8 +13,8 @@ import numpy as np
 import pytest
 from helpers_wall import make_scan, scan_of_lines, unicycle
 
-from contourfollow.follower import ContourFollower
-from contourfollow.params import FollowerParams, preset
+from contourfollow.controller.follower import ContourFollower
+from contourfollow.controller.params import FollowerParams, preset
 from contourfollow.types import Mode, Pose2D
 
 DEG = math.pi / 180.0

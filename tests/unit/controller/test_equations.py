@@ -13,10 +13,10 @@ import numpy as np
 import pytest
 from helpers_wall import make_scan, scan_of_lines
 
-from contourfollow import laws, perception, saturation, supervisor
-from contourfollow.follower import ContourFollower
-from contourfollow.geometry import norm, wrap_angle
-from contourfollow.params import TurnLawParams, WallLawParams, preset
+from contourfollow.controller import laws, perception, saturation, supervisor
+from contourfollow.controller.follower import ContourFollower
+from contourfollow.controller.geometry import norm, wrap_angle
+from contourfollow.controller.params import TurnLawParams, WallLawParams, preset
 from contourfollow.types import Pose2D, Side
 
 DEG = math.pi / 180.0

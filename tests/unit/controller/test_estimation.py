@@ -8,9 +8,9 @@ import math
 import numpy as np
 import pytest
 
-from contourfollow import estimation
-from contourfollow.geometry import wrap_angle
-from contourfollow.params import FilterParams
+from contourfollow.controller import estimation
+from contourfollow.controller.geometry import wrap_angle
+from contourfollow.controller.params import FilterParams
 
 DT = 0.1
 DEFAULT = FilterParams()

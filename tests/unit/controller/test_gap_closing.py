@@ -8,10 +8,10 @@ import math
 import numpy as np
 import pytest
 
-from contourfollow import perception
-from contourfollow.fast import FastContourFollower, has_numba
-from contourfollow.follower import ContourFollower
-from contourfollow.params import FollowerParams
+from contourfollow.controller import perception
+from contourfollow.controller.compiled import FastContourFollower, has_numba
+from contourfollow.controller.follower import ContourFollower
+from contourfollow.controller.params import FollowerParams
 from contourfollow.sim.lidar import LidarParams
 from contourfollow.sim.simulator import simulate
 from contourfollow.sim.world import world_from_dict
@@ -118,7 +118,7 @@ def test_posts_farther_apart_than_the_guard_zone_are_objects() -> None:
 
 @pytest.mark.skipif(not has_numba(), reason="numba (the sim extra) is not installed")
 def test_compiled_gap_closing_gives_the_same_ranges_to_the_bit() -> None:
-    from contourfollow.fast._kperception import beam_directions, close_gaps
+    from contourfollow.controller.compiled._kperception import beam_directions, close_gaps
 
     rng = np.random.default_rng(7)
     changed = 0

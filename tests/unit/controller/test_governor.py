@@ -9,11 +9,11 @@ import math
 import numpy as np
 import pytest
 
-from contourfollow import laws, perception
+from contourfollow.controller import laws, perception
 from contourfollow.errors import InputError
-from contourfollow.params import FollowerParams, RobotLimits, preset
+from contourfollow.controller.params import FollowerParams, RobotLimits, preset
 from contourfollow.scenarios import load
-from contourfollow.fast import FastContourFollower
+from contourfollow.controller.compiled import FastContourFollower
 from contourfollow.scenarios.runner import controller_params, run
 
 

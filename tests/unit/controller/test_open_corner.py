@@ -15,10 +15,10 @@ import math
 import numpy as np
 import pytest
 
-from contourfollow import supervisor
-from contourfollow.fast import FastContourFollower, has_numba
-from contourfollow.follower import ContourFollower
-from contourfollow.params import FollowerParams
+from contourfollow.controller import supervisor
+from contourfollow.controller.compiled import FastContourFollower, has_numba
+from contourfollow.controller.follower import ContourFollower
+from contourfollow.controller.params import FollowerParams
 from contourfollow.sim.simulator import simulate
 from contourfollow.sim.world import world_from_dict
 from contourfollow.types import Mode, Pose2D, Scan

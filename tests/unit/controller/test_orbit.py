@@ -12,9 +12,9 @@ import math
 import numpy as np
 import pytest
 
-from contourfollow import laws, perception
-from contourfollow.fast import has_numba
-from contourfollow.params import WallLawParams
+from contourfollow.controller import laws, perception
+from contourfollow.controller.compiled import has_numba
+from contourfollow.controller.params import WallLawParams
 from contourfollow.types import Pose2D, Scan
 
 INC = math.radians(1.0)
@@ -95,7 +95,7 @@ def test_orbit_rate_is_the_turn_of_the_circle_when_aligned() -> None:
 
 @pytest.mark.skipif(not has_numba(), reason="numba (the sim extra) is not installed")
 def test_compiled_nearest_side_point_equals_the_reference() -> None:
-    from contourfollow.fast._kperception import nearest_side_point, scan_points
+    from contourfollow.controller.compiled._kperception import nearest_side_point, scan_points
 
     rng = np.random.default_rng(3)
     found = passed_over = 0

@@ -1,4 +1,4 @@
-"""The online turn-response fit (contourfollow.response): what a crisp, a lagging and a rate-limited drive measure."""
+"""The online turn-response fit (contourfollow.controller.response): what a crisp, a lagging and a rate-limited drive measure."""
 
 from __future__ import annotations
 
@@ -9,8 +9,8 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from contourfollow import response
-from contourfollow.geometry import wrap_angle
+from contourfollow.controller import response
+from contourfollow.controller.geometry import wrap_angle
 
 DT = 0.1
 
@@ -78,10 +78,10 @@ def test_the_fit_does_not_depend_on_where_the_heading_wraps(heading0_rad: float)
 
 def test_compiled_fit_equals_the_reference() -> None:
     pytest.importorskip("numba")
-    from contourfollow.fast import jitcache, layout
+    from contourfollow.controller.compiled import jitcache, layout
 
     jitcache.refresh()  # before the kernel module loads its cached machine code
-    from contourfollow.fast import _kresponse as kr
+    from contourfollow.controller.compiled import _kresponse as kr
 
     rng = np.random.default_rng(1)
     sf, _ = layout.fresh_state(0)

@@ -8,9 +8,9 @@ import numpy as np
 import pytest
 from helpers_wall import scan_of_lines
 
-from contourfollow import perception
-from contourfollow.follower import ContourFollower
-from contourfollow.params import preset
+from contourfollow.controller import perception
+from contourfollow.controller.follower import ContourFollower
+from contourfollow.controller.params import preset
 from contourfollow.types import Pose2D, Scan, Side, WallEstimate
 
 DEG = math.pi / 180.0

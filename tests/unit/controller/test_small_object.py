@@ -10,12 +10,12 @@ import numpy as np
 import pytest
 from helpers_wall import make_scan, scan_of_circle, unicycle
 
-from contourfollow import perception, supervisor
-from contourfollow.fast import FastContourFollower
-from contourfollow.fast.follower import has_numba
-from contourfollow.follower import ContourFollower
-from contourfollow.params import SupervisorParams, preset
-from contourfollow.supervisor import OrbitState, SupervisorInputs, SupervisorState
+from contourfollow.controller import perception, supervisor
+from contourfollow.controller.compiled import FastContourFollower
+from contourfollow.controller.compiled.follower import has_numba
+from contourfollow.controller.follower import ContourFollower
+from contourfollow.controller.params import SupervisorParams, preset
+from contourfollow.controller.supervisor import OrbitState, SupervisorInputs, SupervisorState
 from contourfollow.types import Mode, Pose2D
 
 DEG = math.pi / 180.0

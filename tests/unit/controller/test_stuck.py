@@ -9,13 +9,13 @@ import math
 import numpy as np
 import pytest
 
-from contourfollow import supervisor
-from contourfollow.fast import FastContourFollower, has_numba
-from contourfollow.follower import ContourFollower
-from contourfollow.params import FollowerParams
+from contourfollow.controller import supervisor
+from contourfollow.controller.compiled import FastContourFollower, has_numba
+from contourfollow.controller.follower import ContourFollower
+from contourfollow.controller.params import FollowerParams
 from contourfollow.sim.simulator import simulate
 from contourfollow.sim.world import world_from_dict
-from contourfollow.supervisor import ProgressState
+from contourfollow.controller.supervisor import ProgressState
 from contourfollow.types import Mode, Pose2D
 
 
@@ -87,7 +87,7 @@ def test_compiled_controller_switches_side_the_same_way() -> None:
 
 def test_stuck_s_is_validated() -> None:
     from contourfollow.errors import InputError
-    from contourfollow.params import SupervisorParams
+    from contourfollow.controller.params import SupervisorParams
 
     with pytest.raises(InputError, match="stuck_s"):
         SupervisorParams(stuck_s=-1.0)

@@ -9,10 +9,10 @@ import numpy as np
 import pytest
 from helpers_wall import make_scan, scan_of_lines
 
-from contourfollow import perception, supervisor
-from contourfollow.follower import ContourFollower
-from contourfollow.params import SupervisorParams, preset
-from contourfollow.supervisor import SupervisorInputs, SupervisorState
+from contourfollow.controller import perception, supervisor
+from contourfollow.controller.follower import ContourFollower
+from contourfollow.controller.params import SupervisorParams, preset
+from contourfollow.controller.supervisor import SupervisorInputs, SupervisorState
 from contourfollow.types import Mode, Pose2D, Side
 
 P = SupervisorParams()  # min_dwell 0.5 s, reacquire_tol 0.15 m, guard_exit_margin 0.03 m, min_reorient 0.2 s
@@ -148,9 +148,9 @@ def test_a_crisp_robot_re_targets_retarget_crisp_rad_short_of_theta_d(crisp: boo
                                                        (0.05, True, 0.7), (0.05, True, 0.6)])
 def test_compiled_supervisor_takes_a_new_target_as_near_theta_d_as_the_reference(retarget: float, crisp: bool,
                                                                                  heading: float) -> None:
-    fast = pytest.importorskip("contourfollow.fast._ksupervisor")
-    from contourfollow.fast import layout
-    from contourfollow.params import FollowerParams
+    fast = pytest.importorskip("contourfollow.controller.compiled._ksupervisor")
+    from contourfollow.controller.compiled import layout
+    from contourfollow.controller.params import FollowerParams
 
     p = dataclasses.replace(P, retarget_rad=retarget)
     ref, _ = supervisor.transition(dataclasses.replace(S_RE, theta_target_rad=1.0), dataclasses.replace(
@@ -303,9 +303,9 @@ def test_turn_is_summed_whichever_way_the_robot_turns() -> None:
 
 
 def test_compiled_supervisor_ends_a_reorientation_after_the_same_turn() -> None:
-    fast = pytest.importorskip("contourfollow.fast._ksupervisor")
-    from contourfollow.fast import layout
-    from contourfollow.params import FollowerParams
+    fast = pytest.importorskip("contourfollow.controller.compiled._ksupervisor")
+    from contourfollow.controller.compiled import layout
+    from contourfollow.controller.params import FollowerParams
 
     pf, _ = layout.pack_params(FollowerParams())
     sf, si = layout.fresh_state(0)

@@ -7,8 +7,8 @@ import math
 import numpy as np
 from helpers_wall import make_scan, scan_of_lines, unicycle
 
-from contourfollow.follower import ContourFollower
-from contourfollow.params import preset
+from contourfollow.controller.follower import ContourFollower
+from contourfollow.controller.params import preset
 from contourfollow.types import Command, Mode, Pose2D, Status
 
 DEG = math.pi / 180.0

@@ -9,9 +9,9 @@ SCRIPT = """
 import sys
 sys.modules["numba"] = None  # `import numba` raises ImportError
 import numpy as np
-from contourfollow.fast import FastContourFollower, has_numba
-from contourfollow.follower import ContourFollower
-from contourfollow.params import preset
+from contourfollow.controller.compiled import FastContourFollower, has_numba
+from contourfollow.controller.follower import ContourFollower
+from contourfollow.controller.params import preset
 from contourfollow.scenarios import load
 from contourfollow.scenarios.runner import run
 assert not has_numba()

@@ -8,9 +8,9 @@ import dataclasses
 import pytest
 from helpers_fast import Recorder, stepwise_differences
 
-from contourfollow.fast import FastContourFollower, has_numba, layout
-from contourfollow.follower import ContourFollower
-from contourfollow.params import FollowerParams, preset
+from contourfollow.controller.compiled import FastContourFollower, has_numba, layout
+from contourfollow.controller.follower import ContourFollower
+from contourfollow.controller.params import FollowerParams, preset
 from contourfollow.scenarios import load
 from contourfollow.scenarios.runner import run
 from contourfollow.types import Pose2D

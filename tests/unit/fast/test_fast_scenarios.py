@@ -18,8 +18,8 @@ import numpy as np
 import pytest
 from helpers_fast import Recorder, replay_differences, stepwise_differences
 
-from contourfollow.fast import FastContourFollower, has_numba
-from contourfollow.follower import ContourFollower
+from contourfollow.controller.compiled import FastContourFollower, has_numba
+from contourfollow.controller.follower import ContourFollower
 from contourfollow.scenarios import load
 from contourfollow.scenarios.runner import controller_params, run
 from contourfollow.sim.faults import FaultSet

@@ -9,8 +9,8 @@ import math
 import numpy as np
 import pytest
 
-from contourfollow.fast import FastContourFollower, has_numba
-from contourfollow.follower import ContourFollower
+from contourfollow.controller.compiled import FastContourFollower, has_numba
+from contourfollow.controller.follower import ContourFollower
 from contourfollow.scenarios import build_dataclass, load
 from contourfollow.scenarios.runner import build_env, controller_params, pick_start
 from contourfollow.sim import LidarParams, OdometryModel, RobotParams, RunResult, simulate, simulate_batch, simulate_scan
@@ -103,7 +103,7 @@ def test_a_joined_controller_keeps_its_state_for_step() -> None:
 
 def test_step_arrays_rejects_bad_shapes_and_robot_indices() -> None:
     from contourfollow.errors import InputError
-    from contourfollow.params import preset
+    from contourfollow.controller.params import preset
 
     batch = FastContourFollower.array_batch([FastContourFollower(preset("default")) for _ in range(2)])
     layout = dict(angle_min_rad=-1.5, angle_increment_rad=0.1, range_min_m=0.02, range_max_m=8.0)

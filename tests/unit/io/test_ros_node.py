@@ -18,9 +18,9 @@ import numpy as np
 import pytest
 
 from contourfollow.errors import InputError
-from contourfollow.follower import ContourFollower
-from contourfollow.io import ros_node
-from contourfollow.io.ros_node import MISSING_RCLPY, NodeCore, NodeSettings, settings_from_parameters
+from contourfollow.controller.follower import ContourFollower
+from contourfollow.io.ros import node as ros_node
+from contourfollow.io.ros.node import MISSING_RCLPY, NodeCore, NodeSettings, settings_from_parameters
 from contourfollow.types import Pose2D, Scan
 
 WALL_M = 0.5  # a straight wall 0.5 m to the right of the line y = 0
@@ -301,7 +301,7 @@ def test_bad_parameter_is_one_line_and_exit_2(monkeypatch, capsys) -> None:
 
 def test_entry_point_is_declared() -> None:
     (ep,) = importlib.metadata.entry_points(group="console_scripts", name="contourfollow-ros")
-    assert ep.value == "contourfollow.io.ros_node:main"
+    assert ep.value == "contourfollow.io.ros.node:main"
 
 
 @pytest.mark.skipif(importlib.util.find_spec("rclpy") is not None, reason="rclpy is installed (a sourced ROS 2)")

@@ -1,4 +1,4 @@
-"""Occupancy grids from scans at known poses (contourfollow.mapping): a synthetic room, the cell walk, the files."""
+"""Occupancy grids from scans at known poses (contourfollow.io.mapping): a synthetic room, the cell walk, the files."""
 
 from __future__ import annotations
 
@@ -11,7 +11,7 @@ import pytest
 from helpers_room import PILLAR, POSES, ROOM, room_ranges, wall_distance
 
 from contourfollow.errors import InputError
-from contourfollow.mapping import (FREE, OCCUPIED, UNKNOWN, MappingParams, map_from_scans, map_pgm, map_yaml,
+from contourfollow.io.mapping import (FREE, OCCUPIED, UNKNOWN, MappingParams, map_from_scans, map_pgm, map_yaml,
                                    ray_cells, ray_cells_reference)
 from contourfollow.sim.grid import load_map
 from contourfollow.types import Pose2D, Scan

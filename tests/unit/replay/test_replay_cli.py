@@ -10,8 +10,8 @@ import numpy as np
 import pytest
 
 from carmen_corridor import corridor_lines, write
-from contourfollow import cli
-from contourfollow.cli_replay import log_name
+from contourfollow.cli import main as cli
+from contourfollow.cli.replay import log_name
 from contourfollow.io.detect import log_format, sniff
 from contourfollow.scenarios import shared_dir
 

@@ -11,10 +11,10 @@ import numpy as np
 import pytest
 
 from carmen_corridor import LEFT_M, RIGHT_M, corridor_lines, write
-from contourfollow import cli
+from contourfollow.cli import main as cli
 from contourfollow.io.detect import read_log
-from contourfollow.replay import SKIPPED, line_fit, replay, replay_params
-from contourfollow.replay_stats import StraightRule, replay_metrics, straight_stretches
+from contourfollow.replay.run import SKIPPED, line_fit, replay, replay_params
+from contourfollow.replay.stats import StraightRule, replay_metrics, straight_stretches
 from contourfollow.types import Mode
 
 ROTATION = 0.5  # world direction of the corridor, rad

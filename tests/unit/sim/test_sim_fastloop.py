@@ -9,8 +9,8 @@ import dataclasses
 import numpy as np
 import pytest
 
-from contourfollow.fast import FastContourFollower, has_numba
-from contourfollow.params import preset
+from contourfollow.controller.compiled import FastContourFollower, has_numba
+from contourfollow.controller.params import preset
 from contourfollow.sim import LidarParams, OdometryModel, RobotParams, RunResult, fastloop, simulate_batch
 from contourfollow.sim.autostart import auto_start
 from contourfollow.sim.grid import load_map, shipped_map

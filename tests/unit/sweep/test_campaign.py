@@ -5,8 +5,8 @@ from __future__ import annotations
 import pytest
 
 from contourfollow.errors import InputError
-from contourfollow.sweep import campaign
-from contourfollow.sweep.store import Store, flatten
+from contourfollow.evaluation.sweep import campaign
+from contourfollow.evaluation.sweep.store import Store, flatten
 
 BASE = {"scenarios": ["straight-wall", "box"], "seeds": 3, "duration_s": 5,
         "faults": {"dropout": {"default": 0.1, "ladder": [0.2, 0.3]}, "frozen": {"default": 1.0,
@@ -114,7 +114,7 @@ def test_store_records_each_key_once_and_flattens_metrics(tmp_path) -> None:  # 
 
 
 def test_break_levels_count_only_runs_the_fault_broke() -> None:
-    from contourfollow.sweep.report import break_levels, fault_broke, group
+    from contourfollow.evaluation.sweep.report import break_levels, fault_broke, group
 
     def row(fault: str, level: float, seed: int, broke: bool, scen: str = "s") -> dict:
         return {"key": f"{scen}{fault}{level}{seed}", "scenario": scen, "variant": "default", "fault": fault,
@@ -132,7 +132,7 @@ def test_break_levels_count_only_runs_the_fault_broke() -> None:
 
 
 def test_report_of_a_campaign_without_faults_lists_the_broken_runs_and_no_fault_tables() -> None:
-    from contourfollow.sweep.report import markdown
+    from contourfollow.evaluation.sweep.report import markdown
 
     rows = [{"key": f"m{seed}", "scenario": "mymap", "variant": "default", "fault": "", "fault_level": 0.0,
              "is_default": 1, "seed": seed, "broke": int(seed == 2), "collided": 0, "duration_s": 600.0,

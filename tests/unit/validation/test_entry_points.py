@@ -11,9 +11,9 @@ import numpy as np
 import pytest
 
 from contourfollow.errors import InputError
-from contourfollow.follower import ContourFollower
+from contourfollow.controller.follower import ContourFollower
 from contourfollow.io.carmen import read_carmen
-from contourfollow.params import FollowerParams, from_dict, preset
+from contourfollow.controller.params import FollowerParams, from_dict, preset
 from contourfollow.scenarios import load, parse_start
 from contourfollow.scenarios.runner import run
 from contourfollow.sim import (

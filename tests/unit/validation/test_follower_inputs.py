@@ -8,8 +8,8 @@ import numpy as np
 import pytest
 
 from contourfollow.errors import InputError
-from contourfollow.fast import FastContourFollower
-from contourfollow.follower import ContourFollower
+from contourfollow.controller.compiled import FastContourFollower
+from contourfollow.controller.follower import ContourFollower
 from contourfollow.types import Pose2D, Scan
 
 SCAN = Scan(np.full(181, 1.0), -math.pi / 2, math.pi / 180, 0.02, 8.0)
@@ -17,7 +17,7 @@ SCAN = Scan(np.full(181, 1.0), -math.pi / 2, math.pi / 180, 0.02, 8.0)
 
 @pytest.mark.parametrize("cls", [ContourFollower, FastContourFollower])
 def test_params_must_be_follower_params(cls) -> None:
-    with pytest.raises(InputError, match="params must be a contourfollow.params.FollowerParams; got str"):
+    with pytest.raises(InputError, match="params must be a contourfollow.controller.params.FollowerParams; got str"):
         cls("default")
 
 

@@ -1,0 +1,1 @@
+"""The command line: argument parsing and terminal output of every command, nothing else."""

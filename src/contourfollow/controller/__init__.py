@@ -1,0 +1,1 @@
+"""The contour follower: parameters, perception, estimation, laws, supervisor."""

@@ -1,0 +1,375 @@
+"""Compiled counterpart of :class:`contourfollow.controller.follower.ContourFollower`, method by method (imports numba).
+
+``step`` is ``ContourFollower.step`` on flat rows (see :mod:`contourfollow.controller.compiled.layout`): parameters ``pf, pi``,
+state ``sf, si`` (updated in place), outputs ``of, oi`` and, when ``want_obs``, the observation's per-beam arrays
+in ``ob``. ``step_rows`` / ``step_rows_parallel`` step many robots from arrays (one bank row per robot).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit, prange
+
+from contourfollow.controller.compiled import _kestimation as kf
+from contourfollow.controller.compiled import _kresponse
+from contourfollow.controller.compiled._kgeom import circular_mean, count_finite, pairwise_sum, wrap_angle
+from contourfollow.controller.compiled._klaws import circle_rate, heading_regulator, lyapunov, orbit_rate, stopping_speed, \
+    wall_following
+from contourfollow.controller.compiled._kperception import beam_directions, close_gaps, free_along_arc, guard_zone, is_valid, \
+    nearest_side_point, observe, scan_points
+from contourfollow.controller.compiled._ksupervisor import initial_state, track_orbit, track_progress, transition
+from contourfollow.controller.compiled.layout import *  # noqa: F403 (the column names)
+from contourfollow.controller.perception import FOV_EDGE_RAD
+
+_TWO_DEG = math.radians(2.0)
+_HALF_PI = 0.5 * math.pi
+# estimate vector: theta_wall, theta_wall', d_wall, theta~, d~, P
+E_THETA, E_RATE, E_D_WALL, E_THETA_ERR, E_D_ERR, E_VAR = range(6)
+
+
+@njit(cache=True)
+def watchdog(pf, pi, sf, si, ranges, range_min, range_max, stamp, ox, oy, oth, t):
+    """ContourFollower._watchdog: ``(reason, argument)`` to stop (bad odometry, stale or frozen scans) or (0, 0)."""
+    if not (math.isfinite(ox) and math.isfinite(oy) and math.isfinite(oth)):
+        return W_ODOMETRY, 0
+    nb = ranges.size
+    usable = False
+    n_valid = 0
+    for k in range(nb):
+        if is_valid(ranges[k], range_min, range_max):
+            n_valid += 1
+            usable = True
+        elif ranges[k] == math.inf:
+            usable = True
+    if not usable:
+        if t - sf[S_LAST_VALID_S] > pf[P_SCAN_TIMEOUT]:
+            return W_NO_SCAN, 0
+        return W_NONE, 0
+    if sf.size - S_LAST_RANGES < nb:
+        raise ValueError("state row too short for this scan (the wrapper grows it)")
+    same = si[T_HAS_LAST] == 1 and si[T_LAST_N] == nb and n_valid >= 3
+    if same:
+        for k in range(nb):
+            a, c = sf[S_LAST_RANGES + k], ranges[k]
+            if not (a == c or (math.isnan(a) and math.isnan(c))):
+                same = False
+                break
+    same_stamp = stamp != 0.0 and sf[S_REPEATS_STAMP] == stamp
+    si[T_REPEATS] = si[T_REPEATS] + 1 if same else 0
+    si[T_STAMP_REPEATS] = si[T_STAMP_REPEATS] + 1 if same_stamp else 0
+    if not same:
+        sf[S_REPEAT_HEADING] = oth
+    sf[S_REPEATS_STAMP] = stamp
+    sf[S_LAST_RANGES:S_LAST_RANGES + nb] = ranges
+    si[T_LAST_N] = nb
+    si[T_HAS_LAST] = 1
+    if si[T_STAMP_REPEATS] + 1 >= pi[Q_FROZEN_COUNT]:
+        return W_FROZEN_STAMP, si[T_STAMP_REPEATS] + 1
+    if si[T_REPEATS] + 1 >= pi[Q_FROZEN_COUNT]:
+        if abs(wrap_angle(oth - sf[S_REPEAT_HEADING])) > _TWO_DEG:
+            return W_FROZEN_TURNING, si[T_REPEATS] + 1
+    sf[S_LAST_VALID_S] = t
+    return W_NONE, 0
+
+
+@njit(cache=True)
+def stopped_status(sf, si, reason, arg, t, of, oi):
+    """ContourFollower._stopped_status: the current behaviour ends (supervisor and filter forgotten)."""
+    si[T_SUP_SET] = 0
+    si[T_KF_INIT] = 0
+    sf[S_ORBIT_X] = math.nan
+    sf[S_PROGRESS_X] = math.nan
+    of[:] = math.nan
+    of[O_V] = 0.0
+    of[O_OMEGA] = 0.0
+    of[O_LAST_SWITCH] = t
+    oi[:] = 0
+    oi[R_MODE] = STOPPED
+    oi[R_SIDE] = si[T_SIDE] if si[T_SIDE] != 0 else RIGHT
+    oi[R_REASON] = reason
+    oi[R_REASON_ARG] = arg
+
+
+@njit(cache=True)
+def choose_side(pf, pi, n, xy, b, beam, inc, n_beams, heading):
+    """ContourFollower._choose_side: the forced side, or the nearer visible wall (right when neither is)."""
+    if pi[Q_SIDE] != 0:
+        return pi[Q_SIDE]
+    nl = pi[Q_LAST_BEAM] + 1
+    r, px, py, chord, ang = np.empty(nl), np.empty(nl), np.empty(nl), np.empty(nl), np.empty(nl)
+    d = np.empty(2)
+    for q, s in enumerate((RIGHT, LEFT)):
+        d0, _, lost, _, _, _, _ = observe(
+            n, xy, b, beam, inc, n_beams, heading, s, pf[P_D_DES], pf[P_D_DES], pf[P_GUARD_LAT],
+            pi[Q_GUARD_MIN_POINTS], pi[Q_LAST_BEAM],
+            pi[Q_LOST_WINDOW], pi[Q_MIN_VALID], pf[P_LOSS_HIGH], pf[P_LOSS_LOW], pf[P_LOSS_MAX_FACTOR],
+            r, px, py, chord, ang)
+        d[q] = d0 if (math.isfinite(d0) and not lost) else math.inf
+    return LEFT if d[1] < d[0] else RIGHT
+
+
+@njit(cache=True)
+def wall_curvature(pf, pi, sf, si):
+    """ContourFollower._wall_curvature: signed wall curvature from theta_wall'/v moved to the wall (1/m)."""
+    if not pi[Q_CURVATURE] or not si[T_KF_INIT] or si[T_SIDE] == 0:
+        return 0.0
+    k_path = kf.clip_rate(sf[S_KF_RATE], pf[P_RATE_BOUND]) / pf[P_V]
+    den = 1.0 + si[T_SIDE] * k_path * pf[P_D_DES]
+    return k_path / (den if den > 0.2 else 0.2)  # Python's max(0.2, den)
+
+
+@njit(cache=True)
+def wall_angles(pf, pi, sf, si, angles, chord, z):
+    """ContourFollower._wall_angles: per-beam wall angles for the filter, curvature-corrected when enabled."""
+    first = pi[Q_FIRST_BEAM]
+    kappa = wall_curvature(pf, pi, sf, si)
+    for k in range(z.size):
+        if kappa == 0.0:
+            z[k] = angles[first + k]
+        else:
+            z[k] = wrap_angle(angles[first + k] - 0.5 * kappa * chord[first + k])
+
+
+@njit(cache=True)
+def line_distance(pf, pi, sf, si, px, py, angles, theta_wall, theta_err):
+    """ContourFollower._line_distance: distance to the line along theta_wall through the centroid of the
+    end-points that agree with it (beams 0..lost_window always), corrected for curvature."""
+    nl = px.size
+    near = pi[Q_LOST_WINDOW] + 1
+    xs, ys, x2 = np.empty(nl), np.empty(nl), np.empty(nl)
+    m = 0
+    first_ok = False
+    for k in range(nl):
+        agree = True
+        if k >= near:
+            agree = abs(wrap_angle(angles[k] - theta_wall)) <= pf[P_KF_GATE]  # NaN: not agreeing
+        if agree and math.isfinite(px[k]):
+            xs[m], ys[m], x2[m] = px[k], py[k], px[k] ** 2
+            m += 1
+            if k == 0:
+                first_ok = True
+    if m < 3 or not first_ok:
+        return math.nan
+    cx, cy = pairwise_sum(xs, m) / m, pairwise_sum(ys, m) / m
+    d = abs(-cx * math.sin(theta_err) + cy * math.cos(theta_err))
+    sign = si[T_SIDE] if si[T_SIDE] != 0 else 1
+    return d + sign * 0.5 * wall_curvature(pf, pi, sf, si) * (pairwise_sum(x2, m) / m)
+
+
+@njit(cache=True)
+def estimate_from_state(pf, pi, sf, si, px, py, angles, d000, heading, est):
+    """ContourFollower._estimate_from_state: fills ``est``; False where the reference returns None."""
+    if not si[T_KF_INIT]:
+        return False
+    theta = sf[S_KF_THETA]
+    theta_err = wrap_angle(theta - heading)
+    d_wall = math.nan
+    if pi[Q_LINE_ESTIMATOR]:
+        d_wall = line_distance(pf, pi, sf, si, px, py, angles, theta, theta_err)
+    if not math.isfinite(d_wall):
+        d_wall = d000 * math.cos(theta_err) if math.isfinite(d000) else math.nan
+    est[E_THETA] = theta
+    est[E_RATE] = kf.clip_rate(sf[S_KF_RATE], pf[P_RATE_BOUND])
+    est[E_D_WALL] = d_wall
+    est[E_THETA_ERR] = theta_err
+    est[E_D_ERR] = pf[P_D_DES] - d_wall
+    est[E_VAR] = sf[S_KF_P]
+    return True
+
+
+@njit(cache=True)
+def estimate(pf, pi, sf, si, z, px, py, angles, d000, heading, t, est):
+    """ContourFollower._estimate: one filter cycle (update, or predict only when no beam has an angle)."""
+    t_prev = sf[S_T_PREV]
+    dt = pf[P_DT] if not math.isfinite(t_prev) or t <= t_prev else t - t_prev
+    if count_finite(z, z.size) > 0:
+        kf.update(pf, pi, sf, si, z, z.size, dt)
+    else:
+        kf.predict_only(pf, sf, si, z.size)
+    return estimate_from_state(pf, pi, sf, si, px, py, angles, d000, heading, est)
+
+
+@njit(cache=True)
+def law(pf, sf, si, has_est, est, heading, t, sign, n, xy, beam, inc, n_beams):
+    """ContourFollower._law: the command of the current behaviour, ``(v, omega)`` before clipping."""
+    mode = si[T_SUP_MODE]
+    if mode == REORIENT:
+        return 0.0, heading_regulator(wrap_angle(sf[S_SUP_TARGET] - heading), pf[P_TURN_K], pf[P_TURN_KTH])
+    v = pf[P_V]
+    if mode == CIRCLE:
+        radius = math.inf if si[T_SUP_SEARCHING] else pf[P_RADIUS]
+        if not si[T_SUP_SEARCHING]:
+            v = pf[P_V_CIRCLE]
+            # ContourFollower._law: the wall law about the tangent at the nearest point of the contour
+            rho, beta = nearest_side_point(n, xy, beam, inc, n_beams, sign, pf[P_LOSS_MAX_FACTOR] * pf[P_D_DES],
+                                           FOV_EDGE_RAD)
+            if math.isfinite(rho):
+                theta_err = wrap_angle(beta + sign * _HALF_PI)
+                return wall_following(theta_err, radius - rho, orbit_rate(theta_err, rho, v, sign), v, sign,
+                                      pf[P_WALL_K], pf[P_WALL_KTH], pf[P_WALL_K1], pf[P_WALL_DS])
+        rate = circle_rate(v, radius, sign)
+        ref = sf[S_SUP_THETA0] + rate * (t - sf[S_SUP_ENTERED])
+        return v, rate + heading_regulator(wrap_angle(ref - heading), pf[P_TURN_K], pf[P_TURN_KTH])
+    if not has_est:
+        return v, 0.0
+    if not math.isfinite(est[E_D_ERR]):  # following, no wall in this scan: hold the last estimate's heading
+        return v, heading_regulator(est[E_THETA_ERR], pf[P_TURN_K], pf[P_TURN_KTH])
+    return wall_following(est[E_THETA_ERR], est[E_D_ERR], est[E_RATE], v, sign, pf[P_WALL_K], pf[P_WALL_KTH],
+                          pf[P_WALL_K1], pf[P_WALL_DS])
+
+
+@njit(cache=True)
+def clip(pf, v, omega):
+    """ContourFollower._clip: finite, within the limits; saturated when |omega| was beyond or not finite."""
+    w_max = pf[P_OMEGA_MAX]
+    w = omega if math.isfinite(omega) else 0.0
+    vv = v if math.isfinite(v) else 0.0
+    saturated = abs(w) > w_max or not math.isfinite(omega)
+    return min(max(vv, 0.0), pf[P_V_MAX]), min(max(w, -w_max), w_max), saturated
+
+
+@njit(cache=True)
+def step(pf, pi, sf, si, ranges, angle_min, inc, range_min, range_max, stamp, ox, oy, oth, t,
+         of, oi, ob, want_obs, directions):
+    """ContourFollower.step: perception -> estimation -> supervisor -> law for one robot (``directions``: the
+    scan layout's beam_directions table, or an empty (3, 0) array)."""
+    _kresponse.measure(sf, oth, t)
+    reason, arg = watchdog(pf, pi, sf, si, ranges, range_min, range_max, stamp, ox, oy, oth, t)
+    if reason != W_NONE:
+        stopped_status(sf, si, reason, arg, t, of, oi)
+        sf[S_RESP_COMMAND] = 0.0
+        return
+    n_beams, inc_abs = ranges.size, abs(inc)
+    if directions.shape[1] != n_beams:
+        directions = beam_directions(n_beams, angle_min, inc, pf[P_MOUNT_TH])
+    ranges = close_gaps(ranges, range_min, range_max, inc_abs, directions, 2.0 * pf[P_GUARD_LAT])
+    n, xy, b, beam = scan_points(ranges, angle_min, inc, range_min, range_max, pf[P_MOUNT_X], pf[P_MOUNT_Y],
+                                 pf[P_MOUNT_TH], directions)
+    heading = oth
+    if si[T_SIDE] == 0:
+        si[T_SIDE] = choose_side(pf, pi, n, xy, b, beam, inc_abs, n_beams, heading)
+    stuck = track_progress(sf, ox, oy, t, pf[P_SUP_SMALL_ORBIT], pf[P_SUP_STUCK] if pi[Q_SIDE] == 0 else 0.0)
+    if stuck:  # ContourFollower.step: the other side, from scratch
+        si[T_SIDE] = -si[T_SIDE]
+        si[T_SUP_SET] = 0
+        si[T_KF_INIT] = 0
+        sf[S_ORBIT_X] = math.nan
+        sf[S_LAST_D_ERR] = sf[S_LAST_D000] = sf[S_LAST_D_WALL] = math.nan
+    sign = si[T_SIDE]
+    mode_now = si[T_SUP_MODE] if si[T_SUP_SET] else WF
+    d_front = pf[P_D_FRONT]
+    nl = pi[Q_LAST_BEAM] + 1
+    r, px, py, chord, angles = np.empty(nl), np.empty(nl), np.empty(nl), np.empty(nl), np.empty(nl)
+    d0, stat, lost, found, hit, impact, impact_r = observe(
+        n, xy, b, beam, inc_abs, n_beams, heading, sign, pf[P_D_DES], d_front, pf[P_GUARD_LAT],
+        pi[Q_GUARD_MIN_POINTS], pi[Q_LAST_BEAM],
+        pi[Q_LOST_WINDOW], pi[Q_MIN_VALID], pf[P_LOSS_HIGH], pf[P_LOSS_LOW], pf[P_LOSS_MAX_FACTOR],
+        r, px, py, chord, angles)
+    grown = hit
+    if mode_now == REORIENT:
+        margin = pf[P_SUP_MARGIN]
+        grown = guard_zone(n, xy, d_front + margin, pf[P_GUARD_LAT] + margin, pi[Q_GUARD_MIN_POINTS])[0]
+
+    last_d000 = sf[S_LAST_D000]
+    jumped = math.isfinite(last_d000) and math.isfinite(d0) and abs(d0 - last_d000) > pf[P_LOSS_JUMP]
+    sf[S_LAST_D000] = d0
+    if jumped and not lost:
+        lost, found = True, False
+    z = np.empty(pi[Q_LAST_BEAM] - pi[Q_FIRST_BEAM] + 1)
+    wall_angles(pf, pi, sf, si, angles, chord, z)
+    if not si[T_SUP_SET]:
+        visible = not lost
+        initial_state(sf, si, t, visible, heading)
+        if stuck:
+            si[T_SUP_REASON], si[T_SUP_REASON_ARG] = W_STUCK, sign
+        if visible:
+            kf.reset(pf, sf, si, z, z.size)
+        else:
+            kf.empty_state(pf, sf, si, z.size)
+
+    est = np.full(6, math.nan)
+    has_est = estimate(pf, pi, sf, si, z, px, py, angles, d0, heading, t, est)
+    d_wall = est[E_D_WALL] if has_est else math.nan
+    last_d_wall = sf[S_LAST_D_WALL]
+    if mode_now == WF and math.isfinite(last_d_wall) and math.isfinite(d_wall) and not lost and \
+            (abs(d_wall - last_d_wall) > pf[P_LOSS_JUMP] or last_d_wall <= pf[P_LOSS_DRIFT] * pf[P_D_DES] < d_wall):
+        lost, found = True, False  # the fused distance jumped or drifted out (follower.step)
+    if mode_now == WF and math.isfinite(d_wall) and not lost:  # a side point nearer than the wall line
+        rho = nearest_side_point(n, xy, beam, inc_abs, n_beams, sign, pf[P_LOSS_MAX_FACTOR] * pf[P_D_DES], 0.0)[0]
+        if rho < d_wall - pf[P_LOSS_NEARER]:
+            lost, found = True, False
+    sf[S_LAST_D_WALL] = d_wall
+    radius = pf[P_SUP_SMALL_ORBIT]
+    if si[T_SUP_SEARCHING]:
+        sf[S_ORBIT_X] = math.nan
+    else:
+        track_orbit(sf, ox, oy, heading, radius)
+    small = radius > 0.0 and abs(sf[S_ORBIT_TURNED]) >= 2.0 * math.pi
+    raw = wrap_angle(circular_mean(z, z.size) - heading) if count_finite(z, z.size) > 0 else math.nan
+    switched = transition(pf, sf, si, t, heading, hit, grown, impact, lost, found,
+                          est[E_D_ERR] if has_est else math.nan, raw, sign, sf[S_LAST_D_ERR], ox, oy, small,
+                          _kresponse.fraction(sf) >= pf[P_SUP_CRISP])
+    if switched and si[T_SUP_MODE] == WF:
+        for k in range(z.size):  # a new wall: the angles without the curvature correction (follower.step)
+            z[k] = angles[pi[Q_FIRST_BEAM] + k]
+        kf.reset(pf, sf, si, z, z.size)
+        est[:] = math.nan
+        has_est = estimate_from_state(pf, pi, sf, si, px, py, angles, d0, heading, est)
+    v_raw, w_raw = law(pf, sf, si, has_est, est, heading, t, sign, n, xy, beam, inc_abs, n_beams)
+    v, w, saturated = clip(pf, v_raw, w_raw)
+    if pi[Q_GOVERN] and si[T_SUP_MODE] == CIRCLE and v > 0.0:  # ContourFollower._govern
+        v = min(v, stopping_speed(free_along_arc(n, xy, v, w, pf[P_GUARD_LAT]), pf[P_ACCEL], pf[P_DT]))
+    if has_est and si[T_SUP_MODE] == WF and not lost:
+        sf[S_LAST_D_ERR] = est[E_D_ERR]
+    sf[S_T_PREV] = t
+    sf[S_RESP_COMMAND] = w
+
+    of[O_V], of[O_OMEGA] = v, w
+    of[O_THETA_WALL], of[O_RATE], of[O_D_WALL] = est[E_THETA], est[E_RATE], est[E_D_WALL]
+    of[O_THETA_ERR], of[O_D_ERR], of[O_VARIANCE] = est[E_THETA_ERR], est[E_D_ERR], est[E_VAR]
+    of[O_LYAP] = lyapunov(est[E_THETA_ERR], est[E_D_ERR], pf[P_WALL_K1], pf[P_WALL_DS]) if has_est else math.nan
+    of[O_LAST_SWITCH] = sf[S_SUP_ENTERED]
+    of[O_D000], of[O_LOSS_STAT], of[O_IMPACT_ANGLE], of[O_IMPACT_RANGE] = d0, stat, impact, impact_r
+    oi[R_MODE], oi[R_SIDE], oi[R_SATURATED] = si[T_SUP_MODE], sign, saturated
+    oi[R_HAS_EST], oi[R_HAS_OBS] = has_est, 1
+    oi[R_REASON], oi[R_REASON_ARG] = si[T_SUP_REASON], si[T_SUP_REASON_ARG]
+    oi[R_WALL_LOST], oi[R_WALL_FOUND], oi[R_GUARD_HIT] = lost, found, hit
+    if want_obs:
+        ob[B_PX, :nl], ob[B_PY, :nl], ob[B_CHORD, :nl], ob[B_ANGLE, :nl] = px, py, chord, angles
+
+
+@njit(cache=True)
+def shared_directions(pf, rows, n_beams, angle_min, inc):
+    """The beam_directions table of a batch when every robot has the same mount angle, else an empty table."""
+    if rows.size == 0:
+        return np.empty((3, 0))
+    for q in range(rows.size):
+        if pf[rows[q], P_MOUNT_TH] != pf[rows[0], P_MOUNT_TH]:
+            return np.empty((3, 0))
+    return beam_directions(n_beams, angle_min, inc, pf[rows[0], P_MOUNT_TH])
+
+
+@njit(cache=True)
+def step_rows(pf, pi, sf, si, rows, ranges, odom, angle_min, inc, range_min, range_max, stamp, t,
+              of, oi):
+    """Step bank rows ``rows[q]`` with scan ``ranges[q]`` and odometry ``odom[q]``, outputs in row q."""
+    ob = np.empty((N_OB, 1))
+    directions = shared_directions(pf, rows, ranges.shape[1], angle_min, inc)
+    for q in range(rows.size):
+        j = rows[q]
+        step(pf[j], pi[j], sf[j], si[j], ranges[q], angle_min, inc, range_min, range_max, stamp,
+             odom[q, 0], odom[q, 1], odom[q, 2], t, of[q], oi[q], ob, False, directions)
+
+
+@njit(cache=True, parallel=True)
+def step_rows_parallel(pf, pi, sf, si, rows, ranges, odom, angle_min, inc, range_min, range_max,
+                       stamp, t, of, oi):
+    """:func:`step_rows` spread over numba's threads (robots are independent)."""
+    ob = np.empty((N_OB, 1))
+    directions = shared_directions(pf, rows, ranges.shape[1], angle_min, inc)
+    for q in prange(rows.size):
+        j = rows[q]
+        step(pf[j], pi[j], sf[j], si[j], ranges[q], angle_min, inc, range_min, range_max, stamp,
+             odom[q, 0], odom[q, 1], odom[q, 2], t, of[q], oi[q], ob, False, directions)

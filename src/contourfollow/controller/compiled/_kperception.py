@@ -1,0 +1,390 @@
+"""Compiled counterparts of :mod:`contourfollow.controller.perception`, function by function (imports numba at the top).
+
+Scan points are three arrays (``xy`` (n, 2), ``bearing`` (n,), ``beam`` (n,)) sorted by bearing, as in
+``perception.ScanPoints``. Per-beam quantities of one side are arrays over the paper angles 0..last_beam_deg, with
+``phi = alpha - 90 deg`` (the ray's angle in the robot frame).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+
+from contourfollow.controller.compiled._kgeom import norm, wrap_angle
+from contourfollow.controller.perception import _JUMP_M, _JUMP_PER_RAD, _MAX_EXTRAP_RAD
+
+_DEG = np.pi / 180.0
+_HALF_PI = np.pi / 2
+_TOL = 1e-9
+
+
+@njit(cache=True)
+def is_valid(r: float, range_min: float, range_max: float) -> bool:
+    """Scan.valid_mask for one beam."""
+    return math.isfinite(r) and r >= range_min and r <= range_max
+
+
+@njit(cache=True)
+def beam_directions(n_beams: int, angle_min: float, inc: float, mount_th: float) -> np.ndarray:
+    """``(3, n_beams)``: cos, sin and bearing (atan2 of the two) of each beam's angle in the robot frame, as
+    :func:`scan_points` computes them (a layout's table, computed once, gives the same numbers)."""
+    out = np.empty((3, n_beams))
+    a0 = mount_th + angle_min
+    for k in range(n_beams):
+        a = a0 + inc * k
+        out[0, k], out[1, k] = math.cos(a), math.sin(a)
+        out[2, k] = math.atan2(out[1, k], out[0, k])
+    return out
+
+
+@njit(cache=True)
+def _near(ranges: np.ndarray, a: int, b: int, inc: float, directions: np.ndarray) -> bool:
+    """End-points of beams ``a`` and ``b`` (both valid) within the depth-jump distance of each other."""
+    ra, rb = ranges[a], ranges[b]
+    dx, dy = rb * directions[0, b] - ra * directions[0, a], rb * directions[1, b] - ra * directions[1, a]
+    jump = _JUMP_M + _JUMP_PER_RAD * max(ra, rb) * inc
+    return dx * dx + dy * dy <= jump * jump
+
+
+@njit(cache=True)
+def supported(ranges: np.ndarray, k: int, range_min: float, range_max: float, inc: float,
+              directions: np.ndarray) -> bool:
+    """perception close_gaps' support for beam ``k``: a valid return with a valid neighbouring beam near it."""
+    if not is_valid(ranges[k], range_min, range_max):
+        return False
+    if k > 0 and is_valid(ranges[k - 1], range_min, range_max) and _near(ranges, k - 1, k, inc, directions):
+        return True
+    return k + 1 < ranges.size and is_valid(ranges[k + 1], range_min, range_max) and \
+        _near(ranges, k, k + 1, inc, directions)
+
+
+@njit(cache=True)
+def close_gaps(ranges: np.ndarray, range_min: float, range_max: float, inc: float, directions: np.ndarray,
+               width: float) -> np.ndarray:
+    """perception.close_gaps: ``ranges`` with every gap narrower than ``width`` between two returns filled by
+    the chord between them (``directions``: the scan's beam_directions table)."""
+    nb = ranges.size
+    out = ranges.copy()
+    w2 = width * width
+    j = 0
+    while j < nb - 1:
+        rj = ranges[j]
+        if not is_valid(rj, range_min, range_max):
+            j += 1
+            continue
+        xj, yj = rj * directions[0, j], rj * directions[1, j]
+        r1 = ranges[j + 1]
+        if is_valid(r1, range_min, range_max):
+            if r1 <= rj:
+                j += 1
+                continue
+            dx, dy = r1 * directions[0, j + 1] - xj, r1 * directions[1, j + 1] - yj
+            jump = _JUMP_M + _JUMP_PER_RAD * r1 * inc
+            if dx * dx + dy * dy <= jump * jump:
+                j += 1
+                continue
+        if not supported(ranges, j, range_min, range_max, inc, directions):  # a lone return: no edge
+            j += 1
+            continue
+        # beams more than asin(width / r_j) from beam j pass farther than width from its end-point
+        limit = math.asin(width / rj) if rj >= width else math.inf
+        far = -1
+        for k in range(j + 2, nb):
+            if (k - j) * inc >= limit:
+                break
+            rk = ranges[k]
+            if is_valid(rk, range_min, range_max):
+                dx, dy = rk * directions[0, k] - xj, rk * directions[1, k] - yj
+                if dx * dx + dy * dy < w2 and supported(ranges, k, range_min, range_max, inc, directions):
+                    far = k
+                    break
+        if far < 0:
+            j += 1
+            continue
+        dx, dy = ranges[far] * directions[0, far] - xj, ranges[far] * directions[1, far] - yj
+        for i in range(j + 1, far):
+            ux, uy = directions[0, i], directions[1, i]
+            den = ux * dy - uy * dx
+            if abs(den) > 1e-12:
+                t = (xj * dy - yj * dx) / den
+                if t >= range_min and not (t >= out[i]):  # nearer than the return, or no return
+                    out[i] = t
+        j = far
+    return out
+
+
+@njit(cache=True)
+def scan_points(ranges: np.ndarray, angle_min: float, inc: float, range_min: float, range_max: float,
+                mount_x: float, mount_y: float, mount_th: float, directions: np.ndarray
+                ) -> tuple[int, np.ndarray, np.ndarray, np.ndarray]:
+    """perception.scan_points: ``(n, xy, bearing, beam)`` of the valid returns, sorted (stably) by bearing.
+
+    ``directions`` is the layout's :func:`beam_directions` table, or an empty array (computed here). With the
+    laser at the robot centre the bearing of a return is its beam's (the table's atan2, equal to the point's to
+    the last bit or two; ``perception.scan_points`` takes the point's): an atan2 a beam was a quarter of the
+    controller's step."""
+    nb = ranges.size
+    if directions.shape[1] != nb:
+        directions = beam_directions(nb, angle_min, inc, mount_th)
+    n = 0
+    for k in range(nb):
+        if is_valid(ranges[k], range_min, range_max):
+            n += 1
+    xy = np.empty((n, 2))
+    bearing = np.empty(n)
+    beam = np.empty(n, np.int64)
+    q = 0
+    in_order = True
+    # the table's bearings where rounding cannot change the order of the points (beams at least 1e-6 rad apart,
+    # the controllers' beam tolerance) and r cos, r sin cannot underflow
+    centred = mount_x == 0.0 and mount_y == 0.0 and abs(inc) >= 1e-6
+    for k in range(nb):
+        r = ranges[k]
+        if not is_valid(r, range_min, range_max):
+            continue
+        x = mount_x + r * directions[0, k]
+        y = mount_y + r * directions[1, k]
+        xy[q, 0] = x
+        xy[q, 1] = y
+        bearing[q] = directions[2, k] if centred and r >= 1e-200 else math.atan2(y, x)
+        beam[q] = k
+        if q > 0 and bearing[q] < bearing[q - 1]:
+            in_order = False
+        q += 1
+    if in_order:  # a stable sort of a sorted array is the identity
+        return n, xy, bearing, beam
+    order = np.argsort(bearing, kind="mergesort")
+    return n, xy[order], bearing[order], beam[order]
+
+
+@njit(cache=True)
+def searchsorted_left(b: np.ndarray, n: int, x: float) -> int:
+    """np.searchsorted(b[:n], x): the first index with b[i] >= x."""
+    lo, hi = 0, n
+    while lo < hi:
+        mid = (lo + hi) >> 1
+        if b[mid] < x:
+            lo = mid + 1
+        else:
+            hi = mid
+    return lo
+
+
+@njit(cache=True)
+def sample_range(n: int, xy: np.ndarray, b: np.ndarray, beam: np.ndarray, inc: float, n_beams: int,
+                 phi: float, cos_phi: float, sin_phi: float) -> float:
+    """perception.sample_ranges at one ray angle ``phi``: the range where the ray from the robot centre crosses
+    the chord between the neighbouring end-points (exact on a return; NaN when there is no usable chord);
+    ``cos_phi, sin_phi``: the cosine and sine of ``phi``."""
+    if n == 0:
+        return math.nan
+    j = min(max(searchsorted_left(b, n, phi), 1), max(n - 1, 1))
+    i = j - 1
+    if n == 1:
+        i = j = 0
+    pax, pay, pbx, pby = xy[i, 0], xy[i, 1], xy[j, 0], xy[j, 1]
+    ra, rb = norm(pax, pay), norm(pbx, pby)
+    tol = 1e-6  # on a scanner beam (float32 angle_min of ROS data: 4e-8 rad off), as perception.sample_ranges
+    if abs(b[i] - phi) <= tol:  # exact_a wins over exact_b, which wins over the chord
+        return ra
+    if abs(b[j] - phi) <= tol:
+        return rb
+    last = n_beams - 1
+    extrap = (phi < b[0] and b[0] - phi <= _MAX_EXTRAP_RAD and (beam[0] == 0 or beam[0] == last)) or (
+        phi > b[n - 1] and phi - b[n - 1] <= _MAX_EXTRAP_RAD and (beam[n - 1] == 0 or beam[n - 1] == last))
+    inside = (b[i] < phi and phi < b[j]) or extrap
+    dx, dy = pbx - pax, pby - pay
+    adjacent = abs(beam[j] - beam[i]) == 1
+    close = (b[j] - b[i]) <= 3.0 * inc + tol
+    no_jump = norm(dx, dy) <= _JUMP_M + _JUMP_PER_RAD * max(ra, rb) * inc
+    den = cos_phi * dy - sin_phi * dx
+    if not (inside and adjacent and close and no_jump and abs(den) > 1e-12):
+        return math.nan
+    t = (pax * dy - pay * dx) / den
+    return t if t > 0 else math.nan
+
+
+def _side_tables() -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """perception.side_alphas_rad minus 90 deg, with its cosines and sines: row 0 the ray angles of beams 0..45 of
+    the right side, row 1 of beams 180..135 of the left (last_beam_deg is at most 45). Computed once: numba
+    compiles module arrays in as constants, and the trigonometry of these angles was a tenth of a step."""
+    phi = np.empty((2, 46))
+    for k in range(46):
+        phi[0, k] = (k * 1.0) * _DEG - _HALF_PI
+        phi[1, k] = (180.0 - k) * _DEG - _HALF_PI
+    return phi, np.cos(phi), np.sin(phi)
+
+
+_PHI, _PHI_COS, _PHI_SIN = _side_tables()
+
+
+@njit(cache=True)
+def beam_wall_angles(r: np.ndarray, px: np.ndarray, py: np.ndarray, heading: float, out: np.ndarray) -> None:
+    """perception.beam_wall_angles from the end-points ``px, py`` of ranges ``r``; entry 0 and missing are NaN."""
+    m = r.size
+    for k in range(m):
+        if k == 0 or not math.isfinite(r[k]) or not math.isfinite(r[0]):
+            out[k] = math.nan
+        else:
+            out[k] = wrap_angle(math.atan2(py[k] - py[0], px[k] - px[0]) + heading)
+
+
+@njit(cache=True)
+def line_residual(r: np.ndarray, px: np.ndarray, py: np.ndarray, m: int) -> tuple[float, int]:
+    """perception.line_residual over beams 0..m-1: RMS perpendicular residual about the total-least-squares
+    line and the number of returns. The smallest singular value of the centred points is their spread along
+    the normal of the principal axis (one Jacobi rotation diagonalises the 2 x 2 scatter exactly)."""
+    count = 0
+    sx = sy = 0.0
+    for k in range(m):
+        if math.isfinite(r[k]):
+            count += 1
+            sx += px[k]
+            sy += py[k]
+    if count < 3:
+        return math.inf, count
+    cx, cy = sx / count, sy / count
+    sxx = syy = sxy = 0.0
+    for k in range(m):
+        if math.isfinite(r[k]):
+            dx, dy = px[k] - cx, py[k] - cy
+            sxx += dx * dx
+            syy += dy * dy
+            sxy += dx * dy
+    th = 0.5 * math.atan2(2.0 * sxy, sxx - syy)
+    nx, ny = -math.sin(th), math.cos(th)
+    ss = 0.0
+    for k in range(m):
+        if math.isfinite(r[k]):
+            e = (px[k] - cx) * nx + (py[k] - cy) * ny
+            ss += e * e
+    return math.sqrt(ss) / math.sqrt(count), count
+
+
+@njit(cache=True)
+def loss_statistic(r: np.ndarray, px: np.ndarray, py: np.ndarray, window: int) -> float:
+    """perception.loss_statistic over beams 0..window: line residual / d_000 (inf when not computable)."""
+    d0 = r[0]
+    if not math.isfinite(d0) or d0 <= 0:
+        return math.inf
+    res, count = line_residual(r, px, py, min(window + 1, r.size))
+    if count < min(3, window + 1):
+        return math.inf
+    return res / d0
+
+
+@njit(cache=True)
+def guard_zone(n: int, xy: np.ndarray, d_front: float, d_lat: float, min_points: int
+               ) -> tuple[bool, float, float]:
+    """perception.guard_zone: (hit, bearing, range) of the nearest end-point in ``0 < x <= d_front, |y| <= d_lat``,
+    hit when at least ``min_points`` lie there."""
+    best = math.inf
+    bx = by = 0.0
+    inside = 0
+    for q in range(n):
+        x, y = xy[q, 0], xy[q, 1]
+        if x > 0.0 and x <= d_front and abs(y) <= d_lat:
+            rq = norm(x, y)
+            if inside == 0 or rq < best:
+                best, bx, by = rq, x, y
+            inside += 1
+    if inside < max(1, min_points):
+        return False, math.nan, math.nan
+    return True, math.atan2(by, bx), best
+
+
+@njit(cache=True)
+def _point_supported(n: int, xy: np.ndarray, beam: np.ndarray, inc: float, q: int, rq: float) -> bool:
+    """perception.supported_points for point ``q`` (range ``rq``)."""
+    for o in (q - 1, q + 1):
+        if 0 <= o < n and abs(beam[o] - beam[q]) == 1:
+            ro = norm(xy[o, 0], xy[o, 1])
+            jump = _JUMP_M + _JUMP_PER_RAD * max(rq, ro) * inc
+            dx, dy = xy[o, 0] - xy[q, 0], xy[o, 1] - xy[q, 1]
+            if dx * dx + dy * dy <= jump * jump:
+                return True
+    return False
+
+
+@njit(cache=True)
+def nearest_side_point(n: int, xy: np.ndarray, beam: np.ndarray, inc: float, n_beams: int, sign: int,
+                       max_range: float, edge_rad: float) -> tuple[float, float]:
+    """perception.nearest_side_point: (range, bearing) of the nearest supported end-point with ``sign * y < 0``
+    within ``max_range``; NaNs when there is none or when its beam lies within ``edge_rad`` of an end of the scan."""
+    best = math.inf
+    bx = by = 0.0
+    bbeam = 0
+    for q in range(n):
+        x, y = xy[q, 0], xy[q, 1]
+        if sign * y < 0.0:  # the followed side only (and its ranges only)
+            rq = norm(x, y)
+            if rq <= max_range and rq < best and _point_supported(n, xy, beam, inc, q, rq):
+                best, bx, by, bbeam = rq, x, y, beam[q]
+    edge = edge_rad / inc
+    if math.isinf(best) or bbeam < edge or n_beams - 1 - bbeam < edge:
+        return math.nan, math.nan
+    return best, math.atan2(by, bx)
+
+
+@njit(cache=True)
+def free_along_arc(n: int, xy: np.ndarray, v: float, omega: float, half_width: float) -> float:
+    """perception.free_along_arc of the first ``n`` end-points."""
+    if not v > 0.0 or n == 0:
+        return math.inf
+    curvature = omega / v
+    best = math.inf
+    if abs(curvature) < 1e-3:
+        for i in range(n):
+            if xy[i, 0] > 0.0 and abs(xy[i, 1]) <= half_width:
+                best = min(best, xy[i, 0])
+        return best - half_width
+    radius = 1.0 / curvature
+    turn = math.copysign(1.0, radius)
+    for i in range(n):
+        x, y = xy[i, 0], xy[i, 1]
+        if abs(norm(x, y - radius) - abs(radius)) <= half_width:
+            swept = ((math.atan2(y - radius, x) + math.copysign(_HALF_PI, radius)) * turn) % (2.0 * math.pi)
+            if swept < math.pi:
+                best = min(best, abs(radius) * swept)
+    return best - half_width
+
+
+@njit(cache=True)
+def sample_side(n: int, xy: np.ndarray, b: np.ndarray, beam: np.ndarray, inc: float, n_beams: int, side: int,
+                r: np.ndarray, px: np.ndarray, py: np.ndarray) -> None:
+    """The sampled ranges ``r`` of one side (``r.size`` beams from 0) and their robot-frame end-points ``px, py``
+    (NaN where missing)."""
+    row = 0 if side == 1 else 1
+    for k in range(r.size):
+        c, s = _PHI_COS[row, k], _PHI_SIN[row, k]
+        r[k] = sample_range(n, xy, b, beam, inc, n_beams, _PHI[row, k], c, s)
+        px[k] = r[k] * c
+        py[k] = r[k] * s
+
+
+@njit(cache=True)
+def observe(n: int, xy: np.ndarray, b: np.ndarray, beam: np.ndarray, inc: float, n_beams: int, heading: float,
+            side: int, d_des: float, d_front: float, d_lat: float, min_points: int, last_beam: int, lost_window: int,
+            min_valid: int, th_high: float, th_low: float, max_factor: float,
+            r: np.ndarray, px: np.ndarray, py: np.ndarray, chord: np.ndarray, angles: np.ndarray
+            ) -> tuple[float, float, bool, bool, bool, float, float]:
+    """perception.observe: fills the per-beam arrays (ranges, end-points, chords, wall angles) and returns
+    ``(d000, loss_statistic, wall_lost, wall_found, guard_hit, impact_angle, impact_range)``."""
+    sample_side(n, xy, b, beam, inc, n_beams, side, r, px, py)
+    beam_wall_angles(r, px, py, heading, angles)
+    stat_near = loss_statistic(r, px, py, lost_window)
+    stat_full = loss_statistic(r, px, py, last_beam)
+    d0 = r[0]
+    too_far = (not math.isfinite(d0)) or d0 > max_factor * d_des
+    valid = 0
+    for k in range(last_beam + 1):
+        if math.isfinite(r[k]):
+            valid += 1
+        chord[k] = norm(px[k] - px[0], py[k] - py[0])
+    lost = too_far or stat_near > th_high
+    found = (not too_far) and valid >= min_valid and stat_full < th_low
+    hit, bearing, rng = guard_zone(n, xy, d_front, d_lat, min_points)
+    impact = wrap_angle(bearing + heading) if hit else math.nan
+    return d0, stat_near, lost, found, hit, impact, rng

@@ -1,0 +1,269 @@
+"""FastContourFollower: the compiled controller behind ContourFollower's API, and N robots stepped from arrays.
+
+The state of each controller is one row of a *bank* (parameter and state arrays, see :mod:`.layout`). A lone
+controller owns a bank of one row; :meth:`FastContourFollower.array_batch` moves several controllers into one
+shared bank, so that :meth:`FollowerBatch.step_arrays` steps them all in one compiled call while each controller
+keeps working through its own ``step()`` (both act on the same row).
+
+Without numba (the ``sim`` extra), ``FastContourFollower(params)`` returns the reference
+:class:`~contourfollow.controller.follower.ContourFollower`, which has no array API (the simulator then steps it per robot).
+"""
+
+from __future__ import annotations
+
+import functools
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass
+from types import ModuleType
+from typing import Any
+
+import numpy as np
+
+from contourfollow.controller import response
+from contourfollow.errors import InputError
+from contourfollow.controller.follower import ContourFollower, check_params, check_time
+from contourfollow.controller.compiled import layout as L
+from contourfollow.controller.params import FollowerParams
+from contourfollow.types import Command, Mode, Pose2D, Scan, Side, Status, WallEstimate, WallObservation
+
+_DEFAULT_CAPACITY = 1081  # beams of the last scan kept for the frozen-scan check; grown on demand
+
+
+@functools.lru_cache(maxsize=1)
+def _kernels() -> ModuleType | None:
+    """The compiled step, or ``None`` when numba is not installed."""
+    try:
+        import numba  # noqa: F401
+
+        from contourfollow.controller.compiled import jitcache
+
+        jitcache.refresh()
+        from contourfollow.controller.compiled import _kfollower
+    except ImportError:
+        return None
+    return _kfollower
+
+
+def has_numba() -> bool:
+    """True when the compiled controller is available (``pip install contourfollow[sim]``)."""
+    return _kernels() is not None
+
+
+class _Bank:
+    """Parameter rows ``pf, pi`` and state rows ``sf, si`` of N robots (one row each)."""
+
+    def __init__(self, pf: np.ndarray, pi: np.ndarray, sf: np.ndarray, si: np.ndarray) -> None:
+        self.pf, self.pi, self.sf, self.si = pf, pi, sf, si
+
+    @property
+    def capacity(self) -> int:
+        """Longest scan (beams) a state row can remember."""
+        return self.sf.shape[1] - L.S_LAST_RANGES
+
+    def ensure_capacity(self, n_beams: int) -> None:
+        """Widen the state rows so that scans of ``n_beams`` fit (the rows keep their content)."""
+        if n_beams > self.capacity:
+            sf = np.full((self.sf.shape[0], L.S_LAST_RANGES + max(n_beams, 2 * self.capacity)), np.nan)
+            sf[:, :self.sf.shape[1]] = self.sf
+            self.sf = sf
+
+
+@dataclass(frozen=True)
+class BatchStep:
+    """What :meth:`FollowerBatch.step_arrays` computed, one entry per stepped robot (views, overwritten by the
+    next call). Estimates are NaN where the controller has none; ``mode`` holds :class:`Mode` values and
+    ``side_sign`` +1 (right) or -1 (left)."""
+
+    v_mps: np.ndarray
+    omega_radps: np.ndarray
+    mode: np.ndarray
+    side_sign: np.ndarray
+    saturated: np.ndarray
+    d_wall_m: np.ndarray
+    theta_err_rad: np.ndarray
+    d_err_m: np.ndarray
+    theta_wall_rad: np.ndarray
+    reason_code: np.ndarray
+    reason_arg: np.ndarray
+
+
+class FastContourFollower:
+    """:class:`~contourfollow.controller.follower.ContourFollower` compiled with numba: same API, same results.
+
+    Examples
+    --------
+    >>> from contourfollow.controller.params import preset
+    >>> f = FastContourFollower(preset("default"))
+    >>> ranges = np.full(181, np.inf); ranges[:20] = 0.5 / np.cos(np.radians(np.arange(20)))
+    >>> cmd, status = f.step(Scan(ranges, -np.pi / 2, np.pi / 180, 0.02, 8.0), Pose2D(0, 0, 0), 0.0)
+    >>> status.mode.name, status.side.name, round(status.estimate.d_wall_m, 3)
+    ('WALL_FOLLOWING', 'RIGHT', 0.5)
+    """
+
+    def __new__(cls, params: FollowerParams | None = None) -> Any:
+        if _kernels() is None:
+            return ContourFollower(params)
+        return super().__new__(cls)
+
+    def __init__(self, params: FollowerParams | None = None) -> None:
+        self.params = check_params(params)
+        pf, pi = L.pack_params(self.params)
+        sf, si = L.fresh_state(_DEFAULT_CAPACITY)
+        self._bank = _Bank(pf[None, :], pi[None, :], sf[None, :], si[None, :])
+        self._row = 0
+        self._of = np.empty(L.N_OF)
+        self._oi = np.zeros(L.N_OI, np.int64)
+        self._ob = np.empty((L.N_OB, L.NL_MAX))
+        self._directions: tuple[tuple[int, float, float], np.ndarray] | None = None
+
+    def reset(self) -> None:
+        """Forget everything: the next step starts a new run (side selection included)."""
+        sf, si = L.fresh_state(self._bank.capacity)
+        self._bank.sf[self._row] = sf
+        self._bank.si[self._row] = si
+
+    @property
+    def side(self) -> Side | None:
+        """The followed side, once chosen."""
+        s = int(self._bank.si[self._row, L.T_SIDE])
+        return None if s == 0 else (Side.RIGHT if s == L.RIGHT else Side.LEFT)
+
+    @property
+    def turn_response(self) -> float:
+        """As :attr:`ContourFollower.turn_response <contourfollow.controller.follower.ContourFollower.turn_response>`."""
+        sf = self._bank.sf[self._row]
+        return response.fraction(response.ResponseState(sxy=float(sf[L.S_RESP_SXY]), sxx=float(sf[L.S_RESP_SXX])))
+
+    def step(self, scan: Scan, odom_pose: Pose2D, t_s: float) -> tuple[Command, Status]:
+        """One control step, as :meth:`ContourFollower.step <contourfollow.controller.follower.ContourFollower.step>`.
+
+        Raises
+        ------
+        InputError
+            If ``scan`` is not a :class:`Scan` or ``odom_pose`` not a :class:`Pose2D` or ``t_s`` not finite.
+        """
+        if not isinstance(scan, Scan):
+            raise InputError(f"scan must be a contourfollow.Scan; got {type(scan).__name__}")
+        if not isinstance(odom_pose, Pose2D):
+            raise InputError(f"odom_pose must be a contourfollow.Pose2D; got {type(odom_pose).__name__}")
+        check_time(t_s)
+        bank, j = self._bank, self._row
+        bank.ensure_capacity(scan.n_beams)
+        of, oi, ob = self._of, self._oi, self._ob
+        k = _kernels()
+        layout = (scan.n_beams, scan.angle_min_rad, scan.angle_increment_rad)
+        if self._directions is None or self._directions[0] != layout:  # a scanner keeps its layout: compute once
+            self._directions = layout, k.beam_directions(*layout, self.params.laser_mount.theta_rad)
+        k.step(bank.pf[j], bank.pi[j], bank.sf[j], bank.si[j], scan.ranges_m, scan.angle_min_rad,
+               scan.angle_increment_rad, scan.range_min_m, scan.range_max_m, scan.stamp_s, float(odom_pose.x_m),
+               float(odom_pose.y_m), float(odom_pose.theta_rad), float(t_s), of, oi, ob, True, self._directions[1])
+        return self._unpack(of, oi, ob)
+
+    def _unpack(self, of: np.ndarray, oi: np.ndarray, ob: np.ndarray) -> tuple[Command, Status]:
+        """Command and Status objects from the kernel's output rows."""
+        mode = Mode(int(oi[L.R_MODE]))
+        side = Side.RIGHT if oi[L.R_SIDE] == L.RIGHT else Side.LEFT
+        reason = L.reason_text(oi[L.R_REASON], oi[L.R_REASON_ARG], self.params)
+        if mode is Mode.STOPPED:
+            return Command(0.0, 0.0), Status(Mode.STOPPED, side, None, None, reason, float(of[L.O_LAST_SWITCH]),
+                                             False)
+        est = None
+        if oi[L.R_HAS_EST]:
+            est = WallEstimate(float(of[L.O_THETA_WALL]), float(of[L.O_RATE]), float(of[L.O_D_WALL]),
+                               float(of[L.O_THETA_ERR]), float(of[L.O_D_ERR]), float(of[L.O_VARIANCE]))
+        nl = self.params.kalman.last_beam_deg + 1
+        obs = WallObservation(
+            side=side, d000_m=float(of[L.O_D000]),
+            points_xy_m=np.column_stack((ob[L.B_PX, :nl], ob[L.B_PY, :nl])),
+            chord_m=ob[L.B_CHORD, :nl].copy(), beam_angles_rad=ob[L.B_ANGLE, :nl].copy(),
+            loss_statistic=float(of[L.O_LOSS_STAT]), wall_lost=bool(oi[L.R_WALL_LOST]),
+            wall_found=bool(oi[L.R_WALL_FOUND]), guard_hit=bool(oi[L.R_GUARD_HIT]),
+            impact_angle_rad=float(of[L.O_IMPACT_ANGLE]), impact_range_m=float(of[L.O_IMPACT_RANGE]))
+        cmd = Command(float(of[L.O_V]), float(of[L.O_OMEGA]))
+        return cmd, Status(mode, side, est, obs, reason, float(of[L.O_LAST_SWITCH]), bool(oi[L.R_SATURATED]),
+                           float(of[L.O_LYAP]))
+
+    @classmethod
+    def array_batch(cls, controllers: Sequence[Any]) -> FollowerBatch | None:
+        """Join ``controllers`` (all FastContourFollower, each once) into one :class:`FollowerBatch`; ``None``
+        when they cannot be joined. Each controller keeps its state and goes on working through ``step()``."""
+        if not controllers or not all(type(c) is cls for c in controllers) or \
+                len({id(c) for c in controllers}) != len(controllers):
+            return None
+        return FollowerBatch(controllers)
+
+
+class FollowerBatch:
+    """Several :class:`FastContourFollower` in one bank, stepped together from arrays (no objects per robot).
+
+    Examples
+    --------
+    >>> from contourfollow.controller.params import preset
+    >>> ctrls = [FastContourFollower(preset("default")) for _ in range(3)]
+    >>> batch = FastContourFollower.array_batch(ctrls)
+    >>> ranges = np.full((3, 181), np.inf); ranges[:, :20] = 0.5 / np.cos(np.radians(np.arange(20)))
+    >>> out = batch.step_arrays(ranges, np.zeros((3, 3)), 0.0, angle_min_rad=-np.pi / 2,
+    ...                         angle_increment_rad=np.pi / 180, range_min_m=0.02, range_max_m=8.0)
+    >>> out.mode.tolist(), np.round(out.d_wall_m, 3).tolist()
+    ([0, 0, 0], [0.5, 0.5, 0.5])
+    """
+
+    def __init__(self, controllers: Sequence[FastContourFollower]) -> None:
+        banks = [(c._bank, c._row) for c in controllers]
+        width = max(b.sf.shape[1] for b, _ in banks)
+        sf = np.full((len(banks), width), np.nan)
+        for q, (b, r) in enumerate(banks):
+            sf[q, :b.sf.shape[1]] = b.sf[r]
+        self._bank = _Bank(np.stack([b.pf[r] for b, r in banks]), np.stack([b.pi[r] for b, r in banks]), sf,
+                           np.stack([b.si[r] for b, r in banks]))
+        for q, c in enumerate(controllers):
+            c._bank, c._row = self._bank, q
+        self.controllers = list(controllers)
+        self._of = np.empty((len(banks), L.N_OF))
+        self._oi = np.zeros((len(banks), L.N_OI), np.int64)
+        self._all = np.arange(len(banks), dtype=np.int64)
+
+    def __len__(self) -> int:
+        return len(self.controllers)
+
+    def step_arrays(self, ranges_m: np.ndarray, odom_poses: np.ndarray, t_s: float, *, angle_min_rad: float,
+                    angle_increment_rad: float, range_min_m: float, range_max_m: float, stamp_s: float = 0.0,
+                    robots: np.ndarray | None = None, parallel: bool = False) -> BatchStep:
+        """One control step of robots ``robots`` (default all), as ``controllers[j].step`` would do.
+
+        Parameters
+        ----------
+        ranges_m : (m, B) array
+            Row q is the scan of robot ``robots[q]`` (one LaserScan layout for all: the keyword arguments).
+        odom_poses : (m, 3) array
+            Odometry poses ``[x_m, y_m, theta_rad]``.
+        t_s : float
+            Time of the step.
+        parallel : bool
+            Spread the robots over numba's threads (worth it for hundreds of robots on an idle machine).
+        """
+        rows = self._all if robots is None else np.ascontiguousarray(robots, dtype=np.int64)
+        ranges = np.ascontiguousarray(ranges_m, dtype=np.float64)
+        odom = np.ascontiguousarray(odom_poses, dtype=np.float64)
+        m = rows.size
+        if ranges.ndim != 2 or ranges.shape[0] != m or odom.shape != (m, 3):
+            raise InputError(f"step_arrays needs ranges (m, B) and odom_poses (m, 3) for m = {m} robots; got "
+                             f"{ranges.shape} and {odom.shape}")
+        check_time(t_s)
+        if m and not (0 <= rows.min() and rows.max() < len(self)):  # the kernel does not check indices
+            raise InputError(f"robots of step_arrays must be in [0, {len(self)}); got {rows.min()}..{rows.max()}")
+        meta = (float(angle_min_rad), float(angle_increment_rad), float(range_min_m), float(range_max_m))
+        if not all(math.isfinite(x) for x in meta) or not 0.0 <= meta[2] < meta[3]:
+            raise InputError(f"step_arrays needs a valid LaserScan layout; got {meta}")
+        self._bank.ensure_capacity(ranges.shape[1])
+        b, of, oi = self._bank, self._of[:m], self._oi[:m]
+        kernel = _kernels().step_rows_parallel if parallel else _kernels().step_rows
+        kernel(b.pf, b.pi, b.sf, b.si, rows, ranges, odom, *meta, float(stamp_s), float(t_s), of, oi)
+        return BatchStep(of[:, L.O_V], of[:, L.O_OMEGA], oi[:, L.R_MODE], oi[:, L.R_SIDE], oi[:, L.R_SATURATED] != 0,
+                         of[:, L.O_D_WALL], of[:, L.O_THETA_ERR], of[:, L.O_D_ERR], of[:, L.O_THETA_WALL],
+                         oi[:, L.R_REASON], oi[:, L.R_REASON_ARG])
+
+    def reason(self, robot: int, code: int, arg: int) -> str:
+        """The switch-reason text of a (code, argument) pair for robot ``robot`` (as its Status would say)."""
+        return L.reason_text(code, arg, self.controllers[robot].params)

@@ -1,0 +1,427 @@
+"""Frozen, validated parameters of the contour follower and its named presets.
+
+All gains are in SI: lengths in m, speeds in m/s, angles in rad. ``docs/theory.md`` says how the paper's printed
+numbers (given without units) are read for the ``paper-wf`` and ``paper-cf`` presets.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import difflib
+import math
+from dataclasses import dataclass, field
+from typing import Any
+
+from contourfollow.errors import InputError
+from contourfollow.types import Pose2D
+
+
+def _check(owner: object, name: str, ok: bool, allowed: str) -> None:
+    if not ok:
+        value = getattr(owner, name)
+        raise InputError(f"{name} of {type(owner).__name__} must be {allowed}; got {value!r}")
+
+
+_KINDS = {"float": "a number", "int": "an int", "bool": "true or false", "str": "a string"}
+
+
+def _typed(owner: object) -> None:
+    """Each field has the type its annotation names (numbers, ints, bools, strings, nested parameter classes), so
+    that the range checks that follow compare numbers; a wrong type is an InputError naming the field."""
+    for f in dataclasses.fields(owner):  # type: ignore[arg-type]
+        v, t = getattr(owner, f.name), str(f.type)
+        base = t.replace(" | None", "")
+        if v is None and t.endswith("| None"):
+            continue
+        if base == "float":
+            ok = isinstance(v, (int, float)) and not isinstance(v, bool)
+        elif base == "int":
+            ok = isinstance(v, int) and not isinstance(v, bool)
+        elif base == "bool":
+            ok = isinstance(v, bool)
+        elif base == "str":
+            ok = isinstance(v, str)
+        elif isinstance(globals().get(base), type):
+            ok = isinstance(v, globals()[base])
+        else:
+            continue
+        if not ok:
+            kind = _KINDS.get(base, f"a {base}")
+            raise InputError(f"{f.name} of {type(owner).__name__} must be {kind}; "
+                             f"got {v!r}")
+
+
+def _positive(owner: object, *names: str) -> None:
+    for n in names:
+        v = getattr(owner, n)
+        _check(owner, n, isinstance(v, (int, float)) and math.isfinite(v) and v > 0, "> 0")
+
+
+def _non_negative(owner: object, *names: str) -> None:
+    for n in names:
+        v = getattr(owner, n)
+        _check(owner, n, isinstance(v, (int, float)) and math.isfinite(v) and v >= 0, ">= 0")
+
+
+@dataclass(frozen=True)
+class WallLawParams:
+    """Wall-following law (eqs. 29/44b with the sign of NOTES.md) and the distance gain k_d of eq. 16.
+
+    omega = theta_wall' + K_theta tanh(k_theta theta~) +- k_d(d~) d~ v sin(theta~)/theta~,
+    k_d(d~) = k1 / (1 + |d~|/d_s).
+    """
+
+    # defaults: saturation.design_gains(v_max=0.3 m/s, omega_max=1.0 rad/s, damping_ratio=0.7 at 0.3 m/s,
+    # settling length 0.3 m, heading and distance shares 0.35 each): saturation-free at 0.3 m/s (the real-map
+    # speed) with 0.3 rad/s left for theta_wall', and up to 0.5 m/s with 0.07 rad/s left (docs/theory.md section 6:
+    # the design for 0.5 m/s, d_s = 0.063 m, gave the distance term only 0.21 rad/s at 0.3 m/s).
+    K_theta_radps: float = 0.35
+    k_theta_per_rad: float = 4.0
+    k1_per_m2: float = 1.0 / 0.09
+    d_s_m: float = 0.105
+
+    def __post_init__(self) -> None:
+        _typed(self)
+        _positive(self, "K_theta_radps", "k_theta_per_rad", "k1_per_m2", "d_s_m")
+
+
+@dataclass(frozen=True)
+class TurnLawParams:
+    """Heading regulator shared by re-orientation (eq. 38) and the circle performer (eq. 35).
+
+    ``K_theta_radps`` defaults to the default turn-rate limit (1 rad/s): re-orientation is a turn on the spot
+    (v = 0), so every second it takes is lost progress, and with K <= omega_max the law stays saturation-free. At
+    0.5 rad/s re-orientation took 30-45 % of the time on the real maps (docs/theory.md). ``k_theta_per_rad`` 6
+    instead of 3 took the real-map runs failing the acceptance from 28 to 12 of 1536, but with a 0.2 s actuator lag
+    64 of 160 paper-scenario runs lost their accuracy (7 with 3): not kept (docs/theory.md section 8).
+    """
+
+    K_theta_radps: float = 1.0
+    k_theta_per_rad: float = 3.0
+
+    def __post_init__(self) -> None:
+        _typed(self)
+        _positive(self, "K_theta_radps", "k_theta_per_rad")
+
+
+@dataclass(frozen=True)
+class FilterParams:
+    """Decentralized Kalman filter of the wall angle (eqs. 4-11) with the fixes of NOTES.md item 4.
+
+    ``q_rad2`` is the process noise added per step (0 reproduces the paper's filter); ``gate_rad`` rejects a
+    per-beam angle whose innovation exceeds it (0.5 rad: on a map's cell staircase a 0.1 m step over the 0.07 m
+    chord of the 10 deg beam at 0.4 m tilts that beam's angle by up to 0.9 rad, and with 0.25 rad the gate threw
+    away most beams where a wall bends away, so the angle lagged; docs/theory.md section 3); ``rate_tau_s`` is the
+    time constant of the first-order filter on theta_wall'. The wall beams default to 10..30 deg: the paper's 6..15 deg (kept in the paper presets, as
+    ``PAPER_BEAMS``) span only 0.13 m of wall at 0.5 m, and with 10 mm range noise their angles scatter by several
+    degrees, all sharing the error of beam 0 (measured: settled error p95 28 mm on the straight wall against 9 mm
+    with 10..30). With ``predict_rate`` the prior turns at that rate (m = theta + theta_wall' dt), so that a wall
+    of constant curvature is tracked without lag; ``False`` (and ``q_rad2 = 0``) is the paper's filter.
+    """
+
+    mu: float = 0.1
+    q_rad2: float = 2e-4
+    r_floor_rad2: float = 1e-4
+    r_init_rad2: float = 0.05
+    p_init_rad2: float = 0.1
+    gate_rad: float = 0.5
+    rate_tau_s: float = 0.5
+    predict_rate: bool = True
+    max_rejected_steps: int = 5
+    first_beam_deg: int = 10
+    last_beam_deg: int = 30
+
+    def __post_init__(self) -> None:
+        _typed(self)
+        _check(self, "mu", 0.0 < self.mu < 1.0, "in (0, 1)")
+        _non_negative(self, "q_rad2")
+        _positive(self, "r_floor_rad2", "r_init_rad2", "p_init_rad2", "gate_rad", "rate_tau_s")
+        _check(self, "first_beam_deg", 1 <= self.first_beam_deg <= 45, "in [1, 45]")
+        _check(self, "max_rejected_steps", self.max_rejected_steps >= 1, ">= 1")
+        _check(self, "last_beam_deg", self.first_beam_deg <= self.last_beam_deg <= 45, "in [first_beam_deg, 45]")
+
+
+@dataclass(frozen=True)
+class GuardZoneParams:
+    """Guard zone (Fig. 2): a rectangle ahead of the robot centre, ``d_front`` long and ``2 d_lat`` wide.
+
+    ``d_front`` follows the current wall distance (the paper's choice), clipped to ``[d_front_min_m,
+    d_front_max_m]``. ``d_lat_m`` must exceed the robot's half-width and stay below ``d_des``. The zone counts as
+    invaded when at least ``min_points`` end-points lie in it: a single return is what a spike (a false short
+    beam) gives, while anything solid 5 mm wide at 0.3 m spans two beams 1 degree apart.
+    """
+
+    d_lat_m: float = 0.28
+    d_front_min_m: float = 0.32
+    d_front_max_m: float = 0.6
+    min_points: int = 2
+
+    def __post_init__(self) -> None:
+        _typed(self)
+        _positive(self, "d_lat_m", "d_front_min_m", "d_front_max_m")
+        _check(self, "min_points", self.min_points >= 1, ">= 1")
+        _check(self, "d_front_max_m", self.d_front_max_m >= self.d_front_min_m, ">= d_front_min_m")
+
+
+@dataclass(frozen=True)
+class LossParams:
+    """Loss-of-wall detection (NOTES.md item 7).
+
+    The statistic is the RMS perpendicular residual of side-beam end-points about their total-least-squares line,
+    divided by d_000: scale-free, about 0.8 sigma/d on a straight wall, large at an open corner. The wall is lost
+    when the statistic over beams 0..``lost_window_deg`` exceeds ``threshold_high`` (these beams pass an open
+    corner last, so the switch to the circle happens just before it), and found again only when the statistic over
+    all the wall beams 0..15 is below ``threshold_low`` with at least ``min_valid_beams`` returns (hysteresis: a
+    wider window and a lower threshold). A missing perpendicular beam, or a wall farther than
+    ``max_distance_factor * d_des``, is a loss too, and so is a jump of d_000 by more than ``jump_m`` from one scan
+    to the next (a step in the contour: a door recess, the end of a cabinet). While following, a fused wall distance
+    that grows past ``drift_factor * d_des`` is a loss as well (an open corner rounded wide, the wall drifting away
+    from the robot); one that is already beyond it, at a start, converges. A return on the followed side nearer than
+    the fused wall line by more than ``nearer_m`` is a loss (the line runs on past an open corner beside the
+    robot). On maps of 0.1 m cells whose walls run slanted to the grid set ``nearer_m`` to 0.13: with 0.1 each step
+    of a wall's staircase, with range noise, reads as an open corner about half the time (measured: 8 -> 1 of 192
+    runs failing the real-map acceptance on two such maps; Willow, 0.1 m cells but walls along the grid, 7 of 384
+    either way); on the Intel map (0.05 m) 0.13 left more runs trapped in pockets (14 -> 27 of 384), so the default
+    stays 0.1 (docs/theory.md section 8).
+    """
+
+    threshold_high: float = 0.12
+    threshold_low: float = 0.06
+    jump_m: float = 0.1
+    nearer_m: float = 0.1
+    lost_window_deg: int = 5
+    max_distance_factor: float = 2.0
+    min_valid_beams: int = 12
+    drift_factor: float = 1.5
+
+    def __post_init__(self) -> None:
+        _typed(self)
+        _positive(self, "threshold_high", "threshold_low", "max_distance_factor", "jump_m", "nearer_m", "drift_factor")
+        _check(self, "threshold_low", self.threshold_low <= self.threshold_high, "<= threshold_high")
+        _check(self, "lost_window_deg", 2 <= self.lost_window_deg <= 45, "in [2, 45]")
+        _check(self, "min_valid_beams", 3 <= self.min_valid_beams <= 46, "in [3, 46]")
+
+
+@dataclass(frozen=True)
+class SupervisorParams:
+    """Switching logic (Fig. 14) with hysteresis and dwell times so that it cannot chatter.
+
+    ``min_dwell_s``: least time in the circle before the wall may be taken up again; ``reacquire_tol_m``: how close
+    d~ must come to d~_lost to leave the circle (the paper's condition d~ = d~_lost), ``reacquire_angle_rad`` how
+    nearly parallel to the wall the robot must be; ``guard_exit_margin_m``: the
+    guard zone grows by this much while re-orienting, so that the robot leaves it only when it is clearly empty;
+    ``min_reorient_s``: least time spent re-orienting; ``min_turn_rad``: the least turn a re-orientation target
+    asks for (an obstacle beside the robot would otherwise ask for none); ``retarget_rad``: a re-orientation still
+    blocked within this of theta_d takes a new theta_d (at least ``min_turn_rad`` on); ``retarget_crisp_rad`` takes its
+    place once the controller has measured that the robot follows its turn command crisply: the measured response
+    (:mod:`contourfollow.controller.response`, the fraction of a change of turn command the odometry shows one step later;
+    1 - exp(-dt/tau) for a drive lagging by tau) is at least ``crisp_response``. With 0.05 the turn slows down
+    towards each theta_d (the law's tail) and leaves the zone turning slowly; with 0.35 (``min_turn_rad``) it keeps
+    turning at K tanh(k min_turn) until the zone clears: in clutter re-orientation takes up to a third less time
+    (real maps 28 -> 21 of 1536 runs failing the acceptance, unseen maps 10 -> 2 of 768), but a robot whose turn
+    lags the command by 0.2 s then overshoots each exit (32 of 80 paper runs lost their accuracy, 3 with 0.05).
+    ``crisp_response`` 0.9 counts the simulated default robot (1.00) as crisp and a 0.05 s lag (0.86), a 0.1 s lag
+    (0.63) or half its angular-acceleration limit (0.75-0.8) as not (docs/theory.md section 8); set
+    ``retarget_crisp_rad`` to ``retarget_rad`` to never sustain the turn. ``plain_zone_after_rad``: once a
+    re-orientation has turned this far (summed either way) without its grown zone ever empty, the zone without the
+    margin decides (pi, half a turn: with a full turn robots spun on the spot for a minute and more in narrow places,
+    where the plain zone is empty only over 10-30 degrees of heading that a turn at 1 rad/s passes in a few scans).
+    ``small_orbit_m``: when the robot turns
+    once round (a net turn of 2 pi either way) without getting farther than this from where the turn began, it is
+    going round an object too small to be a wall (a post, a speck in a map) or round a pocket of clutter: it
+    leaves, drives straight and takes up a wall only once this far from where it left (0 turns the rule off).
+    ``stuck_s``: when the robot has not got farther than ``small_orbit_m`` from where it was this long ago, its
+    contour at d_des has closed in a pocket too small to follow (clutter, a closet, a cage of map specks): it
+    switches to the other side and starts afresh (only with ``side = "auto"``: a forced side is kept; 0 turns the
+    rule off).
+    """
+
+    min_dwell_s: float = 0.5
+    reacquire_tol_m: float = 0.15
+    reacquire_angle_rad: float = 0.35
+    guard_exit_margin_m: float = 0.03
+    min_reorient_s: float = 0.2
+    min_turn_rad: float = 0.35
+    retarget_rad: float = 0.05
+    retarget_crisp_rad: float = 0.35
+    crisp_response: float = 0.9
+    plain_zone_after_rad: float = math.pi
+    small_orbit_m: float = 1.5
+    stuck_s: float = 30.0
+
+    def __post_init__(self) -> None:
+        _typed(self)
+        _non_negative(self, "min_dwell_s", "guard_exit_margin_m", "min_reorient_s", "min_turn_rad", "small_orbit_m",
+                      "stuck_s")
+        _positive(self, "reacquire_tol_m", "reacquire_angle_rad", "retarget_rad", "retarget_crisp_rad",
+                  "plain_zone_after_rad")
+        _check(self, "crisp_response", 0.0 < self.crisp_response <= 1.0, "in (0, 1]")
+
+
+@dataclass(frozen=True)
+class RobotLimits:
+    """Actuator limits the controller respects (the command is clipped to them as a last line of defence).
+
+    ``accel_max_mps2`` is the deceleration the robot can count on (its acceleration limit; the simulator's default
+    robot has 0.5 m/s^2). With it the controller keeps the robot able to stop before what lies ahead
+    (docs/theory.md section 8): the guard zone reaches at least the stopping distance beyond ``guard.d_lat_m``,
+    and the speed is held to what can stop within the free length of the path the command drives. ``None``: the
+    robot is taken to stop at once (the paper's assumption; right at its 0.15-0.2 m/s).
+    """
+
+    v_max_mps: float = 0.5
+    omega_max_radps: float = 1.0
+    accel_max_mps2: float | None = 0.5
+
+    def __post_init__(self) -> None:
+        _typed(self)
+        _positive(self, "v_max_mps", "omega_max_radps")
+        if self.accel_max_mps2 is not None:
+            _positive(self, "accel_max_mps2")
+
+
+@dataclass(frozen=True)
+class FollowerParams:
+    """Everything the :class:`~contourfollow.controller.follower.ContourFollower` needs.
+
+    Parameters
+    ----------
+    d_des_m : float
+        Desired distance from the robot centre to the followed contour.
+    v_mps : float
+        Forward speed in wall-following and circle (the paper's v_max).
+    side : str
+        ``"right"``, ``"left"`` or ``"auto"`` (nearer wall at start, then kept).
+    circle_radius_m : float or None
+        Radius R of the circle performer; ``None`` means R = d_des.
+    dt_s : float
+        Control period, used for theta_wall' and dwell times.
+    laser_mount : Pose2D
+        Pose of the laser in the robot frame.
+    distance_estimator : str
+        ``"line"``: distance from the robot centre to the line through the centroid of the wall beams' end-points
+        (beams 0..15) along the fused wall angle (range noise averaged over up to 16 beams); ``"eq12"``: the
+        paper's d_000 cos(theta~).
+    curvature_correction : bool
+        Correct each chord angle of eq. 3 for the wall's curvature, estimated as theta_wall'/v: on a curved wall
+        the chord from beam 0 to beam i is rotated by half the arc it spans (docs/theory.md).
+    """
+
+    d_des_m: float = 0.5
+    v_mps: float = 0.2
+    side: str = "auto"
+    circle_radius_m: float | None = None
+    dt_s: float = 0.1
+    scan_timeout_s: float = 0.5
+    frozen_scan_count: int = 5
+    distance_estimator: str = "line"
+    curvature_correction: bool = True
+    laser_mount: Pose2D = field(default_factory=lambda: Pose2D(0.0, 0.0, 0.0))
+    wall: WallLawParams = field(default_factory=WallLawParams)
+    turn: TurnLawParams = field(default_factory=TurnLawParams)
+    kalman: FilterParams = field(default_factory=FilterParams)
+    guard: GuardZoneParams = field(default_factory=GuardZoneParams)
+    loss: LossParams = field(default_factory=LossParams)
+    supervisor: SupervisorParams = field(default_factory=SupervisorParams)
+    limits: RobotLimits = field(default_factory=RobotLimits)
+
+    def __post_init__(self) -> None:
+        _typed(self)
+        _positive(self, "d_des_m", "v_mps", "dt_s", "scan_timeout_s")
+        _check(self, "side", self.side in ("right", "left", "auto"), "'right', 'left' or 'auto'")
+        if self.circle_radius_m is not None:
+            _positive(self, "circle_radius_m")
+        _check(self, "v_mps", self.v_mps <= self.limits.v_max_mps, f"<= limits.v_max_mps ({self.limits.v_max_mps})")
+        _check(self, "d_des_m", self.d_des_m > self.guard.d_lat_m, f"> guard.d_lat_m ({self.guard.d_lat_m})")
+        _check(self, "frozen_scan_count", self.frozen_scan_count >= 2, ">= 2")
+        _check(self, "distance_estimator", self.distance_estimator in ("line", "eq12"), "'line' or 'eq12'")
+        if not isinstance(self.laser_mount, Pose2D) or not self.laser_mount.is_finite():
+            raise InputError(f"laser_mount of FollowerParams must be a finite Pose2D; got {self.laser_mount!r}")
+
+    @property
+    def radius_m(self) -> float:
+        """Circle-performer radius R (defaults to d_des)."""
+        return self.d_des_m if self.circle_radius_m is None else self.circle_radius_m
+
+    def with_overrides(self, **changes: Any) -> FollowerParams:
+        """A copy with top-level fields replaced, e.g. ``p.with_overrides(v_mps=0.3)``."""
+        return dataclasses.replace(self, **changes)
+
+
+def from_dict(data: dict[str, Any], base: FollowerParams | None = None, source: str = "parameters") -> FollowerParams:
+    """Build parameters from a nested mapping (as read from YAML), starting from ``base``.
+
+    Unknown keys are errors that name the key and suggest the closest known one.
+    """
+    return _merge(base or FollowerParams(), data, source)
+
+
+def _merge(obj: Any, data: dict[str, Any], where: str) -> Any:
+    if not isinstance(data, dict):
+        raise InputError(f"{where} must be a mapping; got {type(data).__name__}")
+    names = [f.name for f in dataclasses.fields(obj)]
+    changes: dict[str, Any] = {}
+    for key, value in data.items():
+        if key not in names:
+            close = difflib.get_close_matches(str(key), names, n=1)
+            hint = f" (did you mean {close[0]!r}?)" if close else ""
+            raise InputError(f"unknown key {key!r} in {where}{hint}")
+        current = getattr(obj, key)
+        if dataclasses.is_dataclass(current) and not isinstance(current, Pose2D):
+            changes[key] = _merge(current, value, f"{where}.{key}")
+        elif isinstance(current, Pose2D):
+            try:
+                x, y, th = (float(v) for v in value)
+            except (TypeError, ValueError):
+                raise InputError(f"{where}.{key} must be [x_m, y_m, theta_rad]; got {value!r}") from None
+            changes[key] = Pose2D(x, y, th)
+        else:
+            changes[key] = value
+    try:
+        return dataclasses.replace(obj, **changes)
+    except TypeError as exc:
+        raise InputError(f"bad value in {where}: {exc}") from None
+
+
+_DEG = math.pi / 180.0
+
+PAPER_BEAMS = FilterParams(first_beam_deg=6, last_beam_deg=15)
+
+# The experiments (section 3.6) print k1 = 0.025, K = 11.5, k = 0.3 without units. Read: K in deg/s, k per deg
+# (11.5 rad/s is beyond any Pioneer), lengths in m with speeds in mm/s inside the k_d term, so k1 = 0.025 * 1000 /m^2,
+# d_s = 1 m (k_d = k1/(1+|d~|) with d~ in m).
+PAPER_WF = FollowerParams(
+    d_des_m=0.5,
+    v_mps=0.2,
+    wall=WallLawParams(K_theta_radps=11.5 * _DEG, k_theta_per_rad=0.3 / _DEG, k1_per_m2=25.0, d_s_m=1.0),
+    turn=TurnLawParams(K_theta_radps=11.5 * _DEG, k_theta_per_rad=0.3 / _DEG),
+    kalman=PAPER_BEAMS,
+    limits=RobotLimits(v_max_mps=0.5, omega_max_radps=5.0),
+)
+
+# Section 4.5 prints v = 150 mm/s, k1 = 0.02, K = 0.25, k = 5, T = 100 ms, d_des = 0.38 m. Read: K in rad/s, k per
+# rad, k1 with speeds in mm/s (0.02 * 1000 /m^2), d_s = 1 m.
+PAPER_CF = FollowerParams(
+    d_des_m=0.38,
+    v_mps=0.15,
+    wall=WallLawParams(K_theta_radps=0.25, k_theta_per_rad=5.0, k1_per_m2=20.0, d_s_m=1.0),
+    turn=TurnLawParams(K_theta_radps=0.25, k_theta_per_rad=5.0),
+    kalman=PAPER_BEAMS,
+    limits=RobotLimits(v_max_mps=0.5, omega_max_radps=5.0),
+)
+
+DEFAULT = FollowerParams()
+
+PRESETS: dict[str, FollowerParams] = {"default": DEFAULT, "paper-wf": PAPER_WF, "paper-cf": PAPER_CF}
+
+
+def preset(name: str) -> FollowerParams:
+    """Return a named preset (``default``, ``paper-wf``, ``paper-cf``); unknown names suggest the closest one."""
+    if not isinstance(name, str):
+        raise InputError(f"preset name must be a string; got {name!r}; known: {', '.join(PRESETS)}")
+    try:
+        return PRESETS[name]
+    except KeyError:
+        close = difflib.get_close_matches(name, list(PRESETS), n=1)
+        hint = f" (did you mean {close[0]!r}?)" if close else ""
+        raise InputError(f"unknown preset {name!r}{hint}; known: {', '.join(PRESETS)}") from None

@@ -1,0 +1,94 @@
+"""Saturation bounds (eqs. 24, 26 with k_d made scale-free) and gain design from robot limits (NOTES.md item 6)."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+from contourfollow.errors import InputError
+from contourfollow.controller.params import WallLawParams
+
+
+@dataclass(frozen=True)
+class BoundReport:
+    """The bound analysis of a wall-law parameter set for a given omega_max and speed."""
+
+    omega_max_radps: float
+    v_max_mps: float
+    heading_term_radps: float  # K_theta: the most the tanh term can ask
+    distance_term_radps: float  # k1 d_s v_max: the most the k_d d~ v sin/theta term can ask
+    admissible_wall_rate_radps: float  # eq. 26: |theta_wall'| the law admits without saturating
+    saturation_free: bool  # eq. 24
+    natural_frequency_radps: float  # linearisation: sqrt(k1) v
+    damping_ratio: float  # K k / (2 sqrt(k1) v)
+    min_wall_radius_m: float  # v / admissible rate: the tightest curvature followed without saturation
+
+
+def distance_term_bound(p: WallLawParams, v_max_mps: float) -> float:
+    """sup over d~, theta~ of |k_d(d~) d~ v sin(theta~)/theta~| = k1 d_s v_max (reached as |d~| -> inf)."""
+    return p.k1_per_m2 * p.d_s_m * v_max_mps
+
+
+def analyse(p: WallLawParams, omega_max_radps: float, v_max_mps: float) -> BoundReport:
+    """Check eq. 24 (omega_max >= K + k1 d_s v_max) and give the wall-rate bound of eq. 26."""
+    if not (omega_max_radps > 0 and math.isfinite(omega_max_radps)):
+        raise InputError(f"omega_max must be > 0; got {omega_max_radps}")
+    if not (v_max_mps > 0 and math.isfinite(v_max_mps)):
+        raise InputError(f"v_max must be > 0; got {v_max_mps}")
+    dist = distance_term_bound(p, v_max_mps)
+    rate = omega_max_radps - p.K_theta_radps - dist
+    wn = math.sqrt(p.k1_per_m2) * v_max_mps
+    zeta = p.K_theta_radps * p.k_theta_per_rad / (2.0 * wn)
+    return BoundReport(
+        omega_max_radps=omega_max_radps,
+        v_max_mps=v_max_mps,
+        heading_term_radps=p.K_theta_radps,
+        distance_term_radps=dist,
+        admissible_wall_rate_radps=rate,
+        saturation_free=rate >= 0.0,
+        natural_frequency_radps=wn,
+        damping_ratio=zeta,
+        min_wall_radius_m=(v_max_mps / rate) if rate > 0 else math.inf,
+    )
+
+
+def design_gains(
+    v_max_mps: float,
+    omega_max_radps: float,
+    damping_ratio: float = 0.9,
+    settling_length_m: float = 0.5,
+    heading_share: float = 0.35,
+    distance_share: float = 0.25,
+    v_design_mps: float | None = None,
+) -> WallLawParams:
+    """Gains that meet eq. 24 with room for theta_wall', from the linearisation s^2 + K k s + k1 v^2 = 0.
+
+    The law may use ``heading_share`` of omega_max for the heading term (K), ``distance_share`` for the distance
+    term (k1 d_s v_max) and keeps the rest for theta_wall'. k1 = 1/L^2 with L the settling length (the natural
+    frequency is v/L), and k gives the requested damping at ``v_design_mps`` (default v_max; the damping scales
+    as 1/v: more at lower speeds, less at higher).
+
+    Examples
+    --------
+    >>> g = design_gains(0.5, 1.0)
+    >>> r = analyse(g, 1.0, 0.5)
+    >>> r.saturation_free, round(r.damping_ratio, 3), round(r.admissible_wall_rate_radps, 3)
+    (True, 0.9, 0.4)
+    """
+    for name, value in (("v_max", v_max_mps), ("omega_max", omega_max_radps), ("damping_ratio", damping_ratio),
+                        ("settling_length_m", settling_length_m)):
+        if not (value > 0 and math.isfinite(value)):
+            raise InputError(f"{name} of design_gains must be > 0; got {value}")
+    if not (0 < heading_share and 0 < distance_share and heading_share + distance_share <= 1.0):
+        raise InputError(
+            f"heading_share and distance_share must be > 0 with a sum <= 1; got {heading_share}, {distance_share}"
+        )
+    k1 = 1.0 / settling_length_m**2
+    big_k = heading_share * omega_max_radps
+    d_s = distance_share * omega_max_radps / (k1 * v_max_mps)
+    v_design = v_max_mps if v_design_mps is None else v_design_mps
+    if not (0 < v_design <= v_max_mps):
+        raise InputError(f"v_design_mps of design_gains must be in (0, v_max]; got {v_design}")
+    wn = math.sqrt(k1) * v_design
+    k = 2.0 * damping_ratio * wn / big_k
+    return WallLawParams(K_theta_radps=big_k, k_theta_per_rad=k, k1_per_m2=k1, d_s_m=d_s)

@@ -1,0 +1,1 @@
+"""Metrics, plots, campaigns, comparisons, benchmarks and baseline controllers."""

@@ -1,0 +1,1 @@
+"""Open-loop replay of laser logs and bags through the controller."""
