@@ -34,7 +34,7 @@ from collections.abc import Callable, Sequence
 from pathlib import Path
 from typing import Any, NoReturn
 
-from contourfollow.evaluation import bench
+from contourfollow.cli import bench as cli_bench
 
 from contourfollow.cli import compare as cli_compare, mapping as cli_mapping, output as cli_output, replay as cli_replay
 from contourfollow.errors import InputError
@@ -362,7 +362,7 @@ COMMANDS: dict[str, tuple[str, Callable[[argparse.ArgumentParser], None], Handle
     "replay": ("replay a CARMEN log or ROS bag through the controller", cli_replay.add_arguments, cli_replay.handler),
     "sweep": ("run a campaign of scenarios x seeds x faults x variants; results in SQLite", sweep_cli.add_arguments,
               sweep_cli.run),
-    "bench": ("measure ray casting, the closed loop and the controller step", bench.add_arguments, bench.cmd_bench),
+    "bench": ("measure ray casting, the closed loop and the controller step", cli_bench.add_arguments, cli_bench.cmd_bench),
     "compare": ("run every controller on every scenario and speed; a table and COMPARISON.md",
                 cli_compare.add_arguments, cli_compare.handler),
     "map-from-log": ("build a ROS map_server map from a log with corrected poses", cli_mapping.add_arguments,

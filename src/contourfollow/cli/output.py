@@ -17,28 +17,8 @@ from pathlib import Path
 from typing import IO, Any
 
 from contourfollow.evaluation.metrics import ErrorStats, Metrics
+from contourfollow.io.files import atomic_path  # noqa: F401 (re-exported for the commands)
 from contourfollow.controller.saturation import BoundReport
-
-
-@contextlib.contextmanager
-def atomic_path(final: Path) -> Iterator[Path]:
-    """Yield a temporary path beside ``final`` (same suffix); on success it replaces ``final`` atomically.
-
-    An exception (or Ctrl-C) while writing removes the temporary file and leaves any old ``final`` untouched.
-
-    Examples
-    --------
-    >>> with atomic_path(Path("out/metrics.json")) as tmp:  # doctest: +SKIP
-    ...     tmp.write_text("{}")
-    """
-    final = Path(final)
-    tmp = final.with_name(f".{final.stem}.tmp-{os.getpid()}{final.suffix}")
-    try:
-        yield tmp
-        os.replace(tmp, final)
-    finally:
-        with contextlib.suppress(FileNotFoundError):
-            tmp.unlink()
 
 
 def _have_rich() -> bool:

@@ -17,14 +17,12 @@ date, versions, the command and all numbers; the table shows the targets of issu
 
 from __future__ import annotations
 
-import argparse
 import json
 import sys
 from collections.abc import Callable
 from pathlib import Path
 from typing import IO, Any
 
-from contourfollow.cli import output as cli_output
 # Work per closed-loop measurement in robot-steps (10 a simulated second): the reference controller costs about
 # 0.5 ms a step, the others 0.02-0.5 ms, so each gets enough steps to swamp the fixed cost of a run (seeding a
 # batch of 1000 robots, its results: about 0.2 s; 300 steps a robot make it 5 %).
@@ -43,12 +41,6 @@ SIZES: dict[str, dict[str, Any]] = {
 }
 TARGETS = {"willow_scans_per_s": 40_000.0, "single_robot_sim_s_per_wall_s": 2_000.0,
            "batch_1000_robot_steps_per_s": 50_000.0}
-
-
-def add_arguments(p: argparse.ArgumentParser) -> None:
-    """Arguments of ``contourfollow bench``."""
-    p.add_argument("--json", metavar="FILE", help="also write the numbers as JSON (updated after every stage)")
-    p.add_argument("--quick", action="store_true", help="small sizes, a few seconds (checks that it all runs)")
 
 
 def run(quick: bool, *, stage: Callable[[str, dict[str, Any]], None] | None = None) -> dict[str, Any]:
@@ -191,63 +183,3 @@ def tables(report: dict[str, Any]) -> list[tuple[str, list[str], list[list[str]]
                 for k, c in report["checks"].items()]
         out.append(("Targets of issue 4", ["what", "target", "measured", "met"], rows))
     return out
-
-
-def print_tables(report: dict[str, Any], stream: IO[str] | None = None) -> None:
-    """The report's tables on ``stream`` (stdout): rich when installed, else plain columns."""
-    stream = sys.stdout if stream is None else stream
-    m = report["machine"]
-    head = (f"{m['cpu']}, {m['cpu_count']} cores, load {m['load_average_1_5_15']}, Python {m['python']}, "
-            f"numba threads {m['numba_threads_available']}, {m['date']}")
-    try:
-        from rich.console import Console
-        from rich.markup import escape
-        from rich.table import Table
-    except ImportError:
-        stream.write(head + "\n")
-        for title, header, rows in tables(report):
-            stream.write(f"\n{title}\n  " + " | ".join(header) + "\n")
-            for r in rows:
-                stream.write("  " + " | ".join(r) + "\n")
-        return
-    console = Console(file=stream, width=None if getattr(stream, "isatty", lambda: False)() else 120,
-                      highlight=False)
-    console.print(head)
-    for title, header, rows in tables(report):
-        t = Table(title=title, title_justify="left")
-        for i, h in enumerate(header):
-            t.add_column(h, justify="right" if i and h not in ("caster", "controller", "note") else "left")
-        for r in rows:
-            t.add_row(*(escape(c) for c in r))  # "[irsim]" in an install hint is text, not markup
-        console.print(t)
-
-
-def _write(path: Path, report: dict[str, Any]) -> None:
-    with cli_output.atomic_path(path) as tmp:
-        tmp.write_text(json.dumps(report, indent=2, default=str) + "\n")
-
-
-def cmd_bench(args: argparse.Namespace) -> int:
-    """``contourfollow bench``."""
-    from contourfollow.errors import InputError
-
-    path = Path(args.json) if args.json else None
-    if path is not None and not path.parent.is_dir():
-        raise InputError(f"--json: folder {path.parent} does not exist")
-    stages = ("ray casting", "one robot", "batch", "controller step", "scaling", "IR-SIM")
-    command = "contourfollow bench" + (f" --json {args.json}" if args.json else "") + (" --quick" if args.quick else "")
-    with cli_output.Progress("bench", delay_s=0.0) as progress:
-        def stage(name: str, report: dict[str, Any]) -> None:
-            report["command"] = command
-            progress((stages.index(name) + 1) / len(stages))
-            if path is not None:
-                _write(path, report)
-
-        report = run(bool(args.quick), stage=stage)
-    report["command"] = command
-    if path is not None:
-        _write(path, report)
-    print_tables(report)
-    if path is not None:
-        sys.stdout.write(f"wrote {path}\n")
-    return 0

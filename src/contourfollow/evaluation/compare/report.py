@@ -72,7 +72,7 @@ def figure_name(scenario: str) -> str:
 def write_figures(records: Sequence[dict[str, Any]], info: RunInfo, folder: Path) -> list[Path]:
     """One PNG per scenario: a panel per speed, seed 0's path of every controller."""
     from contourfollow.evaluation import plotting
-    from contourfollow.cli.output import atomic_path
+    from contourfollow.io.files import atomic_path
     from contourfollow.scenarios import load
     from contourfollow.scenarios.runner import build_env
 
