@@ -103,7 +103,7 @@ def scenario_params(scenario: str) -> FollowerParams:
 
 
 def record_open(name: str, scenario: str, seed: int, duration_s: float, faults: dict) -> None:
-    from contourfollow.controller.compiled import FastContourFollower
+    from contourfollow.controller.follower import ContourFollower as FastContourFollower
 
     sc = scenarios.load(scenario)
     params = scenario_params(scenario)

@@ -163,9 +163,9 @@ def _run_and_write(scenario_arg: str, args: argparse.Namespace, default_out: Pat
     out_dir = _make_out_dir(Path(args.out) if args.out else (default_out or DEFAULT_OUT / scenario.name))
     recorder = None
     if bag is not None:
-        from contourfollow.controller.compiled import FastContourFollower  # the runner's default controller
+        from contourfollow.controller.follower import ContourFollower  # the runner's default controller
 
-        recorder = RecordingController(FastContourFollower(runner.controller_params(scenario, **overrides)))
+        recorder = RecordingController(ContourFollower(runner.controller_params(scenario, **overrides)))
     with cli_output.Progress(f"{scenario.name} seed {args.seed}") as progress:
         out = runner.run(scenario, args.seed, duration_s=getattr(args, "duration", None), start=start,
                          progress=progress, controller=recorder, faults=faults, **overrides)

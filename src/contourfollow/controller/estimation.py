@@ -6,128 +6,161 @@ master filter fuses the local results (eqs. 9-10). As printed, the priors are th
 M = P): information only grows and the filter freezes. Here the prior adds process noise Q (M = P + Q; Q = 0 is the
 paper's filter), innovations are wrapped to (-pi, pi], R_i has a floor, a measurement whose innovation exceeds a
 gate is skipped, and :func:`reset` starts again on a new wall.
+
+The filter's state lives in the controller's state row (:mod:`contourfollow.controller.state`: ``sf`` the fused
+angle, variance, rate and the four per-beam arrays; ``si`` the initialised flag and the gate lock-out counter); each
+function updates it in place. ``z`` holds the ``nk`` per-beam measurements (NaN = missing).
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass, replace
+import math
 
 import numpy as np
+from numba import njit
 
-from contourfollow.controller.geometry import circular_mean, wrap_angle
-from contourfollow.controller.params import FilterParams
+from contourfollow.controller.geometry import circular_mean, count_finite, pairwise_sum, wrap_angle
+from contourfollow.controller.state import (
+    P_KF_GATE,
+    P_KF_MU,
+    P_KF_P_INIT,
+    P_KF_Q,
+    P_KF_R_FLOOR,
+    P_KF_R_INIT,
+    P_KF_TAU,
+    Q_MAX_REJECTED,
+    Q_PREDICT_RATE,
+    S_KF_LOCAL,
+    S_KF_LOCAL_P,
+    S_KF_MEAN,
+    S_KF_P,
+    S_KF_R,
+    S_KF_RATE,
+    S_KF_THETA,
+    T_KF_INIT,
+    T_KF_REJECTED,
+)
 
 
-@dataclass(frozen=True)
-class FilterState:
-    """State of the local filters (arrays over beams) and the master filter."""
-
-    mean_rad: np.ndarray  # running mean of each sequence (eq. 5)
-    r_rad2: np.ndarray  # running variance of each sequence (eq. 6)
-    local_rad: np.ndarray  # theta_wall^{i,OPT} (eq. 8)
-    local_p_rad2: np.ndarray  # P^i (eq. 7)
-    theta_rad: float  # fused theta_wall (eq. 9)
-    p_rad2: float  # P (eq. 10)
-    rate_radps: float  # filtered theta_wall'
-    initialised: bool
-    rejected_steps: int = 0  # consecutive cycles in which the gate rejected every beam
-
-
-def n_beams(params: FilterParams) -> int:
-    """Number of local filters (beams first_beam_deg..last_beam_deg)."""
-    return params.last_beam_deg - params.first_beam_deg + 1
-
-
-def empty_state(params: FilterParams) -> FilterState:
+@njit(cache=True)
+def empty_state(pf: np.ndarray, sf: np.ndarray, si: np.ndarray, nk: int) -> None:
     """A filter that has seen nothing yet."""
-    n = n_beams(params)
-    nan = np.full(n, np.nan)
-    return FilterState(nan, np.full(n, params.r_init_rad2), nan, np.full(n, params.p_init_rad2), np.nan,
-                       params.p_init_rad2, 0.0, False)
+    for k in range(nk):
+        sf[S_KF_MEAN + k] = math.nan
+        sf[S_KF_R + k] = pf[P_KF_R_INIT]
+        sf[S_KF_LOCAL + k] = math.nan
+        sf[S_KF_LOCAL_P + k] = pf[P_KF_P_INIT]
+    sf[S_KF_THETA] = math.nan
+    sf[S_KF_P] = pf[P_KF_P_INIT]
+    sf[S_KF_RATE] = 0.0
+    si[T_KF_INIT] = 0
+    si[T_KF_REJECTED] = 0
 
 
-def reset(z_rad: np.ndarray, params: FilterParams) -> FilterState:
-    """Start the filter on a new wall from one set of per-beam measurements (NaN = missing).
-
-    The fused angle starts at the circular mean of the valid measurements; missing beams start there too.
-    """
-    z = np.asarray(z_rad, dtype=float)
-    centre = circular_mean(z)
-    if not np.isfinite(centre):
-        return empty_state(params)
-    start = np.where(np.isfinite(z), z, centre)
-    n = z.size
-    return FilterState(
-        mean_rad=start.copy(),
-        r_rad2=np.full(n, params.r_init_rad2),
-        local_rad=start.copy(),
-        local_p_rad2=np.full(n, params.p_init_rad2),
-        theta_rad=centre,
-        p_rad2=params.p_init_rad2 / max(1, int(np.isfinite(z).sum())),
-        rate_radps=0.0,
-        initialised=True,
-    )
+@njit(cache=True)
+def reset(pf: np.ndarray, sf: np.ndarray, si: np.ndarray, z: np.ndarray, nk: int) -> None:
+    """Start on a new wall at the circular mean of the valid measurements."""
+    centre = circular_mean(z, nk)
+    if not math.isfinite(centre):
+        empty_state(pf, sf, si, nk)
+        return
+    for k in range(nk):
+        start = z[k] if math.isfinite(z[k]) else centre
+        sf[S_KF_MEAN + k] = start
+        sf[S_KF_R + k] = pf[P_KF_R_INIT]
+        sf[S_KF_LOCAL + k] = start
+        sf[S_KF_LOCAL_P + k] = pf[P_KF_P_INIT]
+    sf[S_KF_THETA] = centre
+    sf[S_KF_P] = pf[P_KF_P_INIT] / max(1, count_finite(z, nk))
+    sf[S_KF_RATE] = 0.0
+    si[T_KF_INIT] = 1
+    si[T_KF_REJECTED] = 0
 
 
-def update(state: FilterState, z_rad: np.ndarray, params: FilterParams, dt_s: float) -> FilterState:
-    """One filter cycle with the per-beam measurements ``z_rad`` (NaN = missing); returns the new state.
+@njit(cache=True)
+def predict_only(pf: np.ndarray, sf: np.ndarray, si: np.ndarray, nk: int) -> None:
+    """The variances grow by Q, the angle and rate are held."""
+    if not si[T_KF_INIT]:
+        return
+    q = pf[P_KF_Q]
+    sf[S_KF_P] = sf[S_KF_P] + q
+    for k in range(nk):
+        sf[S_KF_LOCAL_P + k] = sf[S_KF_LOCAL_P + k] + q
 
-    A beam is used when its measurement is finite and its wrapped innovation against the fused prior is within
-    ``gate_rad``. With no usable beam the angle and rate are held and the variances grow by Q; after
-    ``max_rejected_steps`` such cycles in a row the filter restarts from the measurements (gate lock-out).
-    """
-    z = np.asarray(z_rad, dtype=float)
-    if not state.initialised:
-        return reset(z, params)
-    q = params.q_rad2
-    # priors (eq. 11 with process noise; with predict_rate the wall keeps turning at its estimated rate)
-    turn = state.rate_radps * dt_s if params.predict_rate else 0.0
-    m_i, big_m_i = np.asarray(wrap_angle(state.local_rad + turn), dtype=float), state.local_p_rad2 + q
-    m, big_m = float(wrap_angle(state.theta_rad + turn)), state.p_rad2 + q
-    innov_master = wrap_angle(z - m)
-    use = np.isfinite(z) & (np.abs(np.nan_to_num(innov_master, nan=np.inf)) <= params.gate_rad)
-    if not use.any():
-        # nothing agrees with the prior (e.g. the beams see past a corner): hold, do not extrapolate the turn;
-        # after max_rejected_steps such cycles the prior is taken to be wrong and the filter restarts (no lock-out)
-        if np.isfinite(z).any() and state.rejected_steps + 1 > params.max_rejected_steps:
-            return reset(z, params)
-        return replace(predict_only(state, params), rejected_steps=state.rejected_steps + 1)
 
-    # running mean and variance of each sequence (eqs. 5-6), on wrapped innovations
-    dev = np.where(use, wrap_angle(z - state.mean_rad), 0.0)
-    mean = np.where(use, wrap_angle(state.mean_rad + params.mu * dev), state.mean_rad)
-    r = np.where(use, state.r_rad2 + params.mu * (dev**2 - state.r_rad2), state.r_rad2)
-    r = np.maximum(r, params.r_floor_rad2)
+@njit(cache=True)
+def update(pf: np.ndarray, pi: np.ndarray, sf: np.ndarray, si: np.ndarray, z: np.ndarray, nk: int,
+           dt: float) -> None:
+    """One filter cycle (priors with process noise and rate prediction, gate, local filters,
+    master fusion, theta_wall' low pass); gate lock-out restarts after max_rejected_steps empty cycles."""
+    if not si[T_KF_INIT]:
+        reset(pf, sf, si, z, nk)
+        return
+    q, gate, mu = pf[P_KF_Q], pf[P_KF_GATE], pf[P_KF_MU]
+    turn = sf[S_KF_RATE] * dt if pi[Q_PREDICT_RATE] else 0.0
+    theta_old = sf[S_KF_THETA]
+    m = wrap_angle(theta_old + turn)
+    big_m = sf[S_KF_P] + q
+    use = np.empty(nk, np.bool_)
+    any_use = False
+    for k in range(nk):
+        use[k] = math.isfinite(z[k]) and abs(wrap_angle(z[k] - m)) <= gate
+        any_use = any_use or use[k]
+    if not any_use:
+        if count_finite(z, nk) > 0 and si[T_KF_REJECTED] + 1 > pi[Q_MAX_REJECTED]:
+            reset(pf, sf, si, z, nk)
+            return
+        rejected = si[T_KF_REJECTED] + 1
+        predict_only(pf, sf, si, nk)
+        si[T_KF_REJECTED] = rejected
+        return
 
-    # local filters (eqs. 7-8), innovation form
-    p_i = np.where(use, 1.0 / (1.0 / big_m_i + 1.0 / r), big_m_i)
-    innov_local = np.where(use, wrap_angle(z - m_i), 0.0)
-    local = np.asarray(wrap_angle(m_i + p_i / r * innov_local), dtype=float)
-
+    m_i = np.empty(nk)
+    big_m_i = np.empty(nk)
+    p_i = np.empty(nk)
+    info = np.empty(nk)
+    corr = np.empty(nk)
+    for k in range(nk):
+        m_i[k] = wrap_angle(sf[S_KF_LOCAL + k] + turn)
+        big_m_i[k] = sf[S_KF_LOCAL_P + k] + q
+        # running mean and variance of each sequence (eqs. 5-6), on wrapped innovations
+        mean, r = sf[S_KF_MEAN + k], sf[S_KF_R + k]
+        if use[k]:
+            dev = wrap_angle(z[k] - mean)
+            mean = wrap_angle(mean + mu * dev)
+            r = r + mu * (dev * dev - r)
+        if r < pf[P_KF_R_FLOOR]:  # np.maximum (NaN would stay NaN)
+            r = pf[P_KF_R_FLOOR]
+        sf[S_KF_MEAN + k] = mean
+        sf[S_KF_R + k] = r
+        # local filters (eqs. 7-8), innovation form
+        p_i[k] = 1.0 / (1.0 / big_m_i[k] + 1.0 / r) if use[k] else big_m_i[k]
+        innov_local = wrap_angle(z[k] - m_i[k]) if use[k] else 0.0
+        sf[S_KF_LOCAL + k] = wrap_angle(m_i[k] + p_i[k] / r * innov_local)
+        sf[S_KF_LOCAL_P + k] = p_i[k]
+        info[k] = 1.0 / p_i[k] - 1.0 / big_m_i[k] if use[k] else 0.0
     # master filter (eqs. 9-10): only beams that were updated add information
-    info = np.where(use, 1.0 / p_i - 1.0 / big_m_i, 0.0)
-    p = 1.0 / (1.0 / big_m + info.sum())
-    d_post = np.asarray(wrap_angle(local - m), dtype=float)
-    d_prior = np.asarray(wrap_angle(m_i - m), dtype=float)
-    corr = np.where(use, d_post / p_i - d_prior / big_m_i, 0.0)
-    theta = float(wrap_angle(m + p * corr.sum()))
-
+    p = 1.0 / (1.0 / big_m + pairwise_sum(info, nk))
+    for k in range(nk):
+        d_post = wrap_angle(sf[S_KF_LOCAL + k] - m)
+        d_prior = wrap_angle(m_i[k] - m)
+        corr[k] = d_post / p_i[k] - d_prior / big_m_i[k] if use[k] else 0.0
+    theta = wrap_angle(m + p * pairwise_sum(corr, nk))
     # theta_wall': Euler difference, first-order low pass
-    raw_rate = float(wrap_angle(theta - state.theta_rad)) / dt_s
-    a = dt_s / (params.rate_tau_s + dt_s)
-    rate = (1.0 - a) * state.rate_radps + a * raw_rate
-    return FilterState(mean, r, local, p_i, theta, float(p), float(rate), True)
+    raw_rate = wrap_angle(theta - theta_old) / dt
+    a = dt / (pf[P_KF_TAU] + dt)
+    sf[S_KF_RATE] = (1.0 - a) * sf[S_KF_RATE] + a * raw_rate
+    sf[S_KF_THETA] = theta
+    sf[S_KF_P] = p
+    si[T_KF_REJECTED] = 0
 
 
-def predict_only(state: FilterState, params: FilterParams) -> FilterState:
-    """Advance one cycle without measurements: the variance grows by Q, the angle and rate are held."""
-    if not state.initialised:
-        return state
-    return replace(state, p_rad2=state.p_rad2 + params.q_rad2,
-                   local_p_rad2=state.local_p_rad2 + params.q_rad2)
-
-
-def clip_rate(rate_radps: float, bound_radps: float) -> float:
-    """theta_wall' clipped to the admissible bound of eq. 26 (0 when the bound is not positive)."""
-    b = max(0.0, bound_radps)
-    return float(np.clip(rate_radps, -b, b))
+@njit(cache=True)
+def clip_rate(rate: float, bound: float) -> float:
+    """theta_wall' clipped to +-bound (NaN stays NaN, as with np.clip)."""
+    b = bound if bound > 0.0 else 0.0
+    if rate < -b:
+        return -b
+    if rate > b:
+        return b
+    return rate

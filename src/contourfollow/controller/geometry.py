@@ -1,4 +1,8 @@
-"""Small pure geometric helpers (angles in radians)."""
+"""Small pure geometric helpers (angles in radians), compiled with numba and callable from Python alike.
+
+``pairwise_sum`` reproduces numpy's float64 sum of a contiguous array (eight accumulators for up to 128 values,
+which is all the controller ever sums), so that means and filter sums round as numpy's do.
+"""
 
 from __future__ import annotations
 
@@ -6,45 +10,104 @@ import math
 
 import numpy as np
 from numpy.typing import ArrayLike
+from numba import njit, vectorize
 
 from contourfollow.types import Pose2D
 
+_PI = math.pi
+_TWO_PI = 2.0 * math.pi
 
-def wrap_angle(angle_rad: ArrayLike) -> np.ndarray | float:
-    """Wrap an angle (or array of angles) to the interval (-pi, pi].
+
+@vectorize(["float64(float64)"], cache=True)
+def wrap_angle(a: float) -> float:
+    """An angle (or an array of angles) wrapped to (-pi, pi]: as it is when inside, else pi - mod(pi - a, 2 pi)
+    with numpy's floating-point mod (the sign of the divisor).
 
     Examples
     --------
     >>> round(float(wrap_angle(3 * np.pi / 2)), 6)
     -1.570796
     """
-    a = np.asarray(angle_rad, dtype=float)
-    inside = (a > -np.pi) & (a <= np.pi)  # returned as they are (the formula could move them by an ulp)
-    w = np.where(inside, a, np.pi - np.mod(np.pi - a, 2.0 * np.pi))
-    if w.ndim == 0:
-        return float(w)
-    return w
+    if -_PI < a <= _PI:
+        return a
+    m = np.fmod(_PI - a, _TWO_PI)
+    if m != 0.0:
+        if m < 0.0:
+            m += _TWO_PI
+    else:
+        m = 0.0
+    return _PI - m
 
 
-def norm(x: ArrayLike, y: ArrayLike) -> np.ndarray | float:
-    """Length of ``(x, y)``: ``sqrt(x^2 + y^2)``, and ``hypot`` only where the squares would overflow or underflow.
-
-    Within two ulps of ``hypot`` and several times cheaper than glibc's correctly rounded one (6 % of a
-    simulated robot-step); the compiled controller computes the same bits, so the two break ties between equal
-    distances alike.
+@vectorize(["float64(float64, float64)"], cache=True)
+def norm(x: float, y: float) -> float:
+    """Length of ``(x, y)``: ``sqrt(x^2 + y^2)``, and ``hypot`` only where the squares would overflow or underflow
+    (within two ulps of ``hypot`` and several times cheaper than glibc's correctly rounded one).
 
     Examples
     --------
-    >>> norm(3.0, 4.0), float(norm(1e300, 1e300)) > 1e300
+    >>> float(norm(3.0, 4.0)), float(norm(1e300, 1e300)) > 1e300
     (5.0, True)
     """
-    if isinstance(x, float) and isinstance(y, float):
+    if abs(x) < 1e140 and abs(y) < 1e140:  # the squares cannot overflow (NaN goes to hypot)
         s = x * x + y * y
-        return math.sqrt(s) if 1e-290 < s < 1e290 else math.hypot(x, y)
-    x, y = np.asarray(x, dtype=float), np.asarray(y, dtype=float)
-    with np.errstate(over="ignore", under="ignore", invalid="ignore"):
-        s = x * x + y * y
-        return np.where((s > 1e-290) & (s < 1e290), np.sqrt(s), np.hypot(x, y))
+        if s > 1e-290:
+            return math.sqrt(s)
+    return math.hypot(x, y)
+
+
+@njit(cache=True)
+def pairwise_sum(a: np.ndarray, n: int) -> float:
+    """numpy's sum of ``a[:n]`` for n <= 128 (the same additions in the same order)."""
+    if n < 8:
+        res = 0.0
+        for i in range(n):
+            res += a[i]
+        return res
+    r0, r1, r2, r3, r4, r5, r6, r7 = a[0], a[1], a[2], a[3], a[4], a[5], a[6], a[7]
+    i = 8
+    stop = n - n % 8
+    while i < stop:
+        r0 += a[i]
+        r1 += a[i + 1]
+        r2 += a[i + 2]
+        r3 += a[i + 3]
+        r4 += a[i + 4]
+        r5 += a[i + 5]
+        r6 += a[i + 6]
+        r7 += a[i + 7]
+        i += 8
+    res = ((r0 + r1) + (r2 + r3)) + ((r4 + r5) + (r6 + r7))
+    while i < n:
+        res += a[i]
+        i += 1
+    return res
+
+
+@njit(cache=True)
+def circular_mean(angles: np.ndarray, n: int) -> float:
+    """Mean direction of ``angles[:n]`` (NaNs ignored); NaN when none is finite."""
+    s = np.empty(n)
+    c = np.empty(n)
+    m = 0
+    for i in range(n):
+        if math.isfinite(angles[i]):
+            s[m] = math.sin(angles[i])
+            c[m] = math.cos(angles[i])
+            m += 1
+    if m == 0:
+        return math.nan
+    return math.atan2(pairwise_sum(s, m), pairwise_sum(c, m))
+
+
+@njit(cache=True)
+def count_finite(a: np.ndarray, n: int) -> int:
+    """Number of finite entries of ``a[:n]``."""
+    k = 0
+    for i in range(n):
+        if math.isfinite(a[i]):
+            k += 1
+    return k
 
 
 def fan_directions(headings_rad: ArrayLike, offsets_rad: ArrayLike) -> tuple[np.ndarray, np.ndarray]:
@@ -87,12 +150,3 @@ def to_world(pose: Pose2D, points_xy: np.ndarray) -> np.ndarray:
     c, s = np.cos(pose.theta_rad), np.sin(pose.theta_rad)
     p = np.asarray(points_xy, dtype=float)
     return np.column_stack((pose.x_m + c * p[:, 0] - s * p[:, 1], pose.y_m + s * p[:, 0] + c * p[:, 1]))
-
-
-def circular_mean(angles_rad: np.ndarray) -> float:
-    """Mean direction of a set of angles (NaNs ignored); NaN when none is finite."""
-    a = np.asarray(angles_rad, dtype=float)
-    a = a[np.isfinite(a)]
-    if a.size == 0:
-        return float("nan")
-    return float(np.arctan2(np.sin(a).sum(), np.cos(a).sum()))

@@ -1,75 +1,96 @@
-"""The three control laws of the paper with the corrected signs (NOTES.md items 1-3, 9) and the Lyapunov function.
+"""The control laws (eqs. 29/44b, 35, 38), the Lyapunov function (eqs. 15, 20) and the speed governor's braking.
 
-Conventions: d~ = d_des - d_wall, theta~ = theta_wall - theta, ``side_sign`` = +1 for a wall on the right and -1
-on the left. The error dynamics are d~' = side_sign * v sin(theta~), theta~' = theta_wall' - omega.
+Pure functions of scalars, compiled with numba and callable from Python; commands are ``(v_mps, omega_radps)``.
+The wall-following law carries the sign correction of docs/theory.md (the right-wall law's distance term) and the
+gains are in SI units (theory.md, the errata).
+
+Conventions: d~ = d_des - d_wall, theta~ = theta_wall - theta, ``sign`` = +1 for a wall on the right and -1 on the
+left. The error dynamics are d~' = sign * v sin(theta~), theta~' = theta_wall' - omega.
 """
 
 from __future__ import annotations
 
 import math
 
-import numpy as np
-
-from contourfollow.controller.params import TurnLawParams, WallLawParams
-from contourfollow.types import Command
+from numba import njit
 
 
-def k_d(d_err_m: float, p: WallLawParams) -> float:
-    """Distance gain k_d(d~) = k1 / (1 + |d~|/d_s) (eq. 16 made scale-free), in 1/m^2."""
-    return p.k1_per_m2 / (1.0 + abs(d_err_m) / p.d_s_m)
+@njit(cache=True)
+def k_d(d_err: float, k1: float, d_s: float) -> float:
+    """The distance gain k_d(d~) = k1 / (1 + |d~|/d_s) of eq. 16 (1/m^2)."""
+    return k1 / (1.0 + abs(d_err) / d_s)
 
 
+@njit(cache=True)
 def sinc(x: float) -> float:
-    """sin(x)/x, equal to 1 at 0."""
+    """sin(x)/x, and 1 at 0."""
     return 1.0 if abs(x) < 1e-9 else math.sin(x) / x
 
 
-def wall_following(
-    theta_err_rad: float, d_err_m: float, theta_wall_rate_radps: float, v_mps: float, side_sign: int,
-    p: WallLawParams,
-) -> Command:
-    """Wall-following law (eqs. 19/29/44 corrected): v = v_max,
-    omega = theta_wall' + K tanh(k theta~) + side_sign k_d(d~) d~ v sin(theta~)/theta~.
-
-    Examples
-    --------
-    >>> c = wall_following(0.0, 0.1, 0.0, 0.2, +1, WallLawParams(0.3, 3.0, 4.0, 0.2))
-    >>> round(c.omega_radps, 6)   # too close to a right wall: turn left
-    0.053333
-    """
-    omega = (
-        theta_wall_rate_radps
-        + p.K_theta_radps * math.tanh(p.k_theta_per_rad * theta_err_rad)
-        + side_sign * k_d(d_err_m, p) * d_err_m * v_mps * sinc(theta_err_rad)
-    )
-    return Command(v_mps, omega)
+@njit(cache=True)
+def wall_following(theta_err: float, d_err: float, rate: float, v: float, sign: int, big_k: float, k: float,
+                   k1: float, d_s: float) -> tuple[float, float]:
+    """The wall-following law (eqs. 29/44b, sign corrected): omega = theta_wall' + K tanh(k theta~)
+    + sign k_d(d~) d~ v sinc(theta~), at speed v; returns ``(v, omega)``."""
+    omega = rate + big_k * math.tanh(k * theta_err) + sign * k_d(d_err, k1, d_s) * d_err * v * sinc(theta_err)
+    return v, omega
 
 
-def heading_regulator(theta_err_rad: float, p: TurnLawParams) -> float:
-    """omega = K tanh(k theta~): the feedback part of eqs. 35b and 38b."""
-    return p.K_theta_radps * math.tanh(p.k_theta_per_rad * theta_err_rad)
+@njit(cache=True)
+def heading_regulator(theta_err: float, big_k: float, k: float) -> float:
+    """The heading regulator of re-orientation (eq. 38) and the circle (eq. 35): K tanh(k theta~)."""
+    return big_k * math.tanh(k * theta_err)
 
 
-def reorientation(theta_err_rad: float, p: TurnLawParams) -> Command:
-    """Re-orientation (eq. 38): turn on the spot towards theta_d; theta~ = theta_d - theta."""
-    return Command(0.0, heading_regulator(theta_err_rad, p))
+@njit(cache=True)
+def circle_rate(v: float, radius: float, sign: int) -> float:
+    """The circle's own turn rate theta_circ' = -sign v / R (0 for an infinite radius: straight ahead)."""
+    return 0.0 if math.isinf(radius) else -sign * v / radius
 
 
-def circle(theta_err_rad: float, v_mps: float, radius_m: float, side_sign: int, p: TurnLawParams) -> Command:
-    """Circle performer (eq. 35): v = v_max, omega = theta_circ' + K tanh(k theta~), theta_circ' = -side_sign v/R.
-
-    It turns towards the followed side (clockwise for a right wall). ``radius_m = inf`` drives straight.
-    """
-    rate = 0.0 if math.isinf(radius_m) else -side_sign * v_mps / radius_m
-    return Command(v_mps, rate + heading_regulator(theta_err_rad, p))
+@njit(cache=True)
+def circle_reference(theta_start: float, t_start: float, t: float, v: float, radius: float, sign: int) -> float:
+    """The circle's reference heading theta_circ(t) = theta(t_start) - sign (v/R)(t - t_start) (eq. 31 started at the switching instant)."""
+    return theta_start + circle_rate(v, radius, sign) * (t - t_start)
 
 
-def orbit_rate(theta_err_rad: float, range_m: float, v_mps: float, side_sign: int) -> float:
-    """theta_wall' of the tangent at a fixed point seen at ``range_m`` with heading error theta~ to that tangent:
-    -side_sign v cos(theta~) / range. With it the errors about the point obey the straight wall's dynamics
-    (d~' = side_sign v sin theta~, theta~' = theta_wall' - omega), so :func:`wall_following` keeps its Lyapunov
-    function round a corner (docs/theory.md section 8, circle performer)."""
-    return -side_sign * v_mps * math.cos(theta_err_rad) / range_m
+@njit(cache=True)
+def orbit_rate(theta_err: float, rng: float, v: float, sign: int) -> float:
+    """theta_wall' of the tangent at a fixed point seen at ``rng`` with heading error theta~ to that tangent:
+    -sign v cos(theta~) / range. With it the errors about the point obey the straight wall's dynamics, so
+    :func:`wall_following` keeps its Lyapunov function round a corner (docs/theory.md, the circle performer)."""
+    return -sign * v * math.cos(theta_err) / rng
+
+
+@njit(cache=True)
+def lyapunov(theta_err: float, d_err: float, k1: float, d_s: float) -> float:
+    """The Lyapunov function of eq. 15: V = theta~^2/2 + k1 d_s^2 (|d~|/d_s - ln(1 + |d~|/d_s))."""
+    u = abs(d_err) / d_s
+    return 0.5 * theta_err**2 + k1 * d_s**2 * (u - math.log1p(u))
+
+
+@njit(cache=True)
+def stopping_distance(v: float, accel: float, dt: float) -> float:
+    """Distance (m) to stop from ``v`` (m/s): one control period ``dt`` (s) at ``v``, then braking at ``accel``
+    (m/s^2): v dt + v^2 / 2a."""
+    return v * dt + v * v / (2.0 * accel)
+
+
+@njit(cache=True)
+def stopping_speed(free: float, accel: float, dt: float) -> float:
+    """The largest speed whose :func:`stopping_distance` is ``free``: v dt + v^2 / 2a = free (0 when nothing is free, inf for inf)."""
+    if free <= 0.0:
+        return 0.0
+    if math.isinf(free):
+        return math.inf
+    a_dt = accel * dt
+    return -a_dt + math.sqrt(a_dt * a_dt + 2.0 * accel * free)
+
+
+@njit(cache=True)
+def lyapunov_rate(theta_err: float, big_k: float, k: float) -> float:
+    """V' = -K theta~ tanh(k theta~) under the wall-following law (eq. 20), <= 0."""
+    return -big_k * theta_err * math.tanh(k * theta_err)
 
 
 # the share of omega_max the circle's own turn rate v/R may take; the rest is the heading regulator's
@@ -85,36 +106,3 @@ def circle_speed(v_mps: float, radius_m: float, omega_max_radps: float) -> float
     if math.isinf(radius_m):
         return v_mps
     return min(v_mps, CIRCLE_RATE_SHARE * omega_max_radps * radius_m)
-
-
-def stopping_distance(v_mps: float, accel_mps2: float, dt_s: float) -> float:
-    """Distance to stop from ``v``: one control period at ``v``, then braking at ``accel`` (v dt + v^2 / 2a)."""
-    return v_mps * dt_s + v_mps * v_mps / (2.0 * accel_mps2)
-
-
-def stopping_speed(free_m: float, accel_mps2: float, dt_s: float) -> float:
-    """The largest speed whose :func:`stopping_distance` is ``free_m`` (0 when nothing is free; inf for inf)."""
-    if free_m <= 0.0:
-        return 0.0
-    if math.isinf(free_m):
-        return math.inf
-    a_dt = accel_mps2 * dt_s
-    return -a_dt + math.sqrt(a_dt * a_dt + 2.0 * accel_mps2 * free_m)
-
-
-def circle_reference(theta_start_rad: float, t_start_s: float, t_s: float, v_mps: float, radius_m: float,
-                     side_sign: int) -> float:
-    """theta_circ(t) = theta(t_s) - side_sign (v/R)(t - t_s) (eq. 31 started at the switching instant)."""
-    rate = 0.0 if math.isinf(radius_m) else -side_sign * v_mps / radius_m
-    return theta_start_rad + rate * (t_s - t_start_s)
-
-
-def lyapunov(theta_err_rad: float, d_err_m: float, p: WallLawParams) -> float:
-    """V = theta~^2/2 + int_0^d~ k_d(x) x dx = theta~^2/2 + k1 d_s^2 (|d~|/d_s - ln(1 + |d~|/d_s)) (eq. 15)."""
-    u = abs(d_err_m) / p.d_s_m
-    return 0.5 * theta_err_rad**2 + p.k1_per_m2 * p.d_s_m**2 * (u - math.log1p(u))
-
-
-def lyapunov_rate(theta_err_rad: float, p: WallLawParams) -> float:
-    """V' = -K theta~ tanh(k theta~) under the wall-following law (eq. 20), <= 0."""
-    return -p.K_theta_radps * theta_err_rad * float(np.tanh(p.k_theta_per_rad * theta_err_rad))

@@ -16,20 +16,401 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
+from numba import njit
 
 from contourfollow.controller.geometry import norm, wrap_angle
 from contourfollow.controller.laws import stopping_distance
-from contourfollow.controller.params import FollowerParams, GuardZoneParams, LossParams
+from contourfollow.controller.params import FollowerParams, GuardZoneParams
 from contourfollow.types import Pose2D, Scan, Side, WallObservation
 
 _DEG = np.pi / 180.0
+_HALF_PI = np.pi / 2
+_TOL = 1e-9
+#: how far beyond the scanner's first or last beam a paper beam may be extrapolated (:func:`sample_range`)
 _MAX_EXTRAP_RAD = 20.0 * _DEG
-#: a depth jump between adjacent returns: farther apart than 0.05 m + 5 range increments (:func:`sample_ranges`)
+#: a depth jump between adjacent returns: farther apart than 0.05 m + 5 range increments (:func:`sample_range`)
 _JUMP_M = 0.05
 _JUMP_PER_RAD = 5.0
 #: how near an end of the scan the nearest side point may not lie (:func:`nearest_side_point`)
 FOV_EDGE_RAD = 5.0 * _DEG
 
+
+@njit(cache=True)
+def is_valid(r: float, range_min: float, range_max: float) -> bool:
+    """Scan.valid_mask for one beam."""
+    return math.isfinite(r) and r >= range_min and r <= range_max
+
+
+@njit(cache=True)
+def beam_directions(n_beams: int, angle_min: float, inc: float, mount_th: float) -> np.ndarray:
+    """``(3, n_beams)``: cos, sin and bearing (atan2 of the two) of each beam's angle in the robot frame, as
+    :func:`scan_points` computes them (a layout's table, computed once, gives the same numbers)."""
+    out = np.empty((3, n_beams))
+    a0 = mount_th + angle_min
+    for k in range(n_beams):
+        a = a0 + inc * k
+        out[0, k], out[1, k] = math.cos(a), math.sin(a)
+        out[2, k] = math.atan2(out[1, k], out[0, k])
+    return out
+
+
+@njit(cache=True)
+def _near(ranges: np.ndarray, a: int, b: int, inc: float, directions: np.ndarray) -> bool:
+    """End-points of beams ``a`` and ``b`` (both valid) within the depth-jump distance of each other."""
+    ra, rb = ranges[a], ranges[b]
+    dx, dy = rb * directions[0, b] - ra * directions[0, a], rb * directions[1, b] - ra * directions[1, a]
+    jump = _JUMP_M + _JUMP_PER_RAD * max(ra, rb) * inc
+    return dx * dx + dy * dy <= jump * jump
+
+
+@njit(cache=True)
+def supported(ranges: np.ndarray, k: int, range_min: float, range_max: float, inc: float,
+              directions: np.ndarray) -> bool:
+    """The support of :func:`close_gaps` for beam ``k``: a valid return with a valid neighbouring beam near it."""
+    if not is_valid(ranges[k], range_min, range_max):
+        return False
+    if k > 0 and is_valid(ranges[k - 1], range_min, range_max) and _near(ranges, k - 1, k, inc, directions):
+        return True
+    return k + 1 < ranges.size and is_valid(ranges[k + 1], range_min, range_max) and \
+        _near(ranges, k, k + 1, inc, directions)
+
+
+@njit(cache=True)
+def close_gaps(ranges: np.ndarray, range_min: float, range_max: float, inc: float, directions: np.ndarray,
+               width: float) -> np.ndarray:
+    """``ranges`` with every gap narrower than ``width`` between two returns filled by
+    the chord between them (``directions``: the scan's beam_directions table)."""
+    nb = ranges.size
+    out = ranges.copy()
+    w2 = width * width
+    j = 0
+    while j < nb - 1:
+        rj = ranges[j]
+        if not is_valid(rj, range_min, range_max):
+            j += 1
+            continue
+        xj, yj = rj * directions[0, j], rj * directions[1, j]
+        r1 = ranges[j + 1]
+        if is_valid(r1, range_min, range_max):
+            if r1 <= rj:
+                j += 1
+                continue
+            dx, dy = r1 * directions[0, j + 1] - xj, r1 * directions[1, j + 1] - yj
+            jump = _JUMP_M + _JUMP_PER_RAD * r1 * inc
+            if dx * dx + dy * dy <= jump * jump:
+                j += 1
+                continue
+        if not supported(ranges, j, range_min, range_max, inc, directions):  # a lone return: no edge
+            j += 1
+            continue
+        # beams more than asin(width / r_j) from beam j pass farther than width from its end-point
+        limit = math.asin(width / rj) if rj >= width else math.inf
+        far = -1
+        for k in range(j + 2, nb):
+            if (k - j) * inc >= limit:
+                break
+            rk = ranges[k]
+            if is_valid(rk, range_min, range_max):
+                dx, dy = rk * directions[0, k] - xj, rk * directions[1, k] - yj
+                if dx * dx + dy * dy < w2 and supported(ranges, k, range_min, range_max, inc, directions):
+                    far = k
+                    break
+        if far < 0:
+            j += 1
+            continue
+        dx, dy = ranges[far] * directions[0, far] - xj, ranges[far] * directions[1, far] - yj
+        for i in range(j + 1, far):
+            ux, uy = directions[0, i], directions[1, i]
+            den = ux * dy - uy * dx
+            if abs(den) > 1e-12:
+                t = (xj * dy - yj * dx) / den
+                if t >= range_min and not (t >= out[i]):  # nearer than the return, or no return
+                    out[i] = t
+        j = far
+    return out
+
+
+@njit(cache=True)
+def scan_points(ranges: np.ndarray, angle_min: float, inc: float, range_min: float, range_max: float,
+                mount_x: float, mount_y: float, mount_th: float, directions: np.ndarray
+                ) -> tuple[int, np.ndarray, np.ndarray, np.ndarray]:
+    """``(n, xy, bearing, beam)`` of the valid returns, sorted (stably) by bearing.
+
+    ``directions`` is the layout's :func:`beam_directions` table, or an empty array (computed here). With the
+    laser at the robot centre the bearing of a return is its beam's (the table's atan2, equal to the point's to
+    the last bit or two; ``perception.scan_points`` takes the point's): an atan2 a beam was a quarter of the
+    controller's step."""
+    nb = ranges.size
+    if directions.shape[1] != nb:
+        directions = beam_directions(nb, angle_min, inc, mount_th)
+    n = 0
+    for k in range(nb):
+        if is_valid(ranges[k], range_min, range_max):
+            n += 1
+    xy = np.empty((n, 2))
+    bearing = np.empty(n)
+    beam = np.empty(n, np.int64)
+    q = 0
+    in_order = True
+    # the table's bearings where rounding cannot change the order of the points (beams at least 1e-6 rad apart,
+    # the controllers' beam tolerance) and r cos, r sin cannot underflow
+    centred = mount_x == 0.0 and mount_y == 0.0 and abs(inc) >= 1e-6
+    for k in range(nb):
+        r = ranges[k]
+        if not is_valid(r, range_min, range_max):
+            continue
+        x = mount_x + r * directions[0, k]
+        y = mount_y + r * directions[1, k]
+        xy[q, 0] = x
+        xy[q, 1] = y
+        bearing[q] = directions[2, k] if centred and r >= 1e-200 else math.atan2(y, x)
+        beam[q] = k
+        if q > 0 and bearing[q] < bearing[q - 1]:
+            in_order = False
+        q += 1
+    if in_order:  # a stable sort of a sorted array is the identity
+        return n, xy, bearing, beam
+    order = np.argsort(bearing, kind="mergesort")
+    return n, xy[order], bearing[order], beam[order]
+
+
+@njit(cache=True)
+def searchsorted_left(b: np.ndarray, n: int, x: float) -> int:
+    """np.searchsorted(b[:n], x): the first index with b[i] >= x."""
+    lo, hi = 0, n
+    while lo < hi:
+        mid = (lo + hi) >> 1
+        if b[mid] < x:
+            lo = mid + 1
+        else:
+            hi = mid
+    return lo
+
+
+@njit(cache=True)
+def sample_range(n: int, xy: np.ndarray, b: np.ndarray, beam: np.ndarray, inc: float, n_beams: int,
+                 phi: float, cos_phi: float, sin_phi: float) -> float:
+    """The range at one ray angle ``phi`` (robot frame): where the ray from the robot centre crosses
+    the chord between the neighbouring end-points (exact on a return; NaN when there is no usable chord);
+    ``cos_phi, sin_phi``: the cosine and sine of ``phi``."""
+    if n == 0:
+        return math.nan
+    j = min(max(searchsorted_left(b, n, phi), 1), max(n - 1, 1))
+    i = j - 1
+    if n == 1:
+        i = j = 0
+    pax, pay, pbx, pby = xy[i, 0], xy[i, 1], xy[j, 0], xy[j, 1]
+    ra, rb = norm(pax, pay), norm(pbx, pby)
+    tol = 1e-6  # on a scanner beam (float32 angle_min of ROS data: 4e-8 rad off), as perception.sample_ranges
+    if abs(b[i] - phi) <= tol:  # exact_a wins over exact_b, which wins over the chord
+        return ra
+    if abs(b[j] - phi) <= tol:
+        return rb
+    last = n_beams - 1
+    extrap = (phi < b[0] and b[0] - phi <= _MAX_EXTRAP_RAD and (beam[0] == 0 or beam[0] == last)) or (
+        phi > b[n - 1] and phi - b[n - 1] <= _MAX_EXTRAP_RAD and (beam[n - 1] == 0 or beam[n - 1] == last))
+    inside = (b[i] < phi and phi < b[j]) or extrap
+    dx, dy = pbx - pax, pby - pay
+    adjacent = abs(beam[j] - beam[i]) == 1
+    close = (b[j] - b[i]) <= 3.0 * inc + tol
+    no_jump = norm(dx, dy) <= _JUMP_M + _JUMP_PER_RAD * max(ra, rb) * inc
+    den = cos_phi * dy - sin_phi * dx
+    if not (inside and adjacent and close and no_jump and abs(den) > 1e-12):
+        return math.nan
+    t = (pax * dy - pay * dx) / den
+    return t if t > 0 else math.nan
+
+
+def _side_tables() -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The ray angles (paper angle minus 90 deg) of the side beams, with their cosines and sines: row 0 beams 0..45 of
+    the right side, row 1 of beams 180..135 of the left (last_beam_deg is at most 45). Computed once: numba
+    compiles module arrays in as constants, and the trigonometry of these angles was a tenth of a step."""
+    phi = np.empty((2, 46))
+    for k in range(46):
+        phi[0, k] = (k * 1.0) * _DEG - _HALF_PI
+        phi[1, k] = (180.0 - k) * _DEG - _HALF_PI
+    return phi, np.cos(phi), np.sin(phi)
+
+
+_PHI, _PHI_COS, _PHI_SIN = _side_tables()
+
+
+@njit(cache=True)
+def beam_wall_angles(r: np.ndarray, px: np.ndarray, py: np.ndarray, heading: float, out: np.ndarray) -> None:
+    """Per-beam wall angles of eqs. 2-3 in the world frame, into ``out``: the direction from the end-point of
+    beam 0 (or 180) to beam i, from the end-points ``px, py`` of ranges ``r``; entry 0 and missing are NaN."""
+    m = r.size
+    for k in range(m):
+        if k == 0 or not math.isfinite(r[k]) or not math.isfinite(r[0]):
+            out[k] = math.nan
+        else:
+            out[k] = wrap_angle(math.atan2(py[k] - py[0], px[k] - px[0]) + heading)
+
+
+@njit(cache=True)
+def line_residual(r: np.ndarray, px: np.ndarray, py: np.ndarray, m: int) -> tuple[float, int]:
+    """RMS perpendicular residual (m) of the valid end-points of beams 0..m-1 about their total-least-squares
+    line and the number of returns. The smallest singular value of the centred points is their spread along
+    the normal of the principal axis (one Jacobi rotation diagonalises the 2 x 2 scatter exactly)."""
+    count = 0
+    sx = sy = 0.0
+    for k in range(m):
+        if math.isfinite(r[k]):
+            count += 1
+            sx += px[k]
+            sy += py[k]
+    if count < 3:
+        return math.inf, count
+    cx, cy = sx / count, sy / count
+    sxx = syy = sxy = 0.0
+    for k in range(m):
+        if math.isfinite(r[k]):
+            dx, dy = px[k] - cx, py[k] - cy
+            sxx += dx * dx
+            syy += dy * dy
+            sxy += dx * dy
+    th = 0.5 * math.atan2(2.0 * sxy, sxx - syy)
+    nx, ny = -math.sin(th), math.cos(th)
+    ss = 0.0
+    for k in range(m):
+        if math.isfinite(r[k]):
+            e = (px[k] - cx) * nx + (py[k] - cy) * ny
+            ss += e * e
+    return math.sqrt(ss) / math.sqrt(count), count
+
+
+@njit(cache=True)
+def loss_statistic(r: np.ndarray, px: np.ndarray, py: np.ndarray, window: int) -> float:
+    """Normalised loss-of-wall statistic over beams 0..window: line residual / d_000 (inf when not computable)."""
+    d0 = r[0]
+    if not math.isfinite(d0) or d0 <= 0:
+        return math.inf
+    res, count = line_residual(r, px, py, min(window + 1, r.size))
+    if count < min(3, window + 1):
+        return math.inf
+    return res / d0
+
+
+@njit(cache=True)
+def guard_zone(n: int, xy: np.ndarray, d_front: float, d_lat: float, min_points: int
+               ) -> tuple[bool, float, float]:
+    """(hit, bearing, range) of the nearest end-point in ``0 < x <= d_front, |y| <= d_lat``,
+    hit when at least ``min_points`` lie there."""
+    best = math.inf
+    bx = by = 0.0
+    inside = 0
+    for q in range(n):
+        x, y = xy[q, 0], xy[q, 1]
+        if x > 0.0 and x <= d_front and abs(y) <= d_lat:
+            rq = norm(x, y)
+            if inside == 0 or rq < best:
+                best, bx, by = rq, x, y
+            inside += 1
+    if inside < max(1, min_points):
+        return False, math.nan, math.nan
+    return True, math.atan2(by, bx), best
+
+
+@njit(cache=True)
+def _point_supported(n: int, xy: np.ndarray, beam: np.ndarray, inc: float, q: int, rq: float) -> bool:
+    """Whether end-point ``q`` (range ``rq``) is supported (see :func:`close_gaps`): a neighbouring beam's
+    end-point, adjacent in the scan, lies within the depth-jump distance of it."""
+    for o in (q - 1, q + 1):
+        if 0 <= o < n and abs(beam[o] - beam[q]) == 1:
+            ro = norm(xy[o, 0], xy[o, 1])
+            jump = _JUMP_M + _JUMP_PER_RAD * max(rq, ro) * inc
+            dx, dy = xy[o, 0] - xy[q, 0], xy[o, 1] - xy[q, 1]
+            if dx * dx + dy * dy <= jump * jump:
+                return True
+    return False
+
+
+@njit(cache=True)
+def nearest_side_point(n: int, xy: np.ndarray, beam: np.ndarray, inc: float, n_beams: int, sign: int,
+                       max_range: float, edge_rad: float) -> tuple[float, float]:
+    """(range, bearing) of the nearest supported end-point with ``sign * y < 0``
+    within ``max_range``; NaNs when there is none or when its beam lies within ``edge_rad`` of an end of the scan."""
+    best = math.inf
+    bx = by = 0.0
+    bbeam = 0
+    for q in range(n):
+        x, y = xy[q, 0], xy[q, 1]
+        if sign * y < 0.0:  # the followed side only (and its ranges only)
+            rq = norm(x, y)
+            if rq <= max_range and rq < best and _point_supported(n, xy, beam, inc, q, rq):
+                best, bx, by, bbeam = rq, x, y, beam[q]
+    edge = edge_rad / inc
+    if math.isinf(best) or bbeam < edge or n_beams - 1 - bbeam < edge:
+        return math.nan, math.nan
+    return best, math.atan2(by, bx)
+
+
+@njit(cache=True)
+def free_along_arc(n: int, xy: np.ndarray, v: float, omega: float, half_width: float) -> float:
+    """Free length of the path the command ``(v, omega)`` drives: the least arc length, minus ``half_width``,
+    to one of the first ``n`` end-points within ``half_width`` of the path ahead (robot frame; at most half a turn
+    ahead); inf when none is."""
+    if not v > 0.0 or n == 0:
+        return math.inf
+    curvature = omega / v
+    best = math.inf
+    if abs(curvature) < 1e-3:
+        for i in range(n):
+            if xy[i, 0] > 0.0 and abs(xy[i, 1]) <= half_width:
+                best = min(best, xy[i, 0])
+        return best - half_width
+    radius = 1.0 / curvature
+    turn = math.copysign(1.0, radius)
+    for i in range(n):
+        x, y = xy[i, 0], xy[i, 1]
+        if abs(norm(x, y - radius) - abs(radius)) <= half_width:
+            swept = ((math.atan2(y - radius, x) + math.copysign(_HALF_PI, radius)) * turn) % (2.0 * math.pi)
+            if swept < math.pi:
+                best = min(best, abs(radius) * swept)
+    return best - half_width
+
+
+@njit(cache=True)
+def sample_side(n: int, xy: np.ndarray, b: np.ndarray, beam: np.ndarray, inc: float, n_beams: int, side: int,
+                r: np.ndarray, px: np.ndarray, py: np.ndarray) -> None:
+    """The sampled ranges ``r`` of one side (``r.size`` beams from 0) and their robot-frame end-points ``px, py``
+    (NaN where missing)."""
+    row = 0 if side == 1 else 1
+    for k in range(r.size):
+        c, s = _PHI_COS[row, k], _PHI_SIN[row, k]
+        r[k] = sample_range(n, xy, b, beam, inc, n_beams, _PHI[row, k], c, s)
+        px[k] = r[k] * c
+        py[k] = r[k] * s
+
+
+@njit(cache=True)
+def observe(n: int, xy: np.ndarray, b: np.ndarray, beam: np.ndarray, inc: float, n_beams: int, heading: float,
+            side: int, d_des: float, d_front: float, d_lat: float, min_points: int, last_beam: int, lost_window: int,
+            min_valid: int, th_high: float, th_low: float, max_factor: float,
+            r: np.ndarray, px: np.ndarray, py: np.ndarray, chord: np.ndarray, angles: np.ndarray
+            ) -> tuple[float, float, bool, bool, bool, float, float]:
+    """Fills the per-beam arrays (ranges, end-points, chords, wall angles) and returns
+    ``(d000, loss_statistic, wall_lost, wall_found, guard_hit, impact_angle, impact_range)``."""
+    sample_side(n, xy, b, beam, inc, n_beams, side, r, px, py)
+    beam_wall_angles(r, px, py, heading, angles)
+    stat_near = loss_statistic(r, px, py, lost_window)
+    stat_full = loss_statistic(r, px, py, last_beam)
+    d0 = r[0]
+    too_far = (not math.isfinite(d0)) or d0 > max_factor * d_des
+    valid = 0
+    for k in range(last_beam + 1):
+        if math.isfinite(r[k]):
+            valid += 1
+        chord[k] = norm(px[k] - px[0], py[k] - py[0])
+    lost = too_far or stat_near > th_high
+    found = (not too_far) and valid >= min_valid and stat_full < th_low
+    hit, bearing, rng = guard_zone(n, xy, d_front, d_lat, min_points)
+    impact = wrap_angle(bearing + heading) if hit else math.nan
+    return d0, stat_near, lost, found, hit, impact, rng
+
+
+# ------------------------------------------------------------------------------------------------------------------
+# The same functions on the package's types, for code outside the controller's step (baselines, replay, tests).
 
 @dataclass(frozen=True)
 class ScanPoints:
@@ -42,26 +423,16 @@ class ScanPoints:
     n_beams: int = 0  # beams in the scan, valid or not
 
 
-def scan_points(scan: Scan, mount: Pose2D) -> ScanPoints:
-    """End-points of the valid beams of ``scan`` in the robot frame (laser at ``mount``).
-
-    Examples
-    --------
-    >>> s = Scan(np.array([1.0, np.inf, 2.0]), -np.pi / 2, np.pi / 2, 0.02, 8.0)
-    >>> scan_points(s, Pose2D(0, 0, 0)).xy_m.round(6).tolist()
-    [[0.0, -1.0], [0.0, 2.0]]
-    """
-    valid = scan.valid_mask()
-    idx = np.flatnonzero(valid)
-    r = scan.ranges_m[idx]
-    a = mount.theta_rad + scan.angle_min_rad + scan.angle_increment_rad * idx
-    xy = np.column_stack((mount.x_m + r * np.cos(a), mount.y_m + r * np.sin(a)))
-    bearing = np.arctan2(xy[:, 1], xy[:, 0])
-    order = np.argsort(bearing, kind="stable")
-    return ScanPoints(xy[order], bearing[order], idx[order], abs(scan.angle_increment_rad), scan.n_beams)
+def points_of(scan: Scan, mount: Pose2D) -> ScanPoints:
+    """The valid returns of ``scan`` as end-points in the robot frame (laser at ``mount``), sorted by bearing
+    (:func:`scan_points`)."""
+    n, xy, bearing, beam = scan_points(scan.ranges_m, scan.angle_min_rad, scan.angle_increment_rad,
+                                       scan.range_min_m, scan.range_max_m, float(mount.x_m), float(mount.y_m),
+                                       float(mount.theta_rad), np.empty((3, 0)))
+    return ScanPoints(xy, bearing, beam, abs(scan.angle_increment_rad), scan.n_beams)
 
 
-def close_gaps(scan: Scan, mount: Pose2D, width_m: float) -> Scan:
+def close_gaps_of(scan: Scan, mount: Pose2D, width_m: float) -> Scan:
     """``scan`` with every gap narrower than ``width_m`` between two returns closed by the chord between them.
 
     The robot cannot drive through a gap narrower than its guard zone (``2 d_lat``) without invading it: for the
@@ -77,127 +448,27 @@ def close_gaps(scan: Scan, mount: Pose2D, width_m: float) -> Scan:
     >>> ranges = np.array([1.0, 1.0, 9.0, 9.0, 1.0, 1.0])  # a 0.05 m slit in a wall
     >>> inc = 0.0175
     >>> s = Scan(ranges, -2.5 * inc, inc, 0.02, 10.0)
-    >>> close_gaps(s, Pose2D(0, 0, 0), 0.56).ranges_m.round(3).tolist()
+    >>> close_gaps_of(s, Pose2D(0, 0, 0), 0.56).ranges_m.round(3).tolist()
     [1.0, 1.0, 1.0, 1.0, 1.0, 1.0]
     >>> ranges[1] = 0.5  # a lone false echo at the slit's edge: the slit stays open
     >>> s = Scan(ranges, -2.5 * inc, inc, 0.02, 10.0)
-    >>> close_gaps(s, Pose2D(0, 0, 0), 0.56).ranges_m.round(3).tolist()
+    >>> close_gaps_of(s, Pose2D(0, 0, 0), 0.56).ranges_m.round(3).tolist()
     [1.0, 0.5, 9.0, 9.0, 1.0, 1.0]
     """
-    r = scan.ranges_m
-    nb = r.size
-    valid = scan.valid_mask()
-    if nb < 3 or not valid.any():
-        return scan
-    inc = abs(scan.angle_increment_rad)
-    a = mount.theta_rad + scan.angle_min_rad + scan.angle_increment_rad * np.arange(nb)
-    ux, uy = np.cos(a), np.sin(a)
-    with np.errstate(invalid="ignore"):  # beams without a return give NaN or inf, never used
-        qx, qy = r * ux, r * uy
-        farther = r[1:] > r[:-1]
-    pair = _near_pairs(qx, qy, r, valid[1:] & valid[:-1], inc)
-    supported = _either_side(pair)
-    # the next beam has no return or reads farther by a depth jump; a lone return (a false echo) is no edge
-    opens = valid[:-1] & supported[:-1] & ~pair & (~valid[1:] | farther)
-    if not opens.any():
-        return scan
-    out = r.astype(float, copy=True)
-    resume = 0
-    for j in np.flatnonzero(opens):
-        if j < resume:
-            continue
-        # beams more than asin(width / r_j) from beam j pass farther than width from its end-point
-        limit = math.asin(width_m / r[j]) if r[j] >= width_m else math.inf
-        k = np.arange(j + 2, nb)
-        k = k[(k - j) * inc < limit]
-        ex, ey = qx[k] - qx[j], qy[k] - qy[j]
-        near = supported[k] & (ex * ex + ey * ey < width_m * width_m)
-        if not near.any():
-            continue
-        far = int(k[int(np.argmax(near))])
-        dx, dy = qx[far] - qx[j], qy[far] - qy[j]
-        i = np.arange(j + 1, far)
-        den = ux[i] * dy - uy[i] * dx
-        ok = np.abs(den) > 1e-12
-        t = np.full(i.size, np.nan)
-        t[ok] = (qx[j] * dy - qy[j] * dx) / den[ok]
-        with np.errstate(invalid="ignore"):
-            fill = ok & (t >= scan.range_min_m) & ~(t >= out[i])
-        out[i[fill]] = t[fill]
-        resume = far
+    inc = scan.angle_increment_rad
+    directions = beam_directions(scan.n_beams, scan.angle_min_rad, inc, float(mount.theta_rad))
+    out = close_gaps(scan.ranges_m, scan.range_min_m, scan.range_max_m, abs(inc), directions, float(width_m))
     return dataclasses.replace(scan, ranges_m=out)
 
 
-def _near_pairs(x: np.ndarray, y: np.ndarray, r: np.ndarray, adjacent: np.ndarray, inc: float) -> np.ndarray:
-    """Which consecutive end-points (in scan order) are ``adjacent`` (a mask over the pairs) and within the
-    depth-jump distance of each other."""
-    with np.errstate(invalid="ignore"):  # beams without a return give NaN or inf, never adjacent
-        d2 = (x[1:] - x[:-1]) ** 2 + (y[1:] - y[:-1]) ** 2
-        jump = _JUMP_M + _JUMP_PER_RAD * np.maximum(r[1:], r[:-1]) * inc
-        return adjacent & (d2 <= jump * jump)
-
-
-def _either_side(pair: np.ndarray) -> np.ndarray:
-    """End-points in a near pair (:func:`_near_pairs`) on either side; the rest are lone returns, which on a real
-    surface of any size (two beams 1 deg apart span 0.014 m at 0.4 m) are false echoes."""
-    out = np.zeros(pair.size + 1, dtype=bool)
-    out[1:] |= pair
-    out[:-1] |= pair
-    return out
-
-
-def supported_points(points: ScanPoints) -> np.ndarray:
-    """Mask of the end-points of ``points`` that a neighbouring beam's end-point supports (see
-    :func:`close_gaps`): adjacent in the scan and within the depth-jump distance of each other."""
-    xy = points.xy_m
-    if xy.shape[0] < 2:
-        return np.zeros(xy.shape[0], dtype=bool)
-    adjacent = np.abs(np.diff(points.beam_index)) == 1
-    return _either_side(_near_pairs(xy[:, 0], xy[:, 1], norm(xy[:, 0], xy[:, 1]), adjacent,
-                                    points.increment_rad))
-
-
-def sample_ranges(points: ScanPoints, alpha_rad: np.ndarray) -> np.ndarray:
-    """Ranges from the robot centre at the paper angles ``alpha_rad`` (NaN where there is no return).
-
-    The ray at ``alpha - 90 deg`` is intersected with the chord between the two end-points on either side of it;
-    the two must come from adjacent beams, be at most three increments apart in bearing, and not straddle a depth
-    jump (chord longer than ``0.05 m + 5 * range * increment``).
-    """
-    phi = np.asarray(alpha_rad, dtype=float) - np.pi / 2
-    out = np.full(phi.shape, np.nan)
+def sample_ranges_of(points: ScanPoints, alpha_rad: np.ndarray) -> np.ndarray:
+    """Ranges from the robot centre at the paper angles ``alpha_rad`` (NaN where there is no return;
+    :func:`sample_range`)."""
+    phi = np.asarray(alpha_rad, dtype=float) - _HALF_PI
     n = points.bearing_rad.size
-    if n == 0:
-        return out
-    b, xy = points.bearing_rad, points.xy_m
-    j = np.clip(np.searchsorted(b, phi), 1, max(n - 1, 1))
-    i = j - 1
-    if n == 1:
-        i = j = np.zeros_like(j)
-    pa, pb = xy[i], xy[j]
-    ra, rb = norm(pa[:, 0], pa[:, 1]), norm(pb[:, 0], pb[:, 1])
-    # a paper beam on a scanner beam: within 1e-6 rad (ROS stores angle_min in float32, 4e-8 rad off -pi/2)
-    tol = 1e-6
-    exact_a, exact_b = np.abs(b[i] - phi) <= tol, np.abs(b[j] - phi) <= tol
-    # between two returns; or, within 20 deg beyond the scanner's first or last beam (a scanner mounted ahead of
-    # the centre does not see the point beside it), on the line through the two outermost returns
-    edge = (0, points.n_beams - 1)  # only past the scanner's first or last beam, never over missing returns
-    extrap = ((phi < b[0]) & (b[0] - phi <= _MAX_EXTRAP_RAD) & np.isin(points.beam_index[0], edge)) | (
-        (phi > b[-1]) & (phi - b[-1] <= _MAX_EXTRAP_RAD) & np.isin(points.beam_index[-1], edge))
-    inside = ((b[i] < phi) & (phi < b[j])) | extrap
-    d = pb - pa
-    adjacent = np.abs(points.beam_index[j] - points.beam_index[i]) == 1
-    close = (b[j] - b[i]) <= 3.0 * points.increment_rad + tol
-    no_jump = norm(d[:, 0], d[:, 1]) <= _JUMP_M + _JUMP_PER_RAD * np.maximum(ra, rb) * points.increment_rad
-    ux, uy = np.cos(phi), np.sin(phi)
-    den = ux * d[:, 1] - uy * d[:, 0]
-    with np.errstate(divide="ignore", invalid="ignore"):
-        t = (pa[:, 0] * d[:, 1] - pa[:, 1] * d[:, 0]) / den
-    chord = inside & adjacent & close & no_jump & (np.abs(den) > 1e-12) & (t > 0)
-    out[chord] = t[chord]
-    out[exact_b] = rb[exact_b]
-    out[exact_a] = ra[exact_a]
-    return out
+    return np.array([sample_range(n, points.xy_m, points.bearing_rad, points.beam_index, points.increment_rad,
+                                  points.n_beams, f, math.cos(f), math.sin(f)) for f in phi.ravel()]
+                    ).reshape(phi.shape)
 
 
 def side_alphas_rad(side: Side, last_beam_deg: int) -> np.ndarray:
@@ -206,93 +477,26 @@ def side_alphas_rad(side: Side, last_beam_deg: int) -> np.ndarray:
     return (deg if side is Side.RIGHT else 180.0 - deg) * _DEG
 
 
-def beam_wall_angles(ranges_m: np.ndarray, alphas_rad: np.ndarray, heading_rad: float) -> np.ndarray:
-    """Per-beam wall angles of eqs. 2-3 in the world frame: direction from the end-point of beam 0 (or 180) to beam i.
-
-    ``ranges_m[0]`` is the perpendicular beam. The direction points along the robot's travel for either side.
-    Returns NaN where either range is missing; entry 0 is NaN.
-    """
-    phi = alphas_rad - np.pi / 2
-    px, py = ranges_m * np.cos(phi), ranges_m * np.sin(phi)
-    dx, dy = px - px[0], py - py[0]
-    ang = np.arctan2(dy, dx) + heading_rad
-    ang[0] = np.nan
-    ang[~np.isfinite(ranges_m) | ~np.isfinite(ranges_m[0])] = np.nan
-    return np.asarray(wrap_angle(ang), dtype=float)
-
-
-def line_residual(ranges_m: np.ndarray, alphas_rad: np.ndarray) -> tuple[float, int]:
-    """RMS perpendicular residual (m) of the valid end-points about their total-least-squares line, and their count."""
-    ok = np.isfinite(ranges_m)
-    count = int(ok.sum())
-    if count < 3:
-        return float("inf"), count
-    phi = alphas_rad[ok] - np.pi / 2
-    p = np.column_stack((ranges_m[ok] * np.cos(phi), ranges_m[ok] * np.sin(phi)))
-    p -= p.mean(axis=0)
-    s = np.linalg.svd(p, compute_uv=False)
-    return float(s[-1] / np.sqrt(count)), count
-
-
-def loss_statistic(ranges_m: np.ndarray, alphas_rad: np.ndarray, window_deg: int) -> float:
-    """Normalised loss-of-wall statistic over beams 0..window: line residual / d_000 (inf when not computable)."""
-    d0 = ranges_m[0]
-    if not np.isfinite(d0) or d0 <= 0:
-        return float("inf")
-    res, count = line_residual(ranges_m[: window_deg + 1], alphas_rad[: window_deg + 1])
-    if count < min(3, window_deg + 1):
-        return float("inf")
-    with np.errstate(over="ignore"):
-        return res / d0  # inf for a denormal d_000: a lost wall
-
-
-def _chords(ranges_m: np.ndarray, alphas_rad: np.ndarray) -> np.ndarray:
-    """Length of the chord from the perpendicular beam's end-point to each beam's end-point (NaN if missing)."""
-    phi = alphas_rad - np.pi / 2
-    px, py = ranges_m * np.cos(phi), ranges_m * np.sin(phi)
-    return norm(px - px[0], py - py[0])
-
-
-def guard_zone(
-    points: ScanPoints, d_front_m: float, d_lat_m: float, min_points: int = 1
-) -> tuple[bool, float, float]:
-    """Whether at least ``min_points`` end-points lie in the rectangle ``0 < x <= d_front``, ``|y| <= d_lat``
-    (robot frame).
-
-    Returns (hit, bearing of the nearest point in the zone in the robot frame, its range); NaNs when not hit.
-    """
-    xy = points.xy_m
-    inside = (xy[:, 0] > 0.0) & (xy[:, 0] <= d_front_m) & (np.abs(xy[:, 1]) <= d_lat_m)
-    if np.count_nonzero(inside) < max(1, min_points):
-        return False, float("nan"), float("nan")
-    pts = xy[inside]
-    r = norm(pts[:, 0], pts[:, 1])
-    j = int(np.argmin(r))
-    return True, float(np.arctan2(pts[j, 1], pts[j, 0])), float(r[j])
-
-
-def nearest_side_point(points: ScanPoints, side_sign: int, max_range_m: float,
-                       edge_rad: float = FOV_EDGE_RAD) -> tuple[float, float]:
-    """Range and bearing (robot frame) of the nearest end-point on the followed side (``side_sign * y < 0``)
-    within ``max_range_m``; NaNs when there is none, or when it lies within ``edge_rad`` of either end of the
-    scan: the nearest point of the contour may then lie outside the field of view, and the visible one is not
-    where the contour's tangent is perpendicular to the beam (``edge_rad = 0`` takes the nearest point
-    wherever it is). Lone returns (false echoes, :func:`supported_points`) are not candidates."""
-    xy = points.xy_m
-    r = norm(xy[:, 0], xy[:, 1])
-    ok = (side_sign * xy[:, 1] < 0.0) & (r <= max_range_m) & supported_points(points)
-    if not ok.any():
-        return math.nan, math.nan
-    j = int(np.flatnonzero(ok)[np.argmin(r[ok])])
-    edge = edge_rad / points.increment_rad
-    beam = int(points.beam_index[j])
-    if beam < edge or points.n_beams - 1 - beam < edge:
-        return math.nan, math.nan
-    return float(r[j]), float(math.atan2(xy[j, 1], xy[j, 0]))
+def observe_of(points: ScanPoints, heading_rad: float, side: Side, params: FollowerParams, d_front_m: float,
+               lat_margin_m: float = 0.0) -> WallObservation:
+    """Everything one scan says about the wall on ``side`` (:func:`observe`; heading from odometry, for
+    world-frame angles), the guard zone grown by ``lat_margin_m``."""
+    nl = params.kalman.last_beam_deg + 1
+    r, px, py, chord, angles = (np.empty(nl) for _ in range(5))
+    d0, stat, lost, found, hit, impact, impact_r = observe(
+        points.bearing_rad.size, points.xy_m, points.bearing_rad, points.beam_index, points.increment_rad,
+        points.n_beams, float(heading_rad), side.sign, params.d_des_m, d_front_m + lat_margin_m,
+        params.guard.d_lat_m + lat_margin_m, params.guard.min_points, params.kalman.last_beam_deg,
+        params.loss.lost_window_deg, params.loss.min_valid_beams, params.loss.threshold_high,
+        params.loss.threshold_low, params.loss.max_distance_factor, r, px, py, chord, angles)
+    return WallObservation(side=side, d000_m=float(d0), points_xy_m=np.column_stack((px, py)), chord_m=chord,
+                           beam_angles_rad=angles, loss_statistic=float(stat), wall_lost=bool(lost),
+                           wall_found=bool(found), guard_hit=bool(hit), impact_angle_rad=float(impact),
+                           impact_range_m=float(impact_r))
 
 
 def front_distance(d_wall_m: float, guard: GuardZoneParams) -> float:
-    """d_front of the guard zone for a wall distance, clipped to its bounds.
+    """D_front of the guard zone for a wall distance, clipped to its bounds.
 
     The follower passes d_des: the paper's choice, the current d_wall, makes the zone change size from one step
     and one behaviour to the next, and was measured to make wall following and re-orientation chatter.
@@ -303,75 +507,11 @@ def front_distance(d_wall_m: float, guard: GuardZoneParams) -> float:
 
 
 def guard_front_m(params: FollowerParams) -> float:
-    """d_front of the guard zone: :func:`front_distance` of d_des, and, when the robot's deceleration is known, at
+    """D_front of the guard zone: :func:`front_distance` of d_des, and, when the robot's deceleration is known, at
     least ``d_lat`` plus the stopping distance from the nominal speed (an obstacle entering the zone can then
     still be stopped for)."""
     d_front = front_distance(params.d_des_m, params.guard)
     accel = params.limits.accel_max_mps2
     if accel is None:
         return d_front
-    return max(d_front, params.guard.d_lat_m + stopping_distance(params.v_mps, accel, params.dt_s))
-
-
-def free_along_arc(xy_m: np.ndarray, v_mps: float, omega_radps: float, half_width_m: float) -> float:
-    """Free length of the path the command ``(v, omega)`` drives: the least arc length, minus ``half_width_m``,
-    to an end-point within ``half_width_m`` of the path ahead (robot frame; at most half a turn ahead); inf when
-    none is.
-
-    The path is the line ``y = 0`` (``|omega / v| < 1e-3`` per m) or the circle of radius R = v/omega centred at
-    (0, R).
-    """
-    if not v_mps > 0.0 or xy_m.shape[0] == 0:
-        return math.inf
-    x, y = xy_m[:, 0], xy_m[:, 1]
-    curvature = omega_radps / v_mps
-    if abs(curvature) < 1e-3:
-        band = (x > 0.0) & (np.abs(y) <= half_width_m)
-        return float(x[band].min() - half_width_m) if band.any() else math.inf
-    radius = 1.0 / curvature
-    band = np.abs(norm(x, y - radius) - abs(radius)) <= half_width_m
-    # angle swept round the centre from the robot (at -pi/2 from it for a left turn, +pi/2 for a right turn)
-    swept = np.mod((np.arctan2(y - radius, x) + math.copysign(math.pi / 2, radius)) * math.copysign(1.0, radius),
-                   2.0 * math.pi)
-    ahead = band & (swept < math.pi)
-    return float((abs(radius) * swept[ahead]).min() - half_width_m) if ahead.any() else math.inf
-
-
-def observe(
-    points: ScanPoints,
-    heading_rad: float,
-    side: Side,
-    params: FollowerParams,
-    d_front_m: float,
-    lat_margin_m: float = 0.0,
-) -> WallObservation:
-    """Everything one scan says about the wall on ``side`` (heading from odometry, for world-frame angles)."""
-    loss: LossParams = params.loss
-    last = params.kalman.last_beam_deg
-    alphas = side_alphas_rad(side, last)
-    ranges = sample_ranges(points, alphas)
-    angles = beam_wall_angles(ranges, alphas, heading_rad)
-    stat_near = loss_statistic(ranges, alphas, loss.lost_window_deg)
-    stat_full = loss_statistic(ranges, alphas, last)
-    d0 = float(ranges[0])
-    too_far = (not np.isfinite(d0)) or d0 > loss.max_distance_factor * params.d_des_m
-    valid = int(np.isfinite(ranges).sum())
-    lost = too_far or stat_near > loss.threshold_high
-    found = (not too_far) and valid >= loss.min_valid_beams and stat_full < loss.threshold_low
-    hit, bearing, rng = guard_zone(points, d_front_m + lat_margin_m, params.guard.d_lat_m + lat_margin_m,
-                                   params.guard.min_points)
-    phi = alphas - np.pi / 2
-    points = np.column_stack((ranges * np.cos(phi), ranges * np.sin(phi)))
-    return WallObservation(
-        side=side,
-        d000_m=d0,
-        points_xy_m=points,
-        chord_m=_chords(ranges, alphas),
-        beam_angles_rad=angles,
-        loss_statistic=float(stat_near),
-        wall_lost=bool(lost),
-        wall_found=bool(found),
-        guard_hit=hit,
-        impact_angle_rad=float(wrap_angle(bearing + heading_rad)) if hit else float("nan"),
-        impact_range_m=rng,
-    )
+    return max(d_front, params.guard.d_lat_m + float(stopping_distance(params.v_mps, accel, params.dt_s)))

@@ -1,4 +1,5 @@
-"""How crisply the robot follows its turn command, measured online from odometry (pure functions, one per step).
+"""How crisply the robot follows its turn command, measured online from odometry (compiled, in place on the
+controller's state row).
 
 Each step the controller knows the turn rate it commanded one period ago and measures, from the odometry heading,
 the rate at which the robot turned since. A robot that follows its command within one control period shows all of
@@ -16,9 +17,12 @@ robot's towards 1 only by the noise variance over the asked-for steps' (a few pe
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, replace
+
+import numpy as np
+from numba import njit
 
 from contourfollow.controller.geometry import wrap_angle
+from contourfollow.controller.state import S_RESP_COMMAND, S_RESP_HEADING, S_RESP_RATE, S_RESP_SXX, S_RESP_SXY, S_RESP_T
 
 STEP_MIN_RADPS = 0.03
 STEP_MAX_RADPS = 0.2
@@ -26,40 +30,31 @@ FORGET = 0.995  # per sample: the fit remembers the last ~200 samples (20-60 s o
 MIN_EVIDENCE_RAD2PS2 = 0.1  # sum of squared asked-for steps before the fit is trusted (a few seconds)
 
 
-@dataclass(frozen=True)
-class ResponseState:
-    """The last heading and command, and the forgetting least-squares sums."""
-
-    t_s: float = math.nan
-    heading_rad: float = math.nan
-    rate_radps: float = math.nan  # measured over the last period
-    command_radps: float = math.nan  # commanded at the last step
-    sxy: float = 0.0
-    sxx: float = 0.0
-
-
-def measure(state: ResponseState, heading_rad: float, t_s: float) -> ResponseState:
-    """The state after the odometry heading at ``t_s``: the rate since the last step, and the sample it gives.
-
-    The command is forgotten until :func:`commanded` records this step's. A non-finite heading or a time that does
-    not advance breaks the chain: the next step measures no rate.
-    """
-    if not (math.isfinite(state.heading_rad) and math.isfinite(heading_rad) and t_s > state.t_s):
-        return replace(state, t_s=t_s, heading_rad=heading_rad, rate_radps=math.nan, command_radps=math.nan)
-    rate = float(wrap_angle(heading_rad - state.heading_rad)) / (t_s - state.t_s)
-    asked = state.command_radps - state.rate_radps  # NaN when either is unknown: no sample
-    sxy, sxx = state.sxy, state.sxx
-    if STEP_MIN_RADPS <= abs(asked) <= STEP_MAX_RADPS:
-        sxy = FORGET * sxy + asked * (rate - state.rate_radps)
-        sxx = FORGET * sxx + asked * asked
-    return ResponseState(t_s, heading_rad, rate, math.nan, sxy, sxx)
+@njit(cache=True)
+def measure(sf: np.ndarray, heading: float, t_s: float) -> None:
+    """Take the odometry heading at ``t_s`` (in place on the state row ``sf``): the rate since the last step, and
+    the sample it gives. The command is forgotten until :func:`commanded` records this step's. A non-finite
+    heading or a time that does not advance breaks the chain: the next step measures no rate."""
+    if not (math.isfinite(sf[S_RESP_HEADING]) and math.isfinite(heading) and t_s > sf[S_RESP_T]):
+        sf[S_RESP_RATE] = math.nan
+    else:
+        rate = wrap_angle(heading - sf[S_RESP_HEADING]) / (t_s - sf[S_RESP_T])
+        asked = sf[S_RESP_COMMAND] - sf[S_RESP_RATE]
+        if STEP_MIN_RADPS <= abs(asked) <= STEP_MAX_RADPS:
+            sf[S_RESP_SXY] = FORGET * sf[S_RESP_SXY] + asked * (rate - sf[S_RESP_RATE])
+            sf[S_RESP_SXX] = FORGET * sf[S_RESP_SXX] + asked * asked
+        sf[S_RESP_RATE] = rate
+    sf[S_RESP_T], sf[S_RESP_HEADING], sf[S_RESP_COMMAND] = t_s, heading, math.nan
 
 
-def commanded(state: ResponseState, omega_radps: float) -> ResponseState:
-    """Record the turn rate commanded at this step."""
-    return replace(state, command_radps=omega_radps)
+@njit(cache=True)
+def fraction(sf: np.ndarray) -> float:
+    """The measured fraction of a change of turn command the robot shows one step later (1: crisp; NaN until
+    :data:`MIN_EVIDENCE_RAD2PS2` of asked-for steps have been seen)."""
+    return sf[S_RESP_SXY] / sf[S_RESP_SXX] if sf[S_RESP_SXX] >= MIN_EVIDENCE_RAD2PS2 else math.nan
 
 
-def fraction(state: ResponseState) -> float:
-    """The fraction of a change of turn command the robot shows one step later (1 crisp); NaN without evidence."""
-    return state.sxy / state.sxx if state.sxx >= MIN_EVIDENCE_RAD2PS2 else math.nan
+@njit(cache=True)
+def commanded(sf: np.ndarray, omega_radps: float) -> None:
+    """Record the turn rate commanded at this step (in place on the state row ``sf``)."""
+    sf[S_RESP_COMMAND] = omega_radps

@@ -1,4 +1,4 @@
-"""The supervisor of Fig. 14 as a pure transition function (NOTES.md item 10).
+"""The supervisor of Fig. 14 (NOTES.md item 10).
 
 - any behaviour -> re-orientation (sigma = 1) when the guard zone is invaded (a possible crash);
 - re-orientation -> wall following (sigma = 0) when the guard zone, grown by a margin, is empty again and the
@@ -16,182 +16,182 @@ from where the robot left it. When the robot has stayed within ``small_orbit_m``
 (:func:`track_progress`), it follows the other side from then on. Lost and found use different windows and
 thresholds (hysteresis), so that a scan that sits on a threshold cannot make the supervisor chatter. Every switch
 carries its reason.
+
+Its state is held in the controller's state row (:mod:`contourfollow.controller.state`): ``si`` (set flag, mode,
+reason code and argument, searching flag) and ``sf`` (entry time, d~_lost, theta_d, circle start heading, where a
+small object was left), and the orbit tracker in ``sf`` (anchor, previous heading, net turn; NaN anchor = none).
+``set_state`` enters a behaviour: fields not given take their defaults (NaN, not searching).
 """
 
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, replace
+
+import numpy as np
+from numba import njit
 
 from contourfollow.controller.geometry import norm, wrap_angle
-from contourfollow.controller.params import SupervisorParams
-from contourfollow.types import Mode
+from contourfollow.controller.state import (
+    CIRCLE,
+    P_SUP_ANGLE,
+    P_SUP_DWELL,
+    P_SUP_MIN_REORIENT,
+    P_SUP_MIN_TURN,
+    P_SUP_PLAIN_AFTER,
+    P_SUP_RETARGET,
+    P_SUP_RETARGET_CRISP,
+    P_SUP_SMALL_ORBIT,
+    P_SUP_TOL,
+    REORIENT,
+    S_SUP_D_ERR_LOST,
+    S_ORBIT_HEADING,
+    S_ORBIT_TURNED,
+    S_ORBIT_X,
+    S_ORBIT_Y,
+    S_PROGRESS_T,
+    S_PROGRESS_X,
+    S_PROGRESS_Y,
+    S_SUP_ENTERED,
+    S_SUP_HEADING,
+    S_SUP_LEFT_X,
+    S_SUP_LEFT_Y,
+    S_SUP_TARGET,
+    S_SUP_THETA0,
+    S_SUP_TURNED,
+    T_SUP_MODE,
+    T_SUP_REASON,
+    T_SUP_REASON_ARG,
+    T_SUP_SEARCHING,
+    T_SUP_SET,
+    W_GUARD_CLEAR,
+    W_GUARD_INVADED,
+    W_SMALL_OBJECT,
+    W_START_NO_WALL,
+    W_START_WALL,
+    W_WALL_FOUND,
+    W_WALL_FOUND_AGAIN,
+    W_WALL_LOST,
+    WF,
+)
+
+_NAN = math.nan
 
 
-@dataclass(frozen=True)
-class SupervisorInputs:
-    """What the supervisor looks at on one step."""
-
-    t_s: float
-    heading_rad: float  # odometry heading
-    guard_hit: bool  # guard zone invaded (normal size)
-    guard_hit_grown: bool  # guard zone grown by the exit margin invaded
-    impact_angle_rad: float  # world bearing of the nearest point in the zone
-    wall_lost: bool
-    wall_found: bool
-    d_err_m: float  # current d~ (NaN when the wall is not seen)
-    theta_err_raw_rad: float = 0.0  # heading error against the raw (unfiltered) wall angle of this scan
-    x_m: float = 0.0  # odometry position
-    y_m: float = 0.0
-    small_object: bool = False  # a full turn round the followed contour within small_orbit_m (track_orbit)
-    crisp: bool = False  # the robot follows its turn command crisply (response.fraction >= crisp_response)
-
-
-@dataclass(frozen=True)
-class SupervisorState:
-    """Mode and the memory each behaviour needs."""
-
-    mode: Mode
-    entered_s: float
-    reason: str
-    d_err_lost_m: float = math.nan  # d~ just before the wall was lost
-    theta_target_rad: float = math.nan  # theta_d of re-orientation
-    circle_theta0_rad: float = math.nan  # heading at the switch into the circle
-    searching: bool = False  # circle with an infinite radius: no wall seen yet
-    left_x_m: float = math.nan  # where the robot left a small object (searching only)
-    left_y_m: float = math.nan
-    turned_rad: float = 0.0  # re-orientation: how far the robot has turned (either way) since it began
-    heading_prev_rad: float = math.nan  # re-orientation: the heading at the previous step
+@njit(cache=True)
+def set_state(sf: np.ndarray, si: np.ndarray, mode: int, entered_s: float, reason: int, reason_arg: int,
+              d_err_lost: float, target: float, theta0: float, searching: bool) -> None:
+    """Enter behaviour ``mode`` at ``entered_s`` for reason (``reason``, ``reason_arg``); the fields not
+    given take their defaults."""
+    si[T_SUP_SET] = 1
+    si[T_SUP_MODE] = mode
+    si[T_SUP_REASON] = reason
+    si[T_SUP_REASON_ARG] = reason_arg
+    si[T_SUP_SEARCHING] = 1 if searching else 0
+    sf[S_SUP_ENTERED] = entered_s
+    sf[S_SUP_D_ERR_LOST] = d_err_lost
+    sf[S_SUP_TARGET] = target
+    sf[S_SUP_THETA0] = theta0
+    sf[S_SUP_LEFT_X] = _NAN
+    sf[S_SUP_LEFT_Y] = _NAN
+    sf[S_SUP_TURNED] = 0.0
+    sf[S_SUP_HEADING] = _NAN
 
 
-@dataclass(frozen=True)
-class OrbitState:
-    """Net turn since the anchor point (odometry), for :func:`track_orbit`."""
-
-    anchor_x_m: float = math.nan
-    anchor_y_m: float = math.nan
-    heading_rad: float = math.nan  # heading at the previous step
-    turned_rad: float = 0.0
-
-
-def track_orbit(orbit: OrbitState, x_m: float, y_m: float, heading_rad: float, radius_m: float) -> OrbitState:
-    """Accumulate the robot's net turn while it stays within ``radius_m`` of the anchor.
-
-    Going once round a small object turns the robot by 2 pi (one way round it); so does going round inside a
-    pocket of clutter (the other way). Leaving the disc moves the anchor to the current position and starts
-    again from zero, so a wall, a room, or an object larger than the disc, never completes the turn.
-    """
-    if not math.isfinite(orbit.anchor_x_m) or norm(x_m - orbit.anchor_x_m, y_m - orbit.anchor_y_m) > radius_m:
-        return OrbitState(x_m, y_m, heading_rad, 0.0)
-    turned = orbit.turned_rad + float(wrap_angle(heading_rad - orbit.heading_rad))
-    return OrbitState(orbit.anchor_x_m, orbit.anchor_y_m, heading_rad, turned)
+@njit(cache=True)
+def track_orbit(sf: np.ndarray, x: float, y: float, heading: float, radius: float) -> None:
+    """Accumulate the robot's net turn while it stays within ``radius_m`` of the anchor, in place."""
+    if not math.isfinite(sf[S_ORBIT_X]) or norm(x - sf[S_ORBIT_X], y - sf[S_ORBIT_Y]) > radius:
+        sf[S_ORBIT_X], sf[S_ORBIT_Y], sf[S_ORBIT_HEADING], sf[S_ORBIT_TURNED] = x, y, heading, 0.0
+        return
+    sf[S_ORBIT_TURNED] = sf[S_ORBIT_TURNED] + wrap_angle(heading - sf[S_ORBIT_HEADING])
+    sf[S_ORBIT_HEADING] = heading
 
 
-def orbit_closed(orbit: OrbitState, radius_m: float) -> bool:
-    """Whether ``orbit`` has gone once round (and the rule is on)."""
-    return radius_m > 0.0 and abs(orbit.turned_rad) >= 2.0 * math.pi
+@njit(cache=True)
+def orbit_closed(sf: np.ndarray, radius: float) -> bool:
+    """Whether the robot has turned once round (a net 2 pi either way) within ``radius`` of the anchor of
+    :func:`track_orbit`: it is going round an object too small to be a wall (``radius`` 0: never)."""
+    return radius > 0.0 and abs(sf[S_ORBIT_TURNED]) >= 2.0 * math.pi
 
 
-@dataclass(frozen=True)
-class ProgressState:
-    """Where and when the robot was last farther than the radius from the previous anchor (odometry)."""
-
-    anchor_x_m: float = math.nan
-    anchor_y_m: float = math.nan
-    anchor_t_s: float = math.nan
-
-
-def track_progress(progress: ProgressState, x_m: float, y_m: float, t_s: float, radius_m: float,
-                   stuck_s: float) -> tuple[ProgressState, bool]:
-    """The progress anchor after this step, and whether the robot has stayed within ``radius_m`` of it for
-    ``stuck_s`` (the anchor then moves to the current position, so that the next verdict takes as long again).
-
-    Leaving the disc moves the anchor to the current position. ``stuck_s = 0`` never finds the robot stuck.
-    """
+@njit(cache=True)
+def track_progress(sf: np.ndarray, x: float, y: float, t_s: float, radius: float, stuck_s: float) -> bool:
+    """The progress anchor after this step, and whether the robot has stayed within ``radius_m`` of it for ``stuck_s`` (the anchor then moves to the current position, so that the next verdict takes as long again); in place."""
     if stuck_s <= 0.0:
-        return progress, False
-    if not math.isfinite(progress.anchor_x_m) or \
-            norm(x_m - progress.anchor_x_m, y_m - progress.anchor_y_m) > radius_m:
-        return ProgressState(x_m, y_m, t_s), False
-    if t_s - progress.anchor_t_s >= stuck_s:
-        return ProgressState(x_m, y_m, t_s), True
-    return progress, False
+        return False
+    if not math.isfinite(sf[S_PROGRESS_X]) or norm(x - sf[S_PROGRESS_X], y - sf[S_PROGRESS_Y]) > radius:
+        sf[S_PROGRESS_X], sf[S_PROGRESS_Y], sf[S_PROGRESS_T] = x, y, t_s
+        return False
+    if t_s - sf[S_PROGRESS_T] >= stuck_s:
+        sf[S_PROGRESS_X], sf[S_PROGRESS_Y], sf[S_PROGRESS_T] = x, y, t_s
+        return True
+    return False
 
 
-def stuck_reason(stuck_s: float, radius_m: float, side_name: str) -> str:
-    """The switch reason when :func:`track_progress` found the robot stuck."""
-    return f"no progress: within {radius_m:g} m for {stuck_s:g} s, following the {side_name} side"
-
-
-def initial_state(t_s: float, wall_visible: bool, heading_rad: float) -> SupervisorState:
-    """Wall following when a wall is seen at start; otherwise drive straight (circle of infinite radius)."""
+@njit(cache=True)
+def initial_state(sf: np.ndarray, si: np.ndarray, t_s: float, wall_visible: bool, heading: float) -> None:
+    """Wall following when a wall is seen, else a circle of infinite radius."""
     if wall_visible:
-        return SupervisorState(Mode.WALL_FOLLOWING, t_s, "start: wall in sight")
-    return SupervisorState(Mode.CIRCLE, t_s, "start: no wall in sight, driving straight to find one",
-                           circle_theta0_rad=heading_rad, searching=True)
+        set_state(sf, si, WF, t_s, W_START_WALL, 0, _NAN, _NAN, _NAN, False)
+    else:
+        set_state(sf, si, CIRCLE, t_s, W_START_NO_WALL, 0, _NAN, _NAN, heading, True)
 
 
-def reorientation_target(impact_angle_rad: float, side_sign: int, heading_rad: float | None = None,
-                         min_turn_rad: float = 0.0) -> float:
-    """theta_d = theta_impact + 90 deg for a right wall (a left turn), - 90 deg for a left wall (NOTES item 9).
-
-    With ``heading_rad`` the target is at least ``min_turn_rad`` away from it, in the turning direction: an
-    obstacle almost beside the robot would otherwise give theta_d = the current heading, and re-orienting on the
-    spot to where the robot already points cannot empty the zone.
-    """
-    target = float(wrap_angle(impact_angle_rad + side_sign * math.pi / 2))
-    if heading_rad is not None and side_sign * float(wrap_angle(target - heading_rad)) < min_turn_rad:
-        target = float(wrap_angle(heading_rad + side_sign * min_turn_rad))
+@njit(cache=True)
+def reorientation_target(impact: float, sign: int, heading: float, min_turn: float) -> float:
+    """theta_d = theta_impact + 90 deg for a right wall (a left turn), - 90 deg for a left wall (the corrected
+    sign of docs/theory.md), and at least ``min_turn`` away from the heading."""
+    target = wrap_angle(impact + sign * math.pi / 2)
+    if sign * wrap_angle(target - heading) < min_turn:
+        target = wrap_angle(heading + sign * min_turn)
     return target
 
 
-def transition(
-    state: SupervisorState, inp: SupervisorInputs, side_sign: int, last_d_err_m: float, p: SupervisorParams
-) -> tuple[SupervisorState, bool]:
-    """One supervisor step; returns the new state and whether the mode changed.
-
-    ``last_d_err_m`` is the last valid d~ seen while following (kept as d~_lost at a loss of wall).
-    """
-    dwell = inp.t_s - state.entered_s
-    if state.mode is Mode.REORIENTATION:
-        step = abs(float(wrap_angle(inp.heading_rad - state.heading_prev_rad))) \
-            if math.isfinite(state.heading_prev_rad) else 0.0
-        state = replace(state, turned_rad=state.turned_rad + step, heading_prev_rad=inp.heading_rad)
-        # after half a turn (plain_zone_after_rad) without the grown zone ever empty (a notch, a narrow passage:
-        # every heading has a point within the margin), the zone without the margin decides
-        occupied = inp.guard_hit_grown if state.turned_rad < p.plain_zone_after_rad else inp.guard_hit
-        if not occupied and dwell >= p.min_reorient_s:
-            return SupervisorState(Mode.WALL_FOLLOWING, inp.t_s, "guard zone clear: following the wall"), True
-        retarget = p.retarget_crisp_rad if inp.crisp else p.retarget_rad
-        if occupied and abs(wrap_angle(state.theta_target_rad - inp.heading_rad)) < retarget:
-            # (nearly) reached theta_d but the (grown) zone is still occupied: update theta_d (the paper's "updated
-            # so as to attain an open area"); turn at least min_turn further
-            impact = inp.impact_angle_rad if math.isfinite(inp.impact_angle_rad) else inp.heading_rad
-            target = reorientation_target(impact, side_sign, inp.heading_rad, p.min_turn_rad)
-            return replace(state, theta_target_rad=target), False
-        return state, False
-    if inp.guard_hit:
-        target = reorientation_target(inp.impact_angle_rad, side_sign, inp.heading_rad, p.min_turn_rad)
-        reason = f"guard zone invaded from {state.mode.name.lower()}: possible crash"
-        return SupervisorState(Mode.REORIENTATION, inp.t_s, reason, theta_target_rad=target), True
-    if inp.small_object and not state.searching:
-        reason = f"went once round within {p.small_orbit_m:g} m: a contour too small to follow, driving on"
-        return SupervisorState(Mode.CIRCLE, inp.t_s, reason, circle_theta0_rad=inp.heading_rad, searching=True,
-                               left_x_m=inp.x_m, left_y_m=inp.y_m), True
-    if state.mode is Mode.WALL_FOLLOWING:
-        if inp.wall_lost:
-            lost = last_d_err_m if math.isfinite(last_d_err_m) else 0.0
-            return SupervisorState(Mode.CIRCLE, inp.t_s, "wall lost: performing the circle", d_err_lost_m=lost,
-                                   circle_theta0_rad=inp.heading_rad), True
-        return state, False
-    aligned = math.isfinite(inp.theta_err_raw_rad) and abs(inp.theta_err_raw_rad) <= p.reacquire_angle_rad
-    if state.mode is Mode.CIRCLE and inp.wall_found and aligned and dwell >= p.min_dwell_s:
-        if state.searching:
-            away = not math.isfinite(state.left_x_m) or \
-                norm(inp.x_m - state.left_x_m, inp.y_m - state.left_y_m) >= p.small_orbit_m
-            if away:
-                return SupervisorState(Mode.WALL_FOLLOWING, inp.t_s, "wall found: following it"), True
-            return state, False
-        if math.isfinite(inp.d_err_m) and abs(inp.d_err_m - state.d_err_lost_m) <= p.reacquire_tol_m:
-            return SupervisorState(Mode.WALL_FOLLOWING, inp.t_s, "wall found again with d~ close to d~_lost"), True
-    return state, False
+@njit(cache=True)
+def transition(pf: np.ndarray, sf: np.ndarray, si: np.ndarray, t_s: float, heading: float, guard_hit: bool,
+               guard_hit_grown: bool, impact: float, wall_lost: bool, wall_found: bool, d_err: float,
+               theta_err_raw: float, sign: int, last_d_err: float, x: float, y: float, small_object: bool,
+               crisp: bool) -> bool:
+    """One step of the switching logic in place; returns whether the mode changed."""
+    mode = si[T_SUP_MODE]
+    dwell = t_s - sf[S_SUP_ENTERED]
+    if mode == REORIENT:
+        if math.isfinite(sf[S_SUP_HEADING]):
+            sf[S_SUP_TURNED] += abs(wrap_angle(heading - sf[S_SUP_HEADING]))
+        sf[S_SUP_HEADING] = heading
+        # after plain_zone_after_rad turned with the grown zone never empty, the zone without the margin decides
+        occupied = guard_hit_grown if sf[S_SUP_TURNED] < pf[P_SUP_PLAIN_AFTER] else guard_hit
+        if not occupied and dwell >= pf[P_SUP_MIN_REORIENT]:
+            set_state(sf, si, WF, t_s, W_GUARD_CLEAR, 0, _NAN, _NAN, _NAN, False)
+            return True
+        retarget = pf[P_SUP_RETARGET_CRISP] if crisp else pf[P_SUP_RETARGET]
+        if occupied and abs(wrap_angle(sf[S_SUP_TARGET] - heading)) < retarget:
+            at = impact if math.isfinite(impact) else heading
+            sf[S_SUP_TARGET] = reorientation_target(at, sign, heading, pf[P_SUP_MIN_TURN])
+        return False
+    if guard_hit:
+        target = reorientation_target(impact, sign, heading, pf[P_SUP_MIN_TURN])
+        set_state(sf, si, REORIENT, t_s, W_GUARD_INVADED, mode, _NAN, target, _NAN, False)
+        return True
+    if small_object and not si[T_SUP_SEARCHING]:
+        set_state(sf, si, CIRCLE, t_s, W_SMALL_OBJECT, 0, _NAN, _NAN, heading, True)
+        sf[S_SUP_LEFT_X], sf[S_SUP_LEFT_Y] = x, y
+        return True
+    if mode == WF:
+        if wall_lost:
+            lost = last_d_err if math.isfinite(last_d_err) else 0.0
+            set_state(sf, si, CIRCLE, t_s, W_WALL_LOST, 0, lost, _NAN, heading, False)
+            return True
+        return False
+    aligned = math.isfinite(theta_err_raw) and abs(theta_err_raw) <= pf[P_SUP_ANGLE]
+    if mode == CIRCLE and wall_found and aligned and dwell >= pf[P_SUP_DWELL]:
+        if si[T_SUP_SEARCHING]:
+            left_x, left_y = sf[S_SUP_LEFT_X], sf[S_SUP_LEFT_Y]
+            if not math.isfinite(left_x) or norm(x - left_x, y - left_y) >= pf[P_SUP_SMALL_ORBIT]:
+                set_state(sf, si, WF, t_s, W_WALL_FOUND, 0, _NAN, _NAN, _NAN, False)
+                return True
+            return False
+        if math.isfinite(d_err) and abs(d_err - sf[S_SUP_D_ERR_LOST]) <= pf[P_SUP_TOL]:
+            set_state(sf, si, WF, t_s, W_WALL_FOUND_AGAIN, 0, _NAN, _NAN, _NAN, False)
+            return True
+    return False

@@ -91,7 +91,8 @@ class ReplayResult:
 
     def raw_angle_mean_rad(self) -> np.ndarray:
         """Circular mean of each scan's raw per-beam wall angles (NaN without any)."""
-        return np.array([circular_mean(row) for row in self.raw_angles_rad], dtype=float)
+        return np.array([circular_mean(np.ascontiguousarray(row, dtype=float), len(row)) for row in self.raw_angles_rad],
+                        dtype=float)
 
     def to_csv(self, path: str | Path, straight: np.ndarray | None = None) -> None:
         """Write one row per scan with fixed ``%.6f`` formatting; ``straight`` adds the straight-stretch flag."""
@@ -162,7 +163,7 @@ def typical_wall_distance(recording: Recording, side: str | None = None) -> tupl
     """
     sides = [Side.parse(side)] if side is not None else [Side.RIGHT, Side.LEFT]
     alphas = np.radians([0.0, 180.0])
-    d = np.array([perception.sample_ranges(perception.scan_points(s, recording.laser_mount), alphas)
+    d = np.array([perception.sample_ranges_of(perception.points_of(s, recording.laser_mount), alphas)
                   for s in recording.scans]).reshape(-1, 2)
     medians = {}
     for s in sides:
@@ -212,7 +213,7 @@ def line_fit(points_xy: np.ndarray) -> tuple[float, float]:
 
 def _world_endpoints(recording: Recording, index: int, pose: Pose2D) -> np.ndarray:
     scan = recording.scans[index]
-    pts = perception.scan_points(scan, recording.laser_mount).xy_m
+    pts = perception.points_of(scan, recording.laser_mount).xy_m
     pts = pts[np.hypot(pts[:, 0], pts[:, 1]) <= PLOT_RANGE_M]
     return to_world(pose, pts).astype(np.float32)
 

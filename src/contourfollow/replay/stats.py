@@ -98,7 +98,7 @@ def stretch_mask(res: ReplayResult, rule: StraightRule | None = None) -> np.ndar
 def _deviations(angles: np.ndarray) -> np.ndarray:
     a = np.asarray(angles, dtype=float).ravel()
     a = a[np.isfinite(a)]
-    return np.asarray(wrap_angle(a - circular_mean(a)), dtype=float) if a.size else a
+    return np.asarray(wrap_angle(a - circular_mean(np.ascontiguousarray(a, dtype=float), a.size)), dtype=float) if a.size else a
 
 
 def _spread_deg(groups: list[np.ndarray]) -> tuple[float, int]:

@@ -12,7 +12,7 @@ import numpy as np
 
 from contourfollow.evaluation import metrics as metrics_mod
 from contourfollow.errors import InputError
-from contourfollow.controller.compiled import FastContourFollower
+from contourfollow.controller.follower import ContourFollower
 from contourfollow.controller.params import FollowerParams, from_dict, preset
 from contourfollow.scenarios import Scenario, build_dataclass
 from contourfollow.sim.environment import Environment
@@ -121,7 +121,7 @@ def run(
     """Run ``scenario`` once with ``seed``; arguments override the scenario's own settings.
 
     ``controller`` replaces the contour follower (for baselines); it must have ``reset`` and ``step``. The default
-    is :class:`~contourfollow.controller.compiled.FastContourFollower` (the reference ContourFollower when numba is missing), with
+    is :class:`~contourfollow.controller.follower.ContourFollower`, with
     ``limits.accel_max_mps2`` set to the simulated robot's ``accel_max_mps2``.
     ``faults`` are added to the scenario's own (a kind in both takes the argument's settings); they are listed
     under ``faults`` in the metrics.
@@ -143,7 +143,7 @@ def run(
     params = dataclasses.replace(params, limits=dataclasses.replace(params.limits,
                                                                     accel_max_mps2=robot.accel_max_mps2))
     pose = pick_start(scenario, env, params, robot, seed, start)
-    ctrl = controller if controller is not None else FastContourFollower(params)
+    ctrl = controller if controller is not None else ContourFollower(params)
     duration = scenario.duration_s if duration_s is None else duration_s
     if not (math.isfinite(duration) and duration > 0):
         raise InputError(f"duration must be > 0; got {duration}")

@@ -19,10 +19,10 @@ import math
 import numpy as np
 from numba import njit, prange
 
-from contourfollow.controller.compiled._kfollower import shared_directions
-from contourfollow.controller.compiled._kfollower import step as controller_step
-from contourfollow.controller.compiled._kgeom import wrap_angle
-from contourfollow.controller.compiled.layout import O_D_ERR, O_D_WALL, O_OMEGA, O_THETA_ERR, O_THETA_WALL, O_V, R_MODE, \
+from contourfollow.controller.step import shared_directions
+from contourfollow.controller.step import step as controller_step
+from contourfollow.controller.geometry import wrap_angle
+from contourfollow.controller.state import O_D_ERR, O_D_WALL, O_OMEGA, O_THETA_ERR, O_THETA_WALL, O_V, R_MODE, \
     R_REASON, R_REASON_ARG, R_SATURATED, R_SIDE, N_OB, N_OF, N_OI
 from contourfollow.sim._gridjit import cast_scan as grid_scan
 from contourfollow.sim._gridjit import side_distance_one

@@ -13,7 +13,7 @@ import math
 import numpy as np
 from numba import njit
 
-from contourfollow.controller.compiled._kgeom import wrap_angle
+from contourfollow.controller.geometry import wrap_angle
 
 
 @njit(cache=True, inline="always")

@@ -3,7 +3,7 @@
 The Python loop in ``simulator.py`` is the reference. This module runs the same steps in numba
 (:mod:`._loopjit`) when the world is a plain :class:`~contourfollow.sim.grid.OccupancyGrid` or a non-empty
 :class:`~contourfollow.sim.world.SegmentWorld` and every robot's controller is a
-:class:`~contourfollow.controller.compiled.FastContourFollower` (joined in a :class:`~contourfollow.controller.compiled.FollowerBatch`). It works
+:class:`~contourfollow.controller.follower.ContourFollower` (joined in a :class:`~contourfollow.controller.follower.FollowerBatch`). It works
 in chunks of steps; the kernel draws each robot's noise from its own Generators step by step (numba's
 ``standard_normal`` is numpy's: the same numbers, the same streams), and after a chunk the switch events and kept
 laser end-points are taken from the recorded modes, reason codes and end-points, and progress is reported.
@@ -33,7 +33,7 @@ def _kernels() -> Any:
     try:
         import numba  # noqa: F401
 
-        from contourfollow.controller.compiled import jitcache
+        from contourfollow.controller import jitcache
 
         jitcache.refresh()
         from contourfollow.sim import _loopjit
@@ -44,7 +44,7 @@ def _kernels() -> Any:
 
 def supports(env: Any, batch: Any) -> bool:
     """True when :func:`run` can step this world and these controllers."""
-    from contourfollow.controller.compiled import FollowerBatch
+    from contourfollow.controller.follower import FollowerBatch
     from contourfollow.sim.grid import OccupancyGrid
     from contourfollow.sim.world import SegmentWorld
 

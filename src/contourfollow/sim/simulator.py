@@ -46,7 +46,7 @@ class Controller(Protocol):
     """Anything with ``reset()`` and ``step(scan, odom_pose, t_s) -> (Command, Status)``.
 
     A controller class may also offer ``array_batch(controllers)`` returning an object with ``step_arrays`` (and
-    ``reason``), as :class:`~contourfollow.controller.compiled.FastContourFollower` does: the loop then steps all robots in one call
+    ``reason``), as :class:`~contourfollow.controller.follower.ContourFollower` does: the loop then steps all robots in one call
     from the scan and odometry arrays, with the same results.
     """
 

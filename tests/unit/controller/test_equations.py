@@ -11,6 +11,7 @@ import math
 
 import numpy as np
 import pytest
+from helpers_kernel import beam_wall_angles_of, wall_law
 from helpers_wall import make_scan, scan_of_lines
 
 from contourfollow.controller import laws, perception, saturation, supervisor
@@ -88,7 +89,7 @@ def test_beam_wall_angle_hand_worked_right() -> None:
     r = np.full(11, np.nan)
     r[0], r[10] = 0.5 / math.cos(10 * DEG), 0.5
     alphas = perception.side_alphas_rad(Side.RIGHT, 10)
-    ang = perception.beam_wall_angles(r, alphas, heading_rad=0.2)
+    ang = beam_wall_angles_of(r, alphas, heading_rad=0.2)
     assert math.isnan(ang[0])
     assert ang[10] == pytest.approx(0.2 + 10 * DEG, abs=1e-12)
     assert np.isnan(ang[1:10]).all()  # missing ranges give NaN, never a number
@@ -101,7 +102,7 @@ def test_beam_wall_angle_hand_worked_right() -> None:
 def test_beam_wall_angles_wall_at_known_angle(side: Side, ranges, beta_deg: float, heading: float) -> None:
     beta = beta_deg * DEG
     r = ranges(0.5, beta)
-    ang = perception.beam_wall_angles(r, perception.side_alphas_rad(side, 15), heading)
+    ang = beam_wall_angles_of(r, perception.side_alphas_rad(side, 15), heading)
     assert math.isnan(ang[0])
     np.testing.assert_allclose(wrap_angle(ang[1:] - (heading + beta)), 0.0, atol=1e-12)
 
@@ -111,7 +112,7 @@ def test_beam_wall_angle_hand_worked_left() -> None:
     # plus heading -0.4.
     r = np.full(11, np.nan)
     r[0], r[10] = 0.5, 0.5 / math.cos(10 * DEG)
-    ang = perception.beam_wall_angles(r, perception.side_alphas_rad(Side.LEFT, 10), heading_rad=-0.4)
+    ang = beam_wall_angles_of(r, perception.side_alphas_rad(Side.LEFT, 10), heading_rad=-0.4)
     assert ang[10] == pytest.approx(-0.4, abs=1e-12)
 
 
@@ -153,41 +154,49 @@ def test_wall_distance_eq12_and_errors_eq13(side: str, y_robot: float, estimator
 )
 def test_k_d_hand_values(d_err: float, expected: float) -> None:
     # k_d = k1 / (1 + |d~|/d_s) with k1 = 4, d_s = 0.2: 0.05 -> 4/1.25 = 3.2, 0.2 -> 2, 0.6 -> 1, 1.8 -> 0.4
-    assert laws.k_d(d_err, P) == pytest.approx(expected, rel=1e-12)
+    assert laws.k_d(d_err, P.k1_per_m2, P.d_s_m) == pytest.approx(expected, rel=1e-12)
 
 
 def test_wall_law_hand_worked_right_and_left() -> None:
     # K tanh(k theta~) = 0.3 tanh(0.3) = 0.0873938; k_d(0.05) = 3.2;
     # distance term = 3.2 * 0.05 * 0.2 * sin(0.1)/0.1 = 0.0319467
-    right = laws.wall_following(0.1, 0.05, 0.0, 0.2, +1, P)
-    left = laws.wall_following(0.1, 0.05, 0.0, 0.2, -1, P)
+    right = wall_law(0.1, 0.05, 0.0, 0.2, +1, P)
+    left = wall_law(0.1, 0.05, 0.0, 0.2, -1, P)
     assert right.v_mps == 0.2 and left.v_mps == 0.2
     assert right.omega_radps == pytest.approx(0.1193405, abs=1e-7)
     assert left.omega_radps == pytest.approx(0.0554471, abs=1e-7)
 
 
 def test_wall_law_adds_wall_rate_and_signs_make_sense() -> None:
-    base = laws.wall_following(0.1, 0.05, 0.0, 0.2, +1, P).omega_radps
-    assert laws.wall_following(0.1, 0.05, 0.05, 0.2, +1, P).omega_radps == pytest.approx(base + 0.05, abs=1e-12)
+    base = wall_law(0.1, 0.05, 0.0, 0.2, +1, P).omega_radps
+    assert wall_law(0.1, 0.05, 0.05, 0.2, +1, P).omega_radps == pytest.approx(base + 0.05, abs=1e-12)
     # aligned (theta~ = 0), too close (d~ = +0.1 > 0): away from the wall = left turn (omega > 0) for a right wall,
     # right turn for a left wall; k_d(0.1) = 4/1.5: 2.6667 * 0.1 * 0.2 = 0.0533333
-    assert laws.wall_following(0.0, 0.1, 0.0, 0.2, +1, P).omega_radps == pytest.approx(0.0533333, abs=1e-7)
-    assert laws.wall_following(0.0, 0.1, 0.0, 0.2, -1, P).omega_radps == pytest.approx(-0.0533333, abs=1e-7)
+    assert wall_law(0.0, 0.1, 0.0, 0.2, +1, P).omega_radps == pytest.approx(0.0533333, abs=1e-7)
+    assert wall_law(0.0, 0.1, 0.0, 0.2, -1, P).omega_radps == pytest.approx(-0.0533333, abs=1e-7)
     # too far (d~ = -0.1): towards the wall
-    assert laws.wall_following(0.0, -0.1, 0.0, 0.2, +1, P).omega_radps == pytest.approx(-0.0533333, abs=1e-7)
-    assert laws.wall_following(0.0, -0.1, 0.0, 0.2, -1, P).omega_radps == pytest.approx(0.0533333, abs=1e-7)
+    assert wall_law(0.0, -0.1, 0.0, 0.2, +1, P).omega_radps == pytest.approx(-0.0533333, abs=1e-7)
+    assert wall_law(0.0, -0.1, 0.0, 0.2, -1, P).omega_radps == pytest.approx(0.0533333, abs=1e-7)
 
 
 # --------------------------------------------------------------------------- circle performer (eqs. 31, 35)
+def _circle_omega(theta_err: float, v: float, radius: float, sign: int) -> float:
+    """The circle performer's turn rate as the step composes it: theta_circ' + K tanh(k theta~)."""
+    return laws.circle_rate(v, radius, sign) + laws.heading_regulator(theta_err, TURN.K_theta_radps,
+                                                                       TURN.k_theta_per_rad)
+
+
 def test_circle_law_hand_worked() -> None:
     # theta_circ' = -side_sign v/R = -+0.2/0.5 = -+0.4; K tanh(k theta~) = 0.6 tanh(0.6) = 0.3222297
-    right = laws.circle(0.2, 0.2, 0.5, +1, TURN)
-    left = laws.circle(0.2, 0.2, 0.5, -1, TURN)
-    assert right.v_mps == 0.2 and left.v_mps == 0.2
-    assert right.omega_radps == pytest.approx(-0.0777703, abs=1e-7)
-    assert left.omega_radps == pytest.approx(0.7222297, abs=1e-7)
+    # v/R = 0.4 rad/s is within 0.9 omega_max (1 rad/s): the circle drives at v
+    assert laws.circle_speed(0.2, 0.5, 1.0) == 0.2
+    assert laws.circle_rate(0.2, 0.5, +1) == pytest.approx(-0.4, abs=1e-12)
+    assert laws.circle_rate(0.2, 0.5, -1) == pytest.approx(0.4, abs=1e-12)
+    assert _circle_omega(0.2, 0.2, 0.5, +1) == pytest.approx(-0.0777703, abs=1e-7)
+    assert _circle_omega(0.2, 0.2, 0.5, -1) == pytest.approx(0.7222297, abs=1e-7)
     # an infinite radius drives straight: only the heading regulator remains
-    assert laws.circle(0.0, 0.2, math.inf, +1, TURN).omega_radps == 0.0
+    assert laws.circle_rate(0.2, math.inf, +1) == 0.0
+    assert _circle_omega(0.0, 0.2, math.inf, +1) == 0.0
 
 
 def test_circle_reference_starts_at_switch_heading() -> None:
@@ -200,9 +209,9 @@ def test_circle_reference_starts_at_switch_heading() -> None:
 
 # --------------------------------------------------------------------------- re-orientation (eqs. 36-38)
 def test_reorientation_law_hand_worked() -> None:
-    c = laws.reorientation(-0.5, TURN)  # 0.6 tanh(-1.5) = -0.5430890
-    assert c.v_mps == 0.0
-    assert c.omega_radps == pytest.approx(-0.5430890, abs=1e-7)
+    # turning on the spot (v = 0, composed in step.law): omega = 0.6 tanh(-1.5) = -0.5430890
+    omega = laws.heading_regulator(-0.5, TURN.K_theta_radps, TURN.k_theta_per_rad)
+    assert omega == pytest.approx(-0.5430890, abs=1e-7)
 
 
 @pytest.mark.parametrize(
@@ -215,14 +224,15 @@ def test_reorientation_law_hand_worked() -> None:
     ],
 )
 def test_reorientation_target(impact: float, sign: int, expected: float) -> None:
-    assert supervisor.reorientation_target(impact, sign) == pytest.approx(expected, abs=1e-7)
+    # without a least turn (min_turn = -inf: the heading never moves the target)
+    assert supervisor.reorientation_target(impact, sign, 0.0, -math.inf) == pytest.approx(expected, abs=1e-7)
 
 
 # --------------------------------------------------------------------------- Lyapunov function (eq. 15)
 def test_lyapunov_hand_worked() -> None:
     # 0.1^2/2 + 4 * 0.2^2 (0.25 - ln 1.25) = 0.005 + 0.16 * 0.0268564 = 0.0092970
-    assert laws.lyapunov(0.1, 0.05, P) == pytest.approx(0.0092970, abs=1e-7)
-    assert laws.lyapunov(0.0, 0.0, P) == 0.0
+    assert laws.lyapunov(0.1, 0.05, P.k1_per_m2, P.d_s_m) == pytest.approx(0.0092970, abs=1e-7)
+    assert laws.lyapunov(0.0, 0.0, P.k1_per_m2, P.d_s_m) == 0.0
 
 
 @pytest.mark.parametrize("d_err", [-1.5, -0.3, -0.05, 0.02, 0.1, 0.7, 3.0])
@@ -232,13 +242,14 @@ def test_lyapunov_equals_numeric_integral(d_err: float, theta_err: float) -> Non
     kd = P.k1_per_m2 / (1.0 + np.abs(x) / P.d_s_m)
     integral = float(np.trapezoid(kd * x, x))
     assert integral > 0.0  # the integral of k_d(x) x is positive for either sign of d~
-    assert laws.lyapunov(theta_err, d_err, P) == pytest.approx(0.5 * theta_err**2 + integral, rel=1e-7, abs=1e-12)
+    assert laws.lyapunov(theta_err, d_err, P.k1_per_m2, P.d_s_m) == pytest.approx(0.5 * theta_err**2 + integral,
+                                                                                  rel=1e-7, abs=1e-12)
 
 
 def test_lyapunov_rate_is_minus_k_theta_tanh() -> None:
     # V' = -K theta~ tanh(k theta~): -0.3 * 0.1 * tanh(0.3) = -0.00873938; even in theta~
-    assert laws.lyapunov_rate(0.1, P) == pytest.approx(-0.00873938, abs=1e-8)
-    assert laws.lyapunov_rate(-0.1, P) == pytest.approx(-0.00873938, abs=1e-8)
+    assert laws.lyapunov_rate(0.1, P.K_theta_radps, P.k_theta_per_rad) == pytest.approx(-0.00873938, abs=1e-8)
+    assert laws.lyapunov_rate(-0.1, P.K_theta_radps, P.k_theta_per_rad) == pytest.approx(-0.00873938, abs=1e-8)
 
 
 # --------------------------------------------------------------------------- saturation (eqs. 24, 26)
@@ -263,7 +274,7 @@ def test_saturation_analyse_flags_a_too_small_omega_max() -> None:
 def test_distance_term_bound_is_the_supremum() -> None:
     d = np.concatenate([-np.logspace(-4, 4, 400), np.logspace(-4, 4, 400)])
     th = np.linspace(-math.pi, math.pi, 101)
-    terms = [abs(laws.k_d(x, P) * x * 0.2 * laws.sinc(t)) for x in d for t in th]
+    terms = [abs(laws.k_d(x, P.k1_per_m2, P.d_s_m) * x * 0.2 * laws.sinc(t)) for x in d for t in th]
     bound = saturation.distance_term_bound(P, 0.2)
     assert max(terms) <= bound
     assert max(terms) > 0.999 * bound  # approached as |d~| grows
@@ -278,7 +289,7 @@ def test_law_within_bound_never_exceeds_omega_max() -> None:
         for t in np.linspace(-math.pi, math.pi, 61):
             for d in (-100.0, -1.0, -0.1, 0.0, 0.1, 1.0, 100.0):
                 for sign in (+1, -1):
-                    worst = max(worst, abs(laws.wall_following(t, d, rate, v, sign, P).omega_radps))
+                    worst = max(worst, abs(wall_law(t, d, rate, v, sign, P).omega_radps))
     assert worst <= omega_max + 1e-12
     assert worst > 0.95 * omega_max  # the bound is tight, not vacuous
 

@@ -1,5 +1,5 @@
 """Gaps the guard zone cannot pass through are wall (perception.close_gaps): a dotted wall is followed like a solid
-one, a doorway stays open, and the compiled controller closes the same gaps to the bit."""
+one, a doorway stays open."""
 
 from __future__ import annotations
 
@@ -9,7 +9,6 @@ import numpy as np
 import pytest
 
 from contourfollow.controller import perception
-from contourfollow.controller.compiled import FastContourFollower, has_numba
 from contourfollow.controller.follower import ContourFollower
 from contourfollow.controller.params import FollowerParams
 from contourfollow.sim.lidar import LidarParams
@@ -38,7 +37,7 @@ def _scan_of_posts(x_posts: np.ndarray, y_m: float, half_width_m: float) -> Scan
 def test_a_dotted_wall_reads_as_the_line_through_its_posts() -> None:
     posts = np.arange(-3.0, 3.01, 0.3)  # 0.04 m posts every 0.3 m, 0.4 m to the right: most beams pass between
     scan = _scan_of_posts(posts, -0.42, 0.02)
-    closed = perception.close_gaps(scan, Pose2D(0, 0, 0), WIDTH)
+    closed = perception.close_gaps_of(scan, Pose2D(0, 0, 0), WIDTH)
     a = -math.pi / 2 + INC * np.arange(181)
     side = np.abs(np.degrees(a) + 90.0) <= 45.0  # beams within 45 deg of the perpendicular (further on, beams
     # 1 deg apart skip whole 0.04 m posts at the grazing angle, and the gaps between the posts they hit are wide)
@@ -49,7 +48,7 @@ def test_a_dotted_wall_reads_as_the_line_through_its_posts() -> None:
     # a return nearer than the chord is kept
     near = scan.ranges_m.copy()
     near[5] = 0.3
-    assert perception.close_gaps(Scan(near, -math.pi / 2, INC, 0.02, 8.0), Pose2D(0, 0, 0), WIDTH).ranges_m[5] == 0.3
+    assert perception.close_gaps_of(Scan(near, -math.pi / 2, INC, 0.02, 8.0), Pose2D(0, 0, 0), WIDTH).ranges_m[5] == 0.3
 
 
 def test_a_false_echo_is_no_edge_of_a_gap() -> None:
@@ -59,15 +58,15 @@ def test_a_false_echo_is_no_edge_of_a_gap() -> None:
         wall = np.where(a < -0.2, -0.4 / np.sin(a), np.inf)
     spiky = wall.copy()
     spiky[[10, 20, 40, 60]] = [0.15, 0.3, 0.2, 0.5]
-    closed = perception.close_gaps(Scan(spiky, -math.pi / 2, INC, 0.02, 8.0), Pose2D(0, 0, 0), WIDTH).ranges_m
+    closed = perception.close_gaps_of(Scan(spiky, -math.pi / 2, INC, 0.02, 8.0), Pose2D(0, 0, 0), WIDTH).ranges_m
     # without the rule the chord from each spike to the wall two beams on pulled the beam after it in
     assert np.array_equal(closed, spiky)
     # a gap beside a spike is still closed from the wall's own returns
     spiky[30:34] = np.inf
-    closed = perception.close_gaps(Scan(spiky, -math.pi / 2, INC, 0.02, 8.0), Pose2D(0, 0, 0), WIDTH).ranges_m
+    closed = perception.close_gaps_of(Scan(spiky, -math.pi / 2, INC, 0.02, 8.0), Pose2D(0, 0, 0), WIDTH).ranges_m
     assert np.allclose(closed[30:34], wall[30:34], rtol=1e-9)
     spiky[34] = 0.25  # the gap's far edge a spike: the wall's next return closes it
-    closed = perception.close_gaps(Scan(spiky, -math.pi / 2, INC, 0.02, 8.0), Pose2D(0, 0, 0), WIDTH).ranges_m
+    closed = perception.close_gaps_of(Scan(spiky, -math.pi / 2, INC, 0.02, 8.0), Pose2D(0, 0, 0), WIDTH).ranges_m
     assert np.allclose(closed[30:34], wall[30:34], rtol=1e-9) and closed[34] == 0.25
 
 
@@ -79,11 +78,11 @@ def test_a_doorway_wider_than_the_guard_zone_stays_open() -> None:
     x = t * np.cos(a)
     r = np.where((t > 0) & ((x < 0.5) | (x > 1.3)), t, np.inf)
     scan = Scan(r, -math.pi / 2, INC, 0.02, 8.0)
-    out = perception.close_gaps(scan, Pose2D(0, 0, 0), WIDTH).ranges_m
+    out = perception.close_gaps_of(scan, Pose2D(0, 0, 0), WIDTH).ranges_m
     assert np.array_equal(out, r)
     # the same opening 0.5 m wide is closed
     r2 = np.where((t > 0) & ((x < 0.5) | (x > 1.0)), t, np.inf)
-    out2 = perception.close_gaps(Scan(r2, -math.pi / 2, INC, 0.02, 8.0), Pose2D(0, 0, 0), WIDTH).ranges_m
+    out2 = perception.close_gaps_of(Scan(r2, -math.pi / 2, INC, 0.02, 8.0), Pose2D(0, 0, 0), WIDTH).ranges_m
     gap = (t > 0) & (x >= 0.5) & (x <= 1.0)
     assert gap.sum() >= 5 and np.allclose(out2[gap], t[gap], rtol=1e-9)
 
@@ -114,34 +113,3 @@ def test_posts_farther_apart_than_the_guard_zone_are_objects() -> None:
     r = _post_wall_run(ContourFollower(params), 1.0)  # 0.96 m gaps: the robot goes round the first post
     assert not r.collided
     assert np.mean(r.mode[r.t_s >= 5.0] == int(Mode.WALL_FOLLOWING)) < 0.9
-
-
-@pytest.mark.skipif(not has_numba(), reason="numba (the sim extra) is not installed")
-def test_compiled_gap_closing_gives_the_same_ranges_to_the_bit() -> None:
-    from contourfollow.controller.compiled._kperception import beam_directions, close_gaps
-
-    rng = np.random.default_rng(7)
-    changed = 0
-    for _ in range(400):
-        n = int(rng.integers(3, 240))
-        inc = float(rng.choice([1.0, -1.0]) * rng.uniform(0.002, 0.05))
-        r = rng.uniform(0.1, 4.0, n)
-        r[rng.random(n) < 0.3] = np.inf
-        r[rng.random(n) < 0.05] = np.nan
-        r[rng.random(n) < 0.2] *= 3.0
-        mount = Pose2D(float(rng.uniform(-0.1, 0.1)), float(rng.uniform(-0.1, 0.1)), float(rng.uniform(-0.3, 0.3)))
-        scan = Scan(r, -inc * n / 2, inc, 0.05, 8.0)
-        ref = perception.close_gaps(scan, mount, WIDTH).ranges_m
-        fast = close_gaps(r, 0.05, 8.0, abs(inc), beam_directions(n, scan.angle_min_rad, inc, mount.theta_rad), WIDTH)
-        assert np.array_equal(ref, fast, equal_nan=True)
-        changed += int(np.sum(~np.isclose(ref, r, equal_nan=True)))
-    assert changed > 1000  # the cases closed many gaps
-
-
-@pytest.mark.skipif(not has_numba(), reason="numba (the sim extra) is not installed")
-def test_compiled_controller_follows_the_posts_the_same_way() -> None:
-    params = FollowerParams(d_des_m=0.4, v_mps=0.3, side="right")
-    ref = _post_wall_run(ContourFollower(params), 0.3)
-    fast = _post_wall_run(FastContourFollower(params), 0.3)
-    assert np.allclose(fast.pose_true, ref.pose_true, atol=1e-6)
-    assert fast.switch_reason == ref.switch_reason

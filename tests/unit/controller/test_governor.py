@@ -8,12 +8,13 @@ import math
 
 import numpy as np
 import pytest
+from helpers_kernel import free_along_arc_of
 
 from contourfollow.controller import laws, perception
-from contourfollow.errors import InputError
+from contourfollow.controller.follower import ContourFollower
 from contourfollow.controller.params import FollowerParams, RobotLimits, preset
+from contourfollow.errors import InputError
 from contourfollow.scenarios import load
-from contourfollow.controller.compiled import FastContourFollower
 from contourfollow.scenarios.runner import controller_params, run
 
 
@@ -35,20 +36,20 @@ def test_circle_speed_keeps_the_turn_rate_below_the_limit() -> None:
 def test_free_along_a_straight_path() -> None:
     xy = np.array([[1.0, 0.1], [0.6, 0.35], [-0.5, 0.0], [2.0, -0.2]])
     # (0.6, 0.35) is outside the 0.28 m band, (-0.5, 0) behind: the nearest is 1.0 ahead
-    assert perception.free_along_arc(xy, 0.3, 0.0, 0.28) == pytest.approx(1.0 - 0.28)
-    assert perception.free_along_arc(xy[1:3], 0.3, 0.0, 0.28) == math.inf
-    assert perception.free_along_arc(xy, 0.0, 0.5, 0.28) == math.inf  # not moving: nothing to stop for
+    assert free_along_arc_of(xy, 0.3, 0.0, 0.28) == pytest.approx(1.0 - 0.28)
+    assert free_along_arc_of(xy[1:3], 0.3, 0.0, 0.28) == math.inf
+    assert free_along_arc_of(xy, 0.0, 0.5, 0.28) == math.inf  # not moving: nothing to stop for
 
 
 @pytest.mark.parametrize("turn", [1.0, -1.0])
 def test_free_along_an_arc_is_the_arc_length_to_the_point(turn: float) -> None:
     radius = 0.5  # v 0.5, omega +-1: a circle of 0.5 m round (0, +-0.5)
     quarter = np.array([[radius, turn * radius]])  # a quarter turn ahead, on the path
-    assert perception.free_along_arc(quarter, 0.5, turn, 0.28) == pytest.approx(radius * math.pi / 2 - 0.28)
+    assert free_along_arc_of(quarter, 0.5, turn, 0.28) == pytest.approx(radius * math.pi / 2 - 0.28)
     mirrored = np.array([[radius, -turn * radius]])  # on the other side: hypot(0.5, 1.0) - 0.5 = 0.62 m off the path
-    assert perception.free_along_arc(mirrored, 0.5, turn, 0.28) == math.inf
+    assert free_along_arc_of(mirrored, 0.5, turn, 0.28) == math.inf
     behind = np.array([[-radius, turn * radius]])  # three quarters of a turn ahead: beyond half a turn
-    assert perception.free_along_arc(behind, 0.5, turn, 0.28) == math.inf
+    assert free_along_arc_of(behind, 0.5, turn, 0.28) == math.inf
 
 
 def test_guard_zone_reaches_the_stopping_distance() -> None:
@@ -79,5 +80,5 @@ def test_no_collision_at_half_a_metre_per_second_on_willow(seed: int) -> None:
     assert out.params.limits.accel_max_mps2 == 0.5  # the simulated robot's, passed on
     p = controller_params(sc, speed_mps=0.5)
     blind_params = dataclasses.replace(p, limits=dataclasses.replace(p.limits, accel_max_mps2=None))
-    blind = run(sc, seed, speed_mps=0.5, duration_s=150.0, controller=FastContourFollower(blind_params))
+    blind = run(sc, seed, speed_mps=0.5, duration_s=150.0, controller=ContourFollower(blind_params))
     assert blind.result.collided

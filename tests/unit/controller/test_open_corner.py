@@ -15,17 +15,15 @@ import math
 import numpy as np
 import pytest
 
+from contourfollow.controller import state as L
 from contourfollow.controller import supervisor
-from contourfollow.controller.compiled import FastContourFollower, has_numba
 from contourfollow.controller.follower import ContourFollower
 from contourfollow.controller.params import FollowerParams
 from contourfollow.sim.simulator import simulate
 from contourfollow.sim.world import world_from_dict
 from contourfollow.types import Mode, Pose2D, Scan
 
-# the reference controller and the compiled one (which needs numba, the sim extra)
-BOTH = [ContourFollower, pytest.param(FastContourFollower, marks=pytest.mark.skipif(
-    not has_numba(), reason="numba (the sim extra) is not installed"))]
+BOTH = [ContourFollower]  # (one controller; the parametrisation names it in the test ids)
 RECESS = [[5.0, 5.0], [2.9, 5.0], [2.9, 5.25], [2.0, 5.25], [2.0, 5.0], [-2.0, 5.0]]
 
 
@@ -89,10 +87,9 @@ def test_the_wall_found_again_starts_the_filter_at_its_own_angle() -> None:
     ctrl = ContourFollower(params)
     for k in range(5):
         ctrl.step(_wall_scan(0.4, None), Pose2D(0.015 * k, 0.0, 0.0), 0.1 * k)
-    mem = ctrl._mem
-    mem.sup = supervisor.SupervisorState(Mode.CIRCLE, -2.0, "wall lost: performing the circle", d_err_lost_m=0.0,
-                                         circle_theta0_rad=0.0)
-    mem.kf = dataclasses.replace(mem.kf, rate_radps=-0.1)
+    sf, si = ctrl._bank.sf[ctrl._row], ctrl._bank.si[ctrl._row]  # the controller's state row
+    supervisor.set_state(sf, si, L.CIRCLE, -2.0, L.W_WALL_LOST, 0, 0.0, np.nan, 0.0, False)
+    sf[L.S_KF_RATE] = -0.1
     _, status = ctrl.step(_wall_scan(0.4, None), Pose2D(0.075, 0.0, 0.0), 0.5)
     assert status.mode is Mode.WALL_FOLLOWING and status.switch_reason.startswith("wall found again")
     assert abs(status.estimate.theta_wall_rad) < 1e-9  # the wall runs along x (bent by the rate: 0.067 rad)

@@ -11,9 +11,9 @@ import math
 
 import numpy as np
 import pytest
+from helpers_kernel import nearest_side_point_of, wall_law
 
 from contourfollow.controller import laws, perception
-from contourfollow.controller.compiled import has_numba
 from contourfollow.controller.params import WallLawParams
 from contourfollow.types import Pose2D, Scan
 
@@ -21,7 +21,7 @@ INC = math.radians(1.0)
 
 
 def _points(ranges: np.ndarray) -> perception.ScanPoints:
-    return perception.scan_points(Scan(ranges, -math.pi / 2, INC, 0.02, 8.0), Pose2D(0.0, 0.0, 0.0))
+    return perception.points_of(Scan(ranges, -math.pi / 2, INC, 0.02, 8.0), Pose2D(0.0, 0.0, 0.0))
 
 
 def test_nearest_side_point_takes_the_followed_side_within_range() -> None:
@@ -29,32 +29,32 @@ def test_nearest_side_point_takes_the_followed_side_within_range() -> None:
     # objects two beams wide (a lone return is a false echo) 60 deg right and 60 deg left, nearest at 60 deg (equal
     # ranges would be a tie decided by the last bit of the distances)
     r[30:32], r[150:152] = (0.5, 0.51), (0.3, 0.31)
-    rho, beta = perception.nearest_side_point(_points(r), +1, 0.8)
+    rho, beta = nearest_side_point_of(_points(r), +1, 0.8)
     assert (rho, beta) == pytest.approx((0.5, math.radians(-60.0)))
-    rho, beta = perception.nearest_side_point(_points(r), -1, 0.8)
+    rho, beta = nearest_side_point_of(_points(r), -1, 0.8)
     assert (rho, beta) == pytest.approx((0.3, math.radians(60.0)))
-    assert math.isnan(perception.nearest_side_point(_points(r), +1, 0.45)[0])  # beyond the range
+    assert math.isnan(nearest_side_point_of(_points(r), +1, 0.45)[0])  # beyond the range
 
 
 def test_nearest_side_point_at_the_end_of_the_field_of_view_is_not_used() -> None:
     r = np.full(181, np.inf)
     r[3:5], r[40:42] = 0.4, 0.6  # 87 deg right: within 5 deg of the scan's end, the contour may go on beyond it
-    assert all(math.isnan(x) for x in perception.nearest_side_point(_points(r), +1, 1.0))
+    assert all(math.isnan(x) for x in nearest_side_point_of(_points(r), +1, 1.0))
     r[3:5] = np.inf
     r[5:7] = 0.4  # 85 deg: just inside
-    assert perception.nearest_side_point(_points(r), +1, 1.0)[0] == pytest.approx(0.4)
+    assert nearest_side_point_of(_points(r), +1, 1.0)[0] == pytest.approx(0.4)
     r[5:7], r[0:2] = np.inf, 0.4  # the perpendicular beam (the scan's end): taken only with edge_rad = 0
-    assert math.isnan(perception.nearest_side_point(_points(r), +1, 1.0)[0])
-    assert perception.nearest_side_point(_points(r), +1, 1.0, 0.0) == pytest.approx((0.4, -math.pi / 2))
+    assert math.isnan(nearest_side_point_of(_points(r), +1, 1.0)[0])
+    assert nearest_side_point_of(_points(r), +1, 1.0, 0.0) == pytest.approx((0.4, -math.pi / 2))
 
 
 def test_nearest_side_point_passes_over_a_lone_return() -> None:
     r = np.full(181, np.inf)
     r[40:60] = 0.6
     r[30] = 0.3  # a false echo: no neighbouring beam's return near it
-    assert perception.nearest_side_point(_points(r), +1, 1.0)[0] == pytest.approx(0.6)
+    assert nearest_side_point_of(_points(r), +1, 1.0)[0] == pytest.approx(0.6)
     r[31] = 0.301  # two beams 5 mm apart: an object
-    assert perception.nearest_side_point(_points(r), +1, 1.0)[0] == pytest.approx(0.3)
+    assert nearest_side_point_of(_points(r), +1, 1.0)[0] == pytest.approx(0.3)
 
 
 def _orbit(x0: float, y0: float, th0: float, v: float = 0.2, radius: float = 0.4, dt: float = 0.01,
@@ -68,9 +68,9 @@ def _orbit(x0: float, y0: float, th0: float, v: float = 0.2, radius: float = 0.4
         beta = math.atan2(-y, -x) - th  # bearing of the point from the robot
         theta_err = math.remainder(beta + math.pi / 2, 2 * math.pi)
         d_err = radius - rho
-        cmd = laws.wall_following(theta_err, d_err, laws.orbit_rate(theta_err, rho, v, +1), v, +1, p)
+        cmd = wall_law(theta_err, d_err, laws.orbit_rate(theta_err, rho, v, +1), v, +1, p)
         rho_hist.append(rho)
-        v_hist.append(laws.lyapunov(theta_err, d_err, p))
+        v_hist.append(laws.lyapunov(theta_err, d_err, p.k1_per_m2, p.d_s_m))
         x, y, th = x + v * dt * math.cos(th), y + v * dt * math.sin(th), th + cmd.omega_radps * dt
     return np.array(rho_hist), np.array(v_hist)
 
@@ -93,10 +93,30 @@ def test_orbit_rate_is_the_turn_of_the_circle_when_aligned() -> None:
     assert laws.orbit_rate(math.pi / 2, 0.4, 0.2, +1) == pytest.approx(0.0, abs=1e-12)  # heading at the point
 
 
-@pytest.mark.skipif(not has_numba(), reason="numba (the sim extra) is not installed")
-def test_compiled_nearest_side_point_equals_the_reference() -> None:
-    from contourfollow.controller.compiled._kperception import nearest_side_point, scan_points
+def _nearest_by_definition(r: np.ndarray, sign: int, max_range: float, edge: float) -> tuple[float, float]:
+    """Oracle from the ranges themselves (docs of perception.nearest_side_point and sample_range): among the
+    returns on the followed side (``sign * y < 0``) within ``max_range`` that have a return on a neighbouring beam
+    within the depth-jump distance (0.05 m + 5 range increments), the nearest; NaNs when there is none or when its
+    beam lies within ``edge`` of an end of the scan."""
+    a = -math.pi / 2 + INC * np.arange(r.size)
+    ok = np.isfinite(r) & (r >= 0.02) & (r <= 8.0)
+    rr = np.where(ok, r, np.nan)
+    x, y = rr * np.cos(a), rr * np.sin(a)
+    gap = np.hypot(np.diff(x), np.diff(y))  # end-point to the next beam's (NaN when either has no return)
+    near = gap <= 0.05 + 5.0 * np.fmax(r[:-1], r[1:]) * INC
+    supported = np.zeros(r.size, bool)
+    supported[:-1] |= near
+    supported[1:] |= near
+    cand = np.flatnonzero(ok & supported & (sign * y < 0.0) & (r <= max_range))
+    if cand.size == 0:
+        return math.nan, math.nan
+    k = cand[np.argmin(r[cand])]
+    if k < edge / INC or r.size - 1 - k < edge / INC:
+        return math.nan, math.nan
+    return float(r[k]), float(a[k])
 
+
+def test_nearest_side_point_is_the_nearest_supported_return_on_the_side() -> None:
     rng = np.random.default_rng(3)
     found = passed_over = 0
     for _ in range(200):
@@ -107,13 +127,11 @@ def test_compiled_nearest_side_point_equals_the_reference() -> None:
         r[spikes] = rng.uniform(0.05, 1.0, 181)[spikes] * r[spikes]
         r[rng.random(181) < 0.3] = np.inf
         pts = _points(r)
-        found += np.isfinite(perception.nearest_side_point(pts, +1, 0.8, 0.0)[0])
+        found += np.isfinite(nearest_side_point_of(pts, +1, 0.8, 0.0)[0])
         side = (np.arange(181) < 90) & (r <= 0.8)
-        passed_over += side.any() and perception.nearest_side_point(pts, +1, 0.8, 0.0)[0] > r[side].min()
-        empty = np.empty((3, 0))
-        n, xy, _, beam = scan_points(r, -math.pi / 2, INC, 0.02, 8.0, 0.0, 0.0, 0.0, empty)
+        passed_over += side.any() and nearest_side_point_of(pts, +1, 0.8, 0.0)[0] > r[side].min()
         for sign, edge in ((+1, perception.FOV_EDGE_RAD), (-1, perception.FOV_EDGE_RAD), (+1, 0.0), (-1, 0.0)):
-            want = perception.nearest_side_point(pts, sign, 0.8, edge)
-            got = nearest_side_point(n, xy, beam, INC, 181, sign, 0.8, edge)
+            want = _nearest_by_definition(r, sign, 0.8, edge)
+            got = nearest_side_point_of(pts, sign, 0.8, edge)
             assert np.allclose(got, want, equal_nan=True, rtol=0, atol=1e-12)
     assert found > 100 and passed_over > 20  # the cases had nearest points, and lone returns passed over

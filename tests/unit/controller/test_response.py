@@ -9,27 +9,36 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
+from helpers_kernel import rows_equal
+
 from contourfollow.controller import response
+from contourfollow.controller import state as L
 from contourfollow.controller.geometry import wrap_angle
 
 DT = 0.1
 
 
+def fresh() -> np.ndarray:
+    """A state row that has measured nothing yet."""
+    return L.fresh_state(0)[0]
+
+
 def drive(tau_s: float = 0.0, alpha_radps2: float = math.inf, noise_frac: float = 0.05, steps: int = 600,
-          seed: int = 0, heading0_rad: float = 0.0, step_sd_radps: float = 0.08) -> response.ResponseState:
+          seed: int = 0, heading0_rad: float = 0.0, step_sd_radps: float = 0.08) -> np.ndarray:
     """Fit the response of a drive (first-order lag tau after an angular-acceleration limit, multiplicative
-    odometry noise) to a random walk of turn commands within +-0.5 rad/s, as the controller does step by step."""
+    odometry noise) to a random walk of turn commands within +-0.5 rad/s, as the controller does step by step;
+    the state row after the run."""
     rng = np.random.default_rng(seed)
     a = 1.0 if tau_s == 0.0 else -math.expm1(-DT / tau_s)
-    state, heading, applied, limited, cmd = response.ResponseState(), heading0_rad, 0.0, 0.0, 0.0
+    sf, heading, applied, limited, cmd = fresh(), heading0_rad, 0.0, 0.0, 0.0
     for k in range(steps):
-        state = response.measure(state, float(wrap_angle(heading)), k * DT)
+        response.measure(sf, float(wrap_angle(heading)), k * DT)
         cmd = float(np.clip(cmd + rng.normal(0.0, step_sd_radps), -0.5, 0.5))
-        state = response.commanded(state, cmd)
+        response.commanded(sf, cmd)
         limited = limited + float(np.clip(cmd - limited, -alpha_radps2 * DT, alpha_radps2 * DT))
         applied = applied + a * (limited - applied)
         heading += applied * (1.0 + noise_frac * rng.normal()) * DT
-    return state
+    return sf
 
 
 @pytest.mark.parametrize("seed", range(3))
@@ -53,20 +62,30 @@ def test_an_acceleration_limit_below_the_fitted_steps_reads_as_a_slower_drive() 
 
 
 def test_no_fraction_until_enough_steps_were_fitted() -> None:
-    assert math.isnan(response.fraction(response.ResponseState()))
+    assert math.isnan(response.fraction(fresh()))
     assert math.isnan(response.fraction(drive(steps=5)))
     assert math.isfinite(response.fraction(drive(steps=200)))
 
 
 def test_a_broken_heading_or_a_stalled_clock_gives_no_sample() -> None:
-    s = response.commanded(response.measure(response.measure(response.ResponseState(), 0.0, 0.0), 0.0, 0.1), 0.1)
+    s = fresh()
+    response.measure(s, 0.0, 0.0)
+    response.measure(s, 0.0, 0.1)
+    response.commanded(s, 0.1)
+    sums = [L.S_RESP_SXY, L.S_RESP_SXX]
     for bad_heading, t in ((math.nan, 0.2), (0.01, 0.1)):  # odometry NaN; the same stamp again
-        after = response.measure(s, bad_heading, t)
-        assert (after.sxy, after.sxx) == (s.sxy, s.sxx)
-        assert math.isnan(after.rate_radps)
+        after = s.copy()
+        response.measure(after, bad_heading, t)
+        assert rows_equal(after[sums], s[sums])
+        assert math.isnan(after[L.S_RESP_RATE])
         # nor the step after it (no rate over the broken step to compare with)
-        nxt = response.measure(response.commanded(after, 0.2), 0.02, t + 0.1)
-        assert (nxt.sxy, nxt.sxx) == (s.sxy, s.sxx)
+        response.commanded(after, 0.2)
+        response.measure(after, 0.02, t + 0.1)
+        assert rows_equal(after[sums], s[sums])
+    # the control: an unbroken step with the same command does give a sample
+    good = s.copy()
+    response.measure(good, 0.01, 0.2)
+    assert not rows_equal(good[sums], s[sums])
 
 
 @settings(max_examples=20, deadline=None)
@@ -76,24 +95,31 @@ def test_the_fit_does_not_depend_on_where_the_heading_wraps(heading0_rad: float)
     assert response.fraction(drive(steps=300, heading0_rad=heading0_rad)) == pytest.approx(ref, abs=1e-9)
 
 
-def test_compiled_fit_equals_the_reference() -> None:
-    pytest.importorskip("numba")
-    from contourfollow.controller.compiled import jitcache, layout
-
-    jitcache.refresh()  # before the kernel module loads its cached machine code
-    from contourfollow.controller.compiled import _kresponse as kr
-
+def test_the_recursive_fit_is_the_forgetting_least_squares_slope_over_the_asked_for_steps() -> None:
+    """Oracle (the module's definition, in batch form): with r_k the rate measured over step k and a_k = c_{k-1} -
+    r_{k-1} the change asked for at it (c the command), the steps with STEP_MIN <= |a_k| <= STEP_MAX are the
+    samples, and sxy = sum FORGET^(m - j) a_j (r_j - r_{j-1}), sxx = sum FORGET^(m - j) a_j^2 over samples j = 1..m.
+    Random commands within +-1 rad/s (many outside the fitted band), some steps without a command."""
     rng = np.random.default_rng(1)
-    sf, _ = layout.fresh_state(0)
-    state = response.ResponseState()
-    heading = 0.0
+    sf = fresh()
+    heading, headings, commands = 0.0, [], []
     for k in range(300):
-        t = k * DT
-        state = response.measure(state, float(wrap_angle(heading)), t)
-        kr.measure(sf, float(wrap_angle(heading)), t)
+        h = float(wrap_angle(heading))
+        response.measure(sf, h, k * DT)
         cmd = float(rng.uniform(-1.0, 1.0)) if k % 7 else math.nan  # some steps without a command
-        state = response.commanded(state, cmd)
-        sf[layout.S_RESP_COMMAND] = cmd
+        response.commanded(sf, cmd)  # NaN: no command at this step
+        headings.append(h)
+        commands.append(cmd)
         heading += (0.0 if math.isnan(cmd) else cmd) * DT * (1.0 + 0.05 * rng.normal())
-    assert (sf[layout.S_RESP_SXY], sf[layout.S_RESP_SXX]) == pytest.approx((state.sxy, state.sxx), rel=1e-12)
-    assert kr.fraction(sf) == pytest.approx(response.fraction(state), rel=1e-12)
+    rate = np.array([math.nan] + [float(wrap_angle(b - a)) / DT for a, b in zip(headings, headings[1:])])
+    asked = np.full(rate.size, math.nan)
+    asked[1:] = np.array(commands[:-1]) - rate[:-1]
+    with np.errstate(invalid="ignore"):
+        sample = (response.STEP_MIN_RADPS <= np.abs(asked)) & (np.abs(asked) <= response.STEP_MAX_RADPS)
+    j = np.flatnonzero(sample)
+    assert 30 < j.size < 250  # both samples and steps passed over (outside the band, or without a command)
+    w = response.FORGET ** (j.size - 1 - np.arange(j.size))
+    sxy = float(np.sum(w * asked[j] * (rate[j] - rate[j - 1])))
+    sxx = float(np.sum(w * asked[j] ** 2))
+    assert (sf[L.S_RESP_SXY], sf[L.S_RESP_SXX]) == pytest.approx((sxy, sxx), rel=1e-9)
+    assert response.fraction(sf) == pytest.approx(sxy / sxx, rel=1e-9)

@@ -69,9 +69,9 @@ def test_no_return_is_nan_never_a_number(bad: float) -> None:
     r = scan_of_lines(pose, [(0.0, 1.0, 0.0)], -math.pi / 2 + DEG * np.arange(181))
     r[0:4] = bad  # alphas 0..3 (and every neighbour chord that would need them)
     scan = Scan(r, -math.pi / 2, DEG, 0.02, 8.0, 0.0)
-    pts = perception.scan_points(scan, NO_MOUNT)
+    pts = perception.points_of(scan, NO_MOUNT)
     assert np.isfinite(pts.xy_m).all()
-    out = perception.sample_ranges(pts, np.array([0.0, 1.0, 2.0, 3.0, 5.0, 10.0]) * DEG)
+    out = perception.sample_ranges_of(pts, np.array([0.0, 1.0, 2.0, 3.0, 5.0, 10.0]) * DEG)
     assert np.isnan(out[:4]).all(), out
     assert np.isfinite(out[4:]).all()
     np.testing.assert_allclose(out[4:], r[[5, 10]], rtol=1e-12)
@@ -80,7 +80,7 @@ def test_no_return_is_nan_never_a_number(bad: float) -> None:
 def test_all_no_return_scan_gives_all_nan() -> None:
     for fill in (np.inf, np.nan, -np.inf):
         scan = Scan(np.full(181, fill), -math.pi / 2, DEG, 0.02, 8.0)
-        out = perception.sample_ranges(perception.scan_points(scan, NO_MOUNT), np.arange(181) * DEG)
+        out = perception.sample_ranges_of(perception.points_of(scan, NO_MOUNT), np.arange(181) * DEG)
         assert np.isnan(out).all()
 
 
@@ -89,9 +89,9 @@ def test_chord_between_off_grid_beams_is_exact_on_a_line() -> None:
     pose = Pose2D(0.0, 0.5, 0.0)
     inc, amin = 0.33 * DEG, -100.1 * DEG
     r = scan_of_lines(pose, [(0.0, 1.0, 0.0)], amin + inc * np.arange(610))
-    pts = perception.scan_points(Scan(r, amin, inc, 0.02, 8.0), NO_MOUNT)
+    pts = perception.points_of(Scan(r, amin, inc, 0.02, 8.0), NO_MOUNT)
     alphas = perception.side_alphas_rad(Side.RIGHT, 15)
-    np.testing.assert_allclose(perception.sample_ranges(pts, alphas), 0.5 / np.cos(alphas), rtol=1e-12)
+    np.testing.assert_allclose(perception.sample_ranges_of(pts, alphas), 0.5 / np.cos(alphas), rtol=1e-12)
 
 
 def test_gap_between_beams_is_no_return() -> None:
@@ -101,5 +101,5 @@ def test_gap_between_beams_is_no_return() -> None:
     r = scan_of_lines(pose, [(0.0, 1.0, 0.0)], amin + inc * np.arange(400))
     i = int(round((-89.75 * DEG - amin) / inc))
     r[i] = np.nan
-    out = perception.sample_ranges(perception.scan_points(Scan(r, amin, inc, 0.02, 8.0), NO_MOUNT), np.array([0.0]))
+    out = perception.sample_ranges_of(perception.points_of(Scan(r, amin, inc, 0.02, 8.0), NO_MOUNT), np.array([0.0]))
     assert np.isnan(out[0])

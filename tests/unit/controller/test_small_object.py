@@ -8,14 +8,14 @@ import math
 
 import numpy as np
 import pytest
+from helpers_kernel import SupervisorInputs, guard_zone_of, orbit_closed_after, orbit_turned, supervisor_state, \
+    transition
 from helpers_wall import make_scan, scan_of_circle, unicycle
 
-from contourfollow.controller import perception, supervisor
-from contourfollow.controller.compiled import FastContourFollower
-from contourfollow.controller.compiled.follower import has_numba
+from contourfollow.controller import perception
+from contourfollow.controller import state as L
 from contourfollow.controller.follower import ContourFollower
 from contourfollow.controller.params import SupervisorParams, preset
-from contourfollow.controller.supervisor import OrbitState, SupervisorInputs, SupervisorState
 from contourfollow.types import Mode, Pose2D
 
 DEG = math.pi / 180.0
@@ -23,11 +23,10 @@ ANG181 = -math.pi / 2 + DEG * np.arange(181)
 P = SupervisorParams()  # small_orbit_m 1.5
 
 
-def _orbit_after(points: list[tuple[float, float, float]], radius_m: float = P.small_orbit_m) -> OrbitState:
-    o = OrbitState()
-    for x, y, th in points:
-        o = supervisor.track_orbit(o, x, y, th, radius_m)
-    return o
+def _turned_after(points: list[tuple[float, float, float]], radius_m: float = P.small_orbit_m) -> float:
+    """The net turn supervisor.track_orbit has summed after ``points`` (the orbit closes at |turn| >= 2 pi, the
+    rule of step.py)."""
+    return orbit_turned(points, radius_m)[-1]
 
 
 def test_one_turn_round_a_post_closes_the_orbit_either_way() -> None:
@@ -35,23 +34,23 @@ def test_one_turn_round_a_post_closes_the_orbit_either_way() -> None:
         # 0.45 m round a point, 5 degree steps: the heading turns by 2 pi in 72 steps
         pts = [(0.45 * math.sin(direction * k * 5 * DEG), 0.45 * math.cos(k * 5 * DEG), -direction * k * 5 * DEG)
                for k in range(74)]
-        assert not supervisor.orbit_closed(_orbit_after(pts[:70]), P.small_orbit_m)
-        o = _orbit_after(pts)
-        assert abs(o.turned_rad) == pytest.approx(73 * 5 * DEG)
-        assert supervisor.orbit_closed(o, P.small_orbit_m)
-        assert not supervisor.orbit_closed(o, 0.0)  # the rule switched off
+        assert abs(_turned_after(pts[:70])) < 2 * math.pi  # 69 steps of 5 deg: not yet closed
+        turned = _turned_after(pts)
+        assert abs(turned) == pytest.approx(73 * 5 * DEG)
+        assert abs(turned) >= 2 * math.pi  # closed
+        assert math.copysign(1.0, turned) == -direction  # summed the way the robot turned
+        # the rule switched off (small_orbit_m = 0): every step leaves the disc, the turn never adds up
+        assert max(abs(t) for t in orbit_turned(pts, 0.0)) == 0.0
+        assert not orbit_closed_after(pts[:70], P.small_orbit_m) and orbit_closed_after(pts, P.small_orbit_m)
+        assert not orbit_closed_after(pts, 0.0)
 
 
 def test_a_wall_or_a_large_contour_never_closes_it() -> None:
     straight = [(0.03 * k, 0.0, 0.0) for k in range(2000)]
-    assert _orbit_after(straight).turned_rad == 0.0
+    assert _turned_after(straight) == 0.0
     # 3 laps round a 2 m circle: every point of it is within 4 m of the anchor, but the robot leaves the 1.5 m disc
     big = [(2.0 * math.sin(k * DEG), 2.0 * math.cos(k * DEG), -k * DEG) for k in range(3 * 360)]
-    worst = 0.0
-    o = OrbitState()
-    for x, y, th in big:
-        o = supervisor.track_orbit(o, x, y, th, P.small_orbit_m)
-        worst = max(worst, abs(o.turned_rad))
+    worst = max(abs(t) for t in orbit_turned(big, P.small_orbit_m))
     assert worst < math.pi / 2
 
 
@@ -60,19 +59,19 @@ def _inp(small: bool, x: float = 0.0, found: bool = False, t: float = 20.0) -> S
 
 
 def test_small_object_starts_a_search_that_ignores_walls_near_where_it_left() -> None:
-    wf = SupervisorState(Mode.WALL_FOLLOWING, 9.0, "start: wall in sight")
-    s, switched = supervisor.transition(wf, _inp(True, x=2.0), +1, 0.0, P)
+    wf = supervisor_state(Mode.WALL_FOLLOWING, 9.0, L.W_START_WALL)
+    s, switched = transition(wf, _inp(True, x=2.0), +1, 0.0, P)
     assert switched and s.mode is Mode.CIRCLE and s.searching and "once round" in s.reason
     assert (s.left_x_m, s.left_y_m) == (2.0, 0.0)
-    near, switched = supervisor.transition(s, _inp(False, x=2.0 + 1.49, found=True, t=21.0), +1, 0.0, P)
-    assert not switched and near is s
-    far, switched = supervisor.transition(s, _inp(False, x=2.0 + 1.5, found=True, t=21.0), +1, 0.0, P)
+    near, switched = transition(s, _inp(False, x=2.0 + 1.49, found=True, t=21.0), +1, 0.0, P)
+    assert not switched and near == s  # the rows unchanged
+    far, switched = transition(s, _inp(False, x=2.0 + 1.5, found=True, t=21.0), +1, 0.0, P)
     assert switched and far.mode is Mode.WALL_FOLLOWING
     # re-orientation finishes first; a search does not restart itself
-    ro = SupervisorState(Mode.REORIENTATION, 9.0, "guard", theta_target_rad=1.0)
+    ro = supervisor_state(Mode.REORIENTATION, 9.0, L.W_GUARD_INVADED, int(Mode.WALL_FOLLOWING), theta_target_rad=1.0)
     occupied = dataclasses.replace(_inp(True), guard_hit=True, guard_hit_grown=True, impact_angle_rad=0.0)
-    assert supervisor.transition(ro, occupied, +1, 0.0, P)[0].mode is Mode.REORIENTATION
-    assert supervisor.transition(s, _inp(True, t=21.0), +1, 0.0, P) == (s, False)
+    assert transition(ro, occupied, +1, 0.0, P)[0].mode is Mode.REORIENTATION
+    assert transition(s, _inp(True, t=21.0), +1, 0.0, P) == (s, False)
 
 
 def _post_run(controller: object, seconds: float = 60.0) -> tuple[list[str], float]:
@@ -106,14 +105,6 @@ def test_the_robot_leaves_a_post_after_one_round_and_orbits_it_without_the_rule(
     assert dist_off < 1.0  # still going round the post
 
 
-@pytest.mark.skipif(not has_numba(), reason="numba (the sim extra) is not installed")
-def test_compiled_controller_leaves_the_post_the_same_way() -> None:
-    ref = _post_run(ContourFollower(_post_params(1.5)))  # type: ignore[arg-type]
-    fast = _post_run(FastContourFollower(_post_params(1.5)))  # type: ignore[arg-type]
-    assert fast[0] == ref[0]
-    assert fast[1] == pytest.approx(ref[1], abs=1e-6)
-
-
 def _points(xy: list[tuple[float, float]]) -> perception.ScanPoints:
     a = np.array(xy, float)
     b = np.arctan2(a[:, 1], a[:, 0])
@@ -125,8 +116,8 @@ def test_one_return_in_the_guard_zone_is_not_enough() -> None:
     far = [(2.0, -1.0), (2.0, 1.0)]
     one = _points(far + [(0.3, 0.0)])
     two = _points(far + [(0.3, 0.0), (0.3, 0.006)])
-    assert perception.guard_zone(one, 0.4, 0.28, 2) == (False, pytest.approx(math.nan, nan_ok=True),
-                                                        pytest.approx(math.nan, nan_ok=True))
-    assert perception.guard_zone(one, 0.4, 0.28, 1)[0]
-    hit, bearing, rng = perception.guard_zone(two, 0.4, 0.28, 2)
+    assert guard_zone_of(one, 0.4, 0.28, 2) == (False, pytest.approx(math.nan, nan_ok=True),
+                                                 pytest.approx(math.nan, nan_ok=True))
+    assert guard_zone_of(one, 0.4, 0.28, 1)[0]
+    hit, bearing, rng = guard_zone_of(two, 0.4, 0.28, 2)
     assert hit and bearing == pytest.approx(0.0) and rng == pytest.approx(0.3)

@@ -10,21 +10,20 @@ import numpy as np
 import pytest
 
 from contourfollow.controller import supervisor
-from contourfollow.controller.compiled import FastContourFollower, has_numba
 from contourfollow.controller.follower import ContourFollower
 from contourfollow.controller.params import FollowerParams
 from contourfollow.sim.simulator import simulate
 from contourfollow.sim.world import world_from_dict
-from contourfollow.controller.supervisor import ProgressState
+from contourfollow.controller.state import fresh_state
 from contourfollow.types import Mode, Pose2D
 
 
 def _track(points: list[tuple[float, float, float]], radius_m: float = 1.5,
            stuck_s: float = 30.0) -> list[bool]:
-    progress, verdicts = ProgressState(), []
+    sf, _ = fresh_state(0)
+    verdicts = []
     for x, y, t in points:
-        progress, stuck = supervisor.track_progress(progress, x, y, t, radius_m, stuck_s)
-        verdicts.append(stuck)
+        verdicts.append(bool(supervisor.track_progress(sf, x, y, t, radius_m, stuck_s)))
     return verdicts
 
 
@@ -74,15 +73,6 @@ def test_in_a_closet_the_robot_switches_side_every_stuck_s() -> None:
     forced = _closet_run(ContourFollower(_params("right")))
     assert not any(why.startswith("no progress") for why in forced.switch_reason)
     assert np.all(forced.side_sign == 1)
-
-
-@pytest.mark.skipif(not has_numba(), reason="numba (the sim extra) is not installed")
-def test_compiled_controller_switches_side_the_same_way() -> None:
-    ref = _closet_run(ContourFollower(_params("auto")))
-    fast = _closet_run(FastContourFollower(_params("auto")))
-    assert fast.switch_reason == ref.switch_reason
-    assert np.allclose(fast.switch_t_s, ref.switch_t_s) and np.array_equal(fast.side_sign, ref.side_sign)
-    assert np.allclose(fast.pose_true, ref.pose_true, atol=1e-6)
 
 
 def test_stuck_s_is_validated() -> None:

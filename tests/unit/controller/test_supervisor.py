@@ -7,12 +7,20 @@ import math
 
 import numpy as np
 import pytest
+from helpers_kernel import (
+    Supervisor,
+    SupervisorInputs,
+    loss_statistic_of,
+    supervisor_state,
+    transition,
+    with_fields,
+)
 from helpers_wall import make_scan, scan_of_lines
 
 from contourfollow.controller import perception, supervisor
+from contourfollow.controller import state as L
 from contourfollow.controller.follower import ContourFollower
 from contourfollow.controller.params import SupervisorParams, preset
-from contourfollow.controller.supervisor import SupervisorInputs, SupervisorState
 from contourfollow.types import Mode, Pose2D, Side
 
 P = SupervisorParams()  # min_dwell 0.5 s, reacquire_tol 0.15 m, guard_exit_margin 0.03 m, min_reorient 0.2 s
@@ -24,10 +32,11 @@ def inp(t: float = 10.0, heading: float = 0.0, guard: bool = False, grown: bool 
     return SupervisorInputs(t, heading, guard, guard if grown is None else grown, impact, lost, found, d_err)
 
 
-S_WF = SupervisorState(WF, 9.0, "start: wall in sight")
-S_CI = SupervisorState(CI, 9.0, "wall lost: performing the circle", d_err_lost_m=0.05, circle_theta0_rad=0.3)
-S_CI_SEARCH = SupervisorState(CI, 9.0, "start: no wall", circle_theta0_rad=0.0, searching=True)
-S_RE = SupervisorState(RE, 9.0, "guard zone invaded", theta_target_rad=1.0)
+# states as rows (helpers_kernel.supervisor_state); transition() works on a copy, so they can be shared
+S_WF = supervisor_state(WF, 9.0, L.W_START_WALL)
+S_CI = supervisor_state(CI, 9.0, L.W_WALL_LOST, d_err_lost_m=0.05, circle_theta0_rad=0.3)
+S_CI_SEARCH = supervisor_state(CI, 9.0, L.W_START_NO_WALL, circle_theta0_rad=0.0, searching=True)
+S_RE = supervisor_state(RE, 9.0, L.W_GUARD_INVADED, int(WF), theta_target_rad=1.0)
 
 
 # (id, state, inputs, side_sign, last_d_err, expected mode, switched, reason fragment or None)
@@ -74,9 +83,9 @@ TABLE = [
 
 @pytest.mark.parametrize(("state", "i", "sign", "last_d", "mode", "switched", "reason"), [c[1:] for c in TABLE],
                          ids=[c[0] for c in TABLE])
-def test_transition_table(state: SupervisorState, i: SupervisorInputs, sign: int, last_d: float, mode: Mode,
+def test_transition_table(state: Supervisor, i: SupervisorInputs, sign: int, last_d: float, mode: Mode,
                           switched: bool, reason: str | None) -> None:
-    new, did = supervisor.transition(state, i, sign, last_d, P)
+    new, did = transition(state, i, sign, last_d, P)
     assert new.mode is mode
     assert did is switched
     if switched:
@@ -89,34 +98,34 @@ def test_transition_table(state: SupervisorState, i: SupervisorInputs, sign: int
 
 @pytest.mark.parametrize(("sign", "target"), [(+1, 0.3 + math.pi / 2), (-1, 0.3 - math.pi / 2)])
 def test_guard_hit_sets_reorientation_target(sign: int, target: float) -> None:
-    new, _ = supervisor.transition(S_WF, inp(guard=True, impact=0.3), sign, 0.0, P)
+    new, _ = transition(S_WF, inp(guard=True, impact=0.3), sign, 0.0, P)
     assert new.theta_target_rad == pytest.approx(target)
 
 
 def test_loss_stores_d_err_lost_and_switch_heading() -> None:
-    new, _ = supervisor.transition(S_WF, inp(heading=-1.1, lost=True), +1, 0.07, P)
+    new, _ = transition(S_WF, inp(heading=-1.1, lost=True), +1, 0.07, P)
     assert new.d_err_lost_m == 0.07
     assert new.circle_theta0_rad == -1.1
     assert new.searching is False
     # no valid d~ seen before the loss: d~_lost = 0 (back at the desired distance)
-    new, _ = supervisor.transition(S_WF, inp(lost=True), +1, math.nan, P)
+    new, _ = transition(S_WF, inp(lost=True), +1, math.nan, P)
     assert new.d_err_lost_m == 0.0
 
 
 def test_reacquire_tolerance_is_inclusive() -> None:
     p = dataclasses.replace(P, reacquire_tol_m=0.125)
-    s = dataclasses.replace(S_CI, d_err_lost_m=0.0)
-    assert supervisor.transition(s, inp(t=9.6, found=True, d_err=0.125), +1, 0.0, p)[0].mode is WF
-    assert supervisor.transition(s, inp(t=9.6, found=True, d_err=0.125 + 1e-9), +1, 0.0, p)[0].mode is CI
+    s = with_fields(S_CI, d_err_lost_m=0.0)
+    assert transition(s, inp(t=9.6, found=True, d_err=0.125), +1, 0.0, p)[0].mode is WF
+    assert transition(s, inp(t=9.6, found=True, d_err=0.125 + 1e-9), +1, 0.0, p)[0].mode is CI
 
 
 def test_reorientation_updates_target_when_reached_but_zone_still_occupied() -> None:
-    s = dataclasses.replace(S_RE, theta_target_rad=1.0)
-    new, did = supervisor.transition(s, inp(t=9.5, heading=1.02, guard=True, impact=0.8), +1, 0.0, P)
+    s = with_fields(S_RE, theta_target_rad=1.0)
+    new, did = transition(s, inp(t=9.5, heading=1.02, guard=True, impact=0.8), +1, 0.0, P)
     assert did is False and new.mode is RE
     assert new.theta_target_rad == pytest.approx(0.8 + math.pi / 2)
     # not yet at the target: the target is kept
-    new, _ = supervisor.transition(s, inp(t=9.5, heading=0.5, guard=True, impact=0.8), +1, 0.0, P)
+    new, _ = transition(s, inp(t=9.5, heading=0.5, guard=True, impact=0.8), +1, 0.0, P)
     assert new.theta_target_rad == 1.0
 
 
@@ -126,8 +135,8 @@ def test_retarget_rad_sets_how_near_theta_d_a_blocked_turn_takes_a_new_one(retar
     # theta_d = 1.0 and the zone still occupied: 0.3 rad short of it (heading 0.7) is near enough with 0.35,
     # not with the default 0.05; 0.4 short (heading 0.6) is not near enough with either
     p = dataclasses.replace(P, retarget_rad=retarget)
-    s = dataclasses.replace(S_RE, theta_target_rad=1.0)
-    new, did = supervisor.transition(s, inp(t=9.5, heading=heading, guard=True, impact=0.8), +1, 0.0, p)
+    s = with_fields(S_RE, theta_target_rad=1.0)
+    new, did = transition(s, inp(t=9.5, heading=heading, guard=True, impact=0.8), +1, 0.0, p)
     assert did is False and new.mode is RE
     # impact + 90 deg = 2.37, more than min_turn (0.35) beyond the heading
     assert new.theta_target_rad == (pytest.approx(0.8 + math.pi / 2) if expect_new else 1.0)
@@ -137,31 +146,11 @@ def test_retarget_rad_sets_how_near_theta_d_a_blocked_turn_takes_a_new_one(retar
 def test_a_crisp_robot_re_targets_retarget_crisp_rad_short_of_theta_d(crisp: bool, heading: float,
                                                                       expect_new: bool) -> None:
     # the defaults: retarget_rad 0.05 for a robot not measured crisp, retarget_crisp_rad 0.35 for a crisp one
-    s = dataclasses.replace(S_RE, theta_target_rad=1.0)
+    s = with_fields(S_RE, theta_target_rad=1.0)
     got = dataclasses.replace(inp(t=9.5, heading=heading, guard=True, impact=0.8), crisp=crisp)
-    new, did = supervisor.transition(s, got, +1, 0.0, P)
+    new, did = transition(s, got, +1, 0.0, P)
     assert did is False and new.mode is RE
     assert new.theta_target_rad == (pytest.approx(0.8 + math.pi / 2) if expect_new else 1.0)
-
-
-@pytest.mark.parametrize("retarget, crisp, heading", [(0.05, False, 0.7), (0.35, False, 0.7), (0.35, False, 0.6),
-                                                       (0.05, True, 0.7), (0.05, True, 0.6)])
-def test_compiled_supervisor_takes_a_new_target_as_near_theta_d_as_the_reference(retarget: float, crisp: bool,
-                                                                                 heading: float) -> None:
-    fast = pytest.importorskip("contourfollow.controller.compiled._ksupervisor")
-    from contourfollow.controller.compiled import layout
-    from contourfollow.controller.params import FollowerParams
-
-    p = dataclasses.replace(P, retarget_rad=retarget)
-    ref, _ = supervisor.transition(dataclasses.replace(S_RE, theta_target_rad=1.0), dataclasses.replace(
-        inp(t=9.5, heading=heading, guard=True, impact=0.8), crisp=crisp), +1, 0.0, p)
-    pf, _ = layout.pack_params(FollowerParams(supervisor=p))
-    sf, si = layout.fresh_state(0)
-    fast.set_state(sf, si, layout.REORIENT, 9.0, layout.W_GUARD_INVADED, layout.WF, math.nan, 1.0, math.nan, False)
-    fast.transition(pf, sf, si, 9.5, heading, True, True, 0.8, False, False, math.nan, math.nan, +1, 0.0, 0.0, 0.0,
-                    False, crisp)
-    assert si[layout.T_SUP_MODE] == layout.REORIENT
-    assert sf[layout.S_SUP_TARGET] == pytest.approx(ref.theta_target_rad)
 
 
 def test_retarget_rad_must_be_positive() -> None:
@@ -178,10 +167,16 @@ def test_retarget_rad_must_be_positive() -> None:
             SupervisorParams(crisp_response=bad)
 
 
+def _initial(visible: bool) -> Supervisor:
+    sf, si = L.fresh_state(0)
+    supervisor.initial_state(sf, si, 2.0, visible, 0.4)
+    return Supervisor(sf, si)
+
+
 def test_initial_state() -> None:
-    s = supervisor.initial_state(2.0, True, 0.4)
+    s = _initial(True)
     assert (s.mode, s.entered_s, s.searching) == (WF, 2.0, False)
-    s = supervisor.initial_state(2.0, False, 0.4)
+    s = _initial(False)
     assert (s.mode, s.searching, s.circle_theta0_rad) == (CI, True, 0.4)
 
 
@@ -204,7 +199,7 @@ def _with(beams: list[int], far_m: float) -> np.ndarray:
 def _solve(beams: list[int], window: int, target: float) -> float:
     """The far range that puts the loss statistic over beams 0..window exactly at ``target`` (bisection)."""
     lo, hi = 0.6, 7.9
-    f = lambda R: perception.loss_statistic(_with(beams, R)[: LAST + 1], ALPHAS, window) - target  # noqa: E731
+    f = lambda R: loss_statistic_of(_with(beams, R)[: LAST + 1], ALPHAS, window) - target  # noqa: E731
     assert f(lo) < 0 < f(hi)
     for _ in range(100):
         mid = 0.5 * (lo + hi)
@@ -223,7 +218,7 @@ def _count_switches(f: ContourFollower, beams: list[int], far_m: float, t0: floa
         modes.append(st.mode)
         assert st.observation is not None
         # a 1-deg scan from the robot centre samples the paper angles exactly: beams 0..LAST are r[:LAST + 1]
-        s = perception.loss_statistic(r[: LAST + 1], ALPHAS, window)
+        s = loss_statistic_of(r[: LAST + 1], ALPHAS, window)
         above += s > target
         below += s <= target
     switches = sum(a is not b for a, b in zip(modes, modes[1:]))
@@ -259,12 +254,12 @@ def test_no_chattering_at_the_found_threshold() -> None:
 def _turn_in_place(step_rad: float, steps: int, guard_at: float) -> list[tuple[float, Mode]]:
     """Re-orientation turning by ``step_rad`` a step (0.1 s) with the grown zone always occupied and the zone
     without the margin empty from heading ``guard_at`` on: (heading, mode) after each step."""
-    state, out = dataclasses.replace(S_RE, theta_target_rad=math.pi), []
+    state, out = with_fields(S_RE, theta_target_rad=math.pi), []
     for k in range(1, steps + 1):
         h = k * step_rad
         i = inp(t=9.0 + 0.1 * k, heading=float(np.angle(np.exp(1j * h))), guard=h < guard_at, grown=True,
                 impact=h - 0.5)
-        state, _ = supervisor.transition(state, i, +1, 0.0, P)
+        state, _ = transition(state, i, +1, 0.0, P)
         out.append((h, state.mode))
         if state.mode is not RE:
             break
@@ -287,11 +282,11 @@ def test_reorientation_after_half_a_turn_ends_on_the_zone_without_its_margin() -
 @pytest.mark.parametrize("after_rad", [1.0, 2 * math.pi])
 def test_plain_zone_after_rad_sets_the_turn_after_which_the_plain_zone_decides(after_rad: float) -> None:
     p = dataclasses.replace(P, plain_zone_after_rad=after_rad)
-    state, h = dataclasses.replace(S_RE, theta_target_rad=math.pi), 0.0
+    state, h = with_fields(S_RE, theta_target_rad=math.pi), 0.0
     for k in range(1, 200):
         h = k * 0.1
         i = inp(t=9.0 + 0.1 * k, heading=float(np.angle(np.exp(1j * h))), guard=False, grown=True, impact=h - 0.5)
-        state, _ = supervisor.transition(state, i, +1, 0.0, p)
+        state, _ = transition(state, i, +1, 0.0, p)
         if state.mode is not RE:
             break
     assert state.mode is WF and h == pytest.approx(after_rad, abs=0.2)
@@ -300,19 +295,3 @@ def test_plain_zone_after_rad_sets_the_turn_after_which_the_plain_zone_decides(a
 def test_turn_is_summed_whichever_way_the_robot_turns() -> None:
     log = _turn_in_place(-0.1, 200, guard_at=-math.inf)  # the plain zone empty all the time
     assert log[-1][1] is WF and abs(log[-1][0]) == pytest.approx(math.pi, abs=0.2)
-
-
-def test_compiled_supervisor_ends_a_reorientation_after_the_same_turn() -> None:
-    fast = pytest.importorskip("contourfollow.controller.compiled._ksupervisor")
-    from contourfollow.controller.compiled import layout
-    from contourfollow.controller.params import FollowerParams
-
-    pf, _ = layout.pack_params(FollowerParams())
-    sf, si = layout.fresh_state(0)
-    fast.set_state(sf, si, layout.REORIENT, 9.0, layout.W_GUARD_INVADED, layout.WF, math.nan, math.pi, math.nan,
-                   False)
-    ref = _turn_in_place(0.1, 200, guard_at=1.0)
-    for k, (h, mode) in enumerate(ref, start=1):
-        fast.transition(pf, sf, si, 9.0 + 0.1 * k, float(np.angle(np.exp(1j * h))), h < 1.0, True, h - 0.5,
-                        False, False, math.nan, math.nan, +1, 0.0, 0.0, 0.0, False, False)
-        assert si[layout.T_SUP_MODE] == int(mode), k

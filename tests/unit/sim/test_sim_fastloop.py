@@ -9,7 +9,7 @@ import dataclasses
 import numpy as np
 import pytest
 
-from contourfollow.controller.compiled import FastContourFollower, has_numba
+from contourfollow.controller.follower import ContourFollower as FastContourFollower
 from contourfollow.controller.params import preset
 from contourfollow.sim import LidarParams, OdometryModel, RobotParams, RunResult, fastloop, simulate_batch
 from contourfollow.sim.autostart import auto_start
@@ -17,7 +17,6 @@ from contourfollow.sim.grid import load_map, shipped_map
 from contourfollow.sim.world import Circle, Segment, build_world, rectangle
 from contourfollow.types import Pose2D
 
-pytestmark = pytest.mark.skipif(not has_numba(), reason="numba (the sim extra) is not installed")
 
 
 def _python_loop(monkeypatch: pytest.MonkeyPatch, **kw: object) -> list[RunResult]:

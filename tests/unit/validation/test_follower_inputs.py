@@ -8,27 +8,26 @@ import numpy as np
 import pytest
 
 from contourfollow.errors import InputError
-from contourfollow.controller.compiled import FastContourFollower
 from contourfollow.controller.follower import ContourFollower
 from contourfollow.types import Pose2D, Scan
 
 SCAN = Scan(np.full(181, 1.0), -math.pi / 2, math.pi / 180, 0.02, 8.0)
 
 
-@pytest.mark.parametrize("cls", [ContourFollower, FastContourFollower])
+@pytest.mark.parametrize("cls", [ContourFollower])
 def test_params_must_be_follower_params(cls) -> None:
-    with pytest.raises(InputError, match="params must be a contourfollow.controller.params.FollowerParams; got str"):
+    with pytest.raises(InputError, match="params must be a contourfollow.FollowerParams; got str"):
         cls("default")
 
 
-@pytest.mark.parametrize("cls", [ContourFollower, FastContourFollower])
+@pytest.mark.parametrize("cls", [ContourFollower])
 @pytest.mark.parametrize("t", ["1", None, math.nan, math.inf, True])
 def test_time_must_be_a_finite_number(cls, t) -> None:
     with pytest.raises(InputError, match="t_s must be a finite number of seconds"):
         cls().step(SCAN, Pose2D(0.0, 0.0, 0.0), t)
 
 
-@pytest.mark.parametrize("cls", [ContourFollower, FastContourFollower])
+@pytest.mark.parametrize("cls", [ContourFollower])
 def test_integer_and_numpy_times_are_accepted(cls) -> None:
     f = cls()
     c0, _ = f.step(SCAN, Pose2D(0.0, 0.0, 0.0), 0)

@@ -94,7 +94,7 @@ class Baseline:
     def _start_step(self, scan: Scan, odom_pose: Pose2D, t_s: float) -> tuple[perception.ScanPoints, Side]:
         """The input checks of the controller contract, then the scan's points and the side (chosen now if not yet)."""
         check_scan_inputs(scan, odom_pose, t_s)
-        points = perception.scan_points(scan, self.params.laser_mount)
+        points = perception.points_of(scan, self.params.laser_mount)
         if self._side is None:
             self._side = choose_side(points, self.params.side)
         return points, self._side
@@ -119,9 +119,9 @@ def check_scan_inputs(scan: object, odom_pose: object, t_s: float) -> None:
 def ranges_at(points: perception.ScanPoints, bearings_rad: np.ndarray) -> np.ndarray:
     """Ranges from the robot centre at robot-frame bearings (0 ahead, + left); NaN where there is no return.
 
-    The project's beam sampling (:func:`perception.sample_ranges`, which takes the paper's angle, 90 deg = ahead).
+    The project's beam sampling (:func:`perception.sample_ranges_of`, which takes the paper's angle, 90 deg = ahead).
     """
-    return perception.sample_ranges(points, np.asarray(bearings_rad, dtype=float) + math.pi / 2)
+    return perception.sample_ranges_of(points, np.asarray(bearings_rad, dtype=float) + math.pi / 2)
 
 
 def two_beam_wall(a_m: float, b_m: float, theta_rad: float) -> tuple[float, float]:

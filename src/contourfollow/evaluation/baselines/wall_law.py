@@ -2,7 +2,7 @@
 :func:`laws.wall_following`, with no supervisor (no re-orientation at a blocked front, no circle at a lost wall).
 
 Per scan: the side beams and their per-beam wall angles (:func:`perception.observe`), the decentralized Kalman
-filter (:func:`estimation.update`), the paper's distance d_wall = d_000 cos(theta~) (eq. 12), theta_wall' clipped
+filter (:func:`estimation.update`, on a state row of its own), the paper's distance d_wall = d_000 cos(theta~) (eq. 12), theta_wall' clipped
 to the admissible bound of eq. 26, and the law (eqs. 29/44b). When the perpendicular beam has no return the heading
 of the last wall estimate is held (the follower's own fallback). Always reports Mode.WALL_FOLLOWING: comparing it with
 the full controller shows what the switching buys.
@@ -20,6 +20,7 @@ import math
 import numpy as np
 
 from contourfollow.controller import estimation, laws, perception
+from contourfollow.controller import state as L
 from contourfollow.evaluation.baselines import _common as c
 from contourfollow.controller.geometry import wrap_angle
 from contourfollow.controller.params import FollowerParams, WallLawParams
@@ -52,35 +53,42 @@ class WallLawOnly(c.Baseline):
         self.params = params or FollowerParams()
         report = analyse(self.params.wall, self.params.limits.omega_max_radps, self.params.v_mps)
         self._rate_bound = max(0.0, report.admissible_wall_rate_radps)
+        self._pf, self._pi = L.pack_params(self.params)
+        self._nk = self.params.kalman.last_beam_deg - self.params.kalman.first_beam_deg + 1
         self.reset()
 
     def reset(self) -> None:
         """Forget the side, the filter and the time."""
         super().reset()
-        self._kf = estimation.empty_state(self.params.kalman)
+        self._sf, self._si = L.fresh_state(0)
+        estimation.empty_state(self._pf, self._sf, self._si, self._nk)
 
     def step(self, scan: Scan, odom_pose: Pose2D, t_s: float) -> tuple[Command, Status]:
         """One control step (the ContourFollower contract)."""
         points, side = self._start_step(scan, odom_pose, t_s)
         p, heading = self.params, odom_pose.theta_rad
-        obs = perception.observe(points, heading, side, p, perception.front_distance(p.d_des_m, p.guard))
-        z = obs.beam_angles_rad[p.kalman.first_beam_deg: p.kalman.last_beam_deg + 1]
+        obs = perception.observe_of(points, heading, side, p, perception.front_distance(p.d_des_m, p.guard))
+        z = np.ascontiguousarray(obs.beam_angles_rad[p.kalman.first_beam_deg: p.kalman.last_beam_deg + 1])
         dt = self._elapsed_s(t_s)
+        sf, si = self._sf, self._si
         if np.isfinite(z).any():
-            self._kf = estimation.update(self._kf, z, p.kalman, dt)
+            estimation.update(self._pf, self._pi, sf, si, z, self._nk, dt)
         else:
-            self._kf = estimation.predict_only(self._kf, p.kalman)
-        kf, est = self._kf, None
-        if not kf.initialised:
+            estimation.predict_only(self._pf, sf, si, self._nk)
+        est = None
+        if not si[L.T_KF_INIT]:
             raw = Command(p.v_mps, 0.0)
         else:
-            theta_err = float(wrap_angle(kf.theta_rad - heading))
+            theta = float(sf[L.S_KF_THETA])
+            theta_err = float(wrap_angle(theta - heading))
             d_wall = obs.d000_m * math.cos(theta_err) if np.isfinite(obs.d000_m) else math.nan
-            rate = estimation.clip_rate(kf.rate_radps, self._rate_bound)
-            est = WallEstimate(kf.theta_rad, rate, d_wall, theta_err, p.d_des_m - d_wall, kf.p_rad2)
+            rate = float(estimation.clip_rate(sf[L.S_KF_RATE], self._rate_bound))
+            est = WallEstimate(theta, rate, d_wall, theta_err, p.d_des_m - d_wall, float(sf[L.S_KF_P]))
+            w, t = p.wall, p.turn
             if math.isfinite(d_wall):
-                raw = laws.wall_following(theta_err, p.d_des_m - d_wall, rate, p.v_mps, side.sign, p.wall)
+                raw = Command(*laws.wall_following(theta_err, p.d_des_m - d_wall, rate, p.v_mps, side.sign,
+                                                   w.K_theta_radps, w.k_theta_per_rad, w.k1_per_m2, w.d_s_m))
             else:
-                raw = Command(p.v_mps, laws.heading_regulator(theta_err, p.turn))
+                raw = Command(p.v_mps, laws.heading_regulator(theta_err, t.K_theta_radps, t.k_theta_per_rad))
         cmd, saturated = c.clip(raw, p.limits)
         return cmd, c.status(Mode.WALL_FOLLOWING, side, est, "wall-following law only", 0.0, saturated)

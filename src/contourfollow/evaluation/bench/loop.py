@@ -2,15 +2,13 @@
 
 All runs use the settings of a bare map YAML (:data:`contourfollow.scenarios.MAP_DEFAULTS`: 0.3 m/s, 0.4 m) with
 the default robot, 181-beam lidar and odometry noise, from automatic starts. Every controller of
-:func:`controllers` is measured through its public API: the reference ``ContourFollower`` and, when the package
-has it, the compiled ``contourfollow.controller.compiled.FastContourFollower``. The "none" rows replace the controller by one
-that turns on the spot (no collisions, full scans every step): what the loop costs without a controller, the
+:func:`controllers` is measured through its public API. The "none" rows replace the controller by one that turns
+on the spot (no collisions, full scans every step): what the loop costs without a controller, the
 ceiling a faster controller can reach.
 """
 
 from __future__ import annotations
 
-import importlib
 import math
 import statistics
 import time
@@ -68,24 +66,17 @@ class _Recorder:
         return self.inner.step(scan, odom_pose, t_s)
 
 
-NONE = "none (turn on the spot)"  # stepped by the Python loop (the compiled loop takes FastContourFollower only)
+NONE = "none (turn on the spot)"  # a Python controller: the loop steps it one Scan at a time
 
 
 def controllers() -> dict[str, Callable[[FollowerParams], Any]]:
-    """Name -> factory of every contour follower the package offers (the compiled one only when it is there)."""
-    out: dict[str, Callable[[FollowerParams], Any]] = {"ContourFollower": ContourFollower}
-    try:
-        fast = importlib.import_module("contourfollow.controller.compiled")
-    except ImportError:
-        return out
-    if getattr(fast, "has_numba", lambda: False)():
-        out["FastContourFollower"] = fast.FastContourFollower
-    return out
+    """Name -> factory of every contour follower the package offers."""
+    return {"ContourFollower": ContourFollower}
 
 
 def fastest() -> str:
-    """The name of the controller expected to be fastest (the compiled one when present)."""
-    return list(controllers())[-1]
+    """The name of the controller expected to be fastest."""
+    return "ContourFollower"
 
 
 def starts(grid: OccupancyGrid, n: int, seed: int = 0) -> list[Pose2D]:

@@ -1,10 +1,9 @@
-"""Property tests: on any scans and odometry the compiled controller answers exactly as the reference, and its
-commands are finite and within the limits.
+"""Property tests: on any scans and odometry the controller's commands are finite and within the limits, and
+two controllers given the same sequence answer the same (nothing but the inputs decides an answer).
 
 About 1,000 sequences (some 6,000 steps) of up to 12 steps mix real-wall scans of several layouts with
 adversarial ones: empty, all-NaN, all-inf, negative, huge and denormal ranges, layouts that change mid-run,
-repeated scans and stamps (the watchdog), time that stalls or goes back, and odometry that is non-finite or jumps. Both controllers run free (no state is copied
-between them): a short sequence cannot grow last-bit differences past the 1e-9 tolerance.
+repeated scans and stamps (the watchdog), time that stalls or goes back, and odometry that is non-finite or jumps.
 """
 
 from __future__ import annotations
@@ -13,17 +12,14 @@ import math
 
 import numpy as np
 import pytest
-from helpers_fast import differences
+from helpers_controller import differences
 from helpers_wall import scan_of_lines, unicycle
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from contourfollow.controller.compiled import FastContourFollower, has_numba
 from contourfollow.controller.follower import ContourFollower
 from contourfollow.controller.params import FollowerParams, preset
 from contourfollow.types import Pose2D, Scan
-
-pytestmark = pytest.mark.skipif(not has_numba(), reason="numba (the sim extra) is not installed")
 
 COMMON = settings(deadline=None, suppress_health_check=[HealthCheck.too_slow, HealthCheck.data_too_large])
 SPECIALS = np.array([np.inf, -np.inf, np.nan, -1.0, -1e-9, 0.0, 1e300, -1e300, 5e-324, 1e-300])
@@ -87,10 +83,10 @@ def _check_command(cmd: object, p: FollowerParams) -> None:
 
 @settings(COMMON, max_examples=1000)
 @given(data=st.data(), which=st.integers(0, len(PARAMS) - 1), steps=st.integers(1, 12))
-def test_fast_controller_answers_as_the_reference_on_adversarial_sequences(data: st.DataObject, which: int,
-                                                                           steps: int) -> None:
+def test_adversarial_sequences_give_bounded_commands_and_the_same_answers_twice(data: st.DataObject, which: int,
+                                                                              steps: int) -> None:
     p = PARAMS[which]
-    fast, ref = FastContourFollower(p), ContourFollower(p)
+    fast, ref = ContourFollower(p), ContourFollower(p)
     pose = Pose2D(data.draw(MODERATE), data.draw(st.one_of(st.floats(0.3, 0.8), st.floats(-0.8, -0.3))),
                   data.draw(st.one_of(st.floats(-0.8, 0.8), st.floats(2.3, 4.0), MODERATE)))
     t = data.draw(MODERATE)
@@ -116,9 +112,9 @@ def test_fast_controller_answers_as_the_reference_on_adversarial_sequences(data:
 
 def test_reset_forgets_everything() -> None:
     p = preset("default")
-    fast, ref = FastContourFollower(p), ContourFollower(p)
+    fast, ref = ContourFollower(p), ContourFollower(p)
     angles = -math.pi / 2 + np.arange(181) * math.pi / 180
-    for f in (fast, ref):
+    for f in (fast,):  # only one of the two has seen anything before the reset
         for k in range(30):  # a left wall: the side chosen is left, the run goes on
             pose = Pose2D(0.02 * k, -0.5, 0.0)
             f.step(Scan(scan_of_lines(pose, [(0.0, 1.0, 0.0)], angles), -math.pi / 2, math.pi / 180, 0.02, 8.0,
@@ -131,14 +127,13 @@ def test_reset_forgets_everything() -> None:
     assert fast.side == ref.side and fast.side is not None and fast.side.name == "RIGHT"
 
 
-def test_bad_input_raises_the_same_errors() -> None:
+def test_bad_input_raises_one_line_errors_naming_the_argument() -> None:
     from contourfollow.errors import InputError
 
-    fast = FastContourFollower(preset("default"))
+    fast = ContourFollower(preset("default"))
     scan = Scan(np.ones(5), 0.0, 0.1, 0.02, 8.0)
-    for args in ((np.ones(5), Pose2D(0, 0, 0), 0.0), (scan, (0, 0, 0), 0.0), (scan, Pose2D(0, 0, 0), math.nan)):
-        with pytest.raises(InputError) as e_fast:
+    for args, name in (((np.ones(5), Pose2D(0, 0, 0), 0.0), "scan"), ((scan, (0, 0, 0), 0.0), "odom_pose"),
+                       ((scan, Pose2D(0, 0, 0), math.nan), "t_s")):
+        with pytest.raises(InputError) as err:
             fast.step(*args)  # type: ignore[arg-type]
-        with pytest.raises(InputError) as e_ref:
-            ContourFollower(preset("default")).step(*args)  # type: ignore[arg-type]
-        assert str(e_fast.value) == str(e_ref.value)
+        assert str(err.value).startswith(name) and "\n" not in str(err.value)

@@ -2,7 +2,7 @@
 
 numba caches a compiled function under its own source file's stamp only: when a function it calls, defined in
 another file, changes, the stale machine code is loaded again. The controller kernels call each other across
-``fast/_k*.py`` and the compiled loop calls them and the casters, so :func:`refresh` hashes all of those sources and
+the controller's modules and the compiled loop calls them and the casters, so :func:`refresh` hashes all of those sources and
 deletes their cache entries when the hash differs from the one recorded with the cache (a changed kernel file
 means one recompilation, about a minute). Where the cache directory is not writable nothing is done (an installed
 package does not change).
@@ -12,15 +12,13 @@ from __future__ import annotations
 
 import functools
 import hashlib
-import importlib.util
 from pathlib import Path
 
 KERNEL_MODULES = (
-    "contourfollow.controller.compiled._kgeom", "contourfollow.controller.compiled._kperception", "contourfollow.controller.compiled._kestimation",
-    "contourfollow.controller.compiled._ksupervisor", "contourfollow.controller.compiled._klaws", "contourfollow.controller.compiled._kresponse",
-    "contourfollow.controller.compiled._kfollower", "contourfollow.controller.response",
-    "contourfollow.controller.compiled.layout", "contourfollow.types", "contourfollow.controller.perception", "contourfollow.sim._gridjit",
-    "contourfollow.sim._numba_kernels", "contourfollow.sim._loopjit",
+    "contourfollow.controller.geometry", "contourfollow.controller.perception", "contourfollow.controller.estimation",
+    "contourfollow.controller.supervisor", "contourfollow.controller.laws", "contourfollow.controller.response",
+    "contourfollow.controller.step", "contourfollow.controller.state", "contourfollow.types",
+    "contourfollow.sim._gridjit", "contourfollow.sim._numba_kernels", "contourfollow.sim._loopjit",
 )
 _STAMP = "contourfollow-kernels.stamp"
 
@@ -28,12 +26,10 @@ _STAMP = "contourfollow-kernels.stamp"
 @functools.lru_cache(maxsize=1)
 def refresh() -> None:
     """Delete the kernels' numba cache files if any kernel source changed since they were written (once a process)."""
-    files = []
-    for name in KERNEL_MODULES:
-        spec = importlib.util.find_spec(name)
-        if spec is None or spec.origin is None:
-            return
-        files.append(Path(spec.origin))
+    package = Path(__file__).resolve().parents[1]  # found without importing them (this runs while they import)
+    files = [package / (name.removeprefix("contourfollow.").replace(".", "/") + ".py") for name in KERNEL_MODULES]
+    if not all(f.is_file() for f in files):
+        return
     refresh_files(files, files[0].parent / "__pycache__" / _STAMP)
 
 

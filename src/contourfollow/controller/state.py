@@ -1,13 +1,14 @@
-"""Flat-array layout shared by the compiled controller and its Python wrapper (pure Python: no numba here).
+"""The controller's one state record: the flat rows the compiled step reads and writes (no numba here).
 
-The compiled step works on four rows per robot: float parameters ``pf`` and integer parameters ``pi`` (packed once
-from a :class:`~contourfollow.controller.params.FollowerParams` by :func:`pack_params`), and the float state ``sf`` and integer
-state ``si`` (everything :class:`~contourfollow.controller.follower.ContourFollower` keeps in its ``_Memory``). It writes one
-row of float outputs ``of`` and one of integer outputs ``oi`` per robot, and optionally the observation's arrays.
+The step works on four rows per robot: float parameters ``pf`` and integer parameters ``pi`` (packed once from a
+:class:`~contourfollow.controller.params.FollowerParams` by :func:`pack_params`), and the float state ``sf`` and
+integer state ``si`` (everything the controller remembers between steps; :func:`fresh_state` is a controller that
+has seen nothing). It writes one row of float outputs ``of`` and one of integer outputs ``oi`` per robot, and
+optionally the observation's arrays.
 The names below are column indices; numba reads them as compile-time constants.
 
-Switch reasons are integer codes with one integer argument; :func:`reason_text` turns them into the reference's
-strings.
+Switch reasons are integer codes with one integer argument; :func:`reason_text` turns them into the
+strings of ``Status.switch_reason``.
 """
 
 from __future__ import annotations
@@ -96,7 +97,7 @@ _REASONS = {
 
 
 def reason_text(code: int, arg: int, params: FollowerParams) -> str:
-    """The reference controller's switch reason for a (code, argument) pair written by the kernel."""
+    """The switch reason (``Status.switch_reason``) of a (code, argument) pair written by the step."""
     return _reason_text(int(code), int(arg), params.scan_timeout_s, params.supervisor.small_orbit_m,
                         params.supervisor.stuck_s)
 
@@ -173,7 +174,7 @@ def pack_params(params: FollowerParams) -> tuple[np.ndarray, np.ndarray]:
     Besides the fields themselves: the circle radius R (``radius_m``), the guard zone's d_front and the circle's
     speed (``perception.guard_front_m``, ``laws.circle_speed``), whether the speed governor is on (a deceleration
     is set), the admissible theta_wall' bound of eq. 26
-    (as the reference computes it at construction), the forced side (+1 right, -1 left, 0 auto) and the distance
+    (eq. 26, once per parameter set), the forced side (+1 right, -1 left, 0 auto) and the distance
     estimator (1 = line).
     """
     pf, pi = _packed(params)

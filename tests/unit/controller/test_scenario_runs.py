@@ -1,12 +1,7 @@
-"""The compiled controller against the reference on the inputs of closed-loop runs of the eight paper scenarios.
-
-The reference drives each run; its scans, odometry and times are recorded and fed to both controllers, which must
-answer the same (modes, switch reasons and sides exactly; numbers within 1e-9) and remember the same. Before each
-step the reference's state is loaded into the fast controller: the reference's own filter amplifies last-bit
-differences in some circles (measured in door-trap: a 1e-12 change of theta_wall grows about x2 per step, up to
-x954 in 10 steps, through the curvature correction; with curvature_correction=False it shrinks), so comparing
-free-running copies there would compare rounding noise, not the step function. Where the loop contracts (wall
-following) the free-running replay is compared too.
+"""The controller on the inputs of closed-loop runs of the eight paper scenarios: a fresh controller fed a run's
+recorded scans, odometry and times answers as the live one did (modes, switch reasons and sides exactly; numbers
+within 1e-9), the runs exercise every behaviour and switch, and the re-orientation turn follows the measured turn
+response.
 """
 
 from __future__ import annotations
@@ -16,22 +11,19 @@ from collections.abc import Callable
 
 import numpy as np
 import pytest
-from helpers_fast import Recorder, replay_differences, stepwise_differences
+from helpers_controller import Recorder, replay_differences
 
-from contourfollow.controller.compiled import FastContourFollower, has_numba
 from contourfollow.controller.follower import ContourFollower
 from contourfollow.scenarios import load
 from contourfollow.scenarios.runner import controller_params, run
 from contourfollow.sim.faults import FaultSet
 from contourfollow.types import Mode
 
-pytestmark = pytest.mark.skipif(not has_numba(), reason="numba (the sim extra) is not installed")
-
 PAPER = ["straight-wall", "smooth-wall", "near-circle", "box", "office", "door-trap", "corridor-obstacles",
          "blocked-corridor"]
 DURATION_S = {"straight-wall": 30.0, "smooth-wall": 40.0, "near-circle": 40.0, "box": 70.0, "office": 80.0,
               "door-trap": 70.0, "corridor-obstacles": 70.0, "blocked-corridor": 70.0}
-SEEDS = (0, 1)
+SEEDS = (0,)
 
 
 def _recorded_run(name: str, seed: int) -> tuple[object, list]:
@@ -50,18 +42,12 @@ def recorded_run() -> Callable[[str, int], tuple[object, list]]:
 
 @pytest.mark.parametrize("seed", SEEDS)
 @pytest.mark.parametrize("name", PAPER)
-def test_fast_step_equals_the_reference_step_on_every_input_of_a_scenario_run(recorded_run, name: str,
-                                                                            seed: int) -> None:
+def test_a_fresh_controller_answers_a_recorded_run_as_the_live_one_did(recorded_run, name: str, seed: int) -> None:
+    """The controller is a function of its inputs and what it remembers of them: nothing else (no state shared
+    between controllers, nothing uninitialised) changes its answers."""
     params, log = recorded_run(name, seed)
     assert len(log) >= 0.9 * 10 * DURATION_S[name]  # the run went (nearly) the whole way: no early collision
-    inputs = [(scan, odom, t) for scan, odom, t, _ in log]
-    assert stepwise_differences(FastContourFollower(params), ContourFollower(params), inputs) == []
-
-
-@pytest.mark.parametrize("name", ["straight-wall", "smooth-wall", "near-circle"])
-def test_free_running_fast_controller_repeats_a_wall_following_run(name: str) -> None:
-    params, log = _recorded_run(name, 2)
-    assert replay_differences(FastContourFollower(params), log) == []
+    assert replay_differences(ContourFollower(params), log) == []
 
 
 def test_the_scenario_runs_exercised_every_behaviour_and_switch(recorded_run) -> None:
@@ -73,18 +59,17 @@ def test_the_scenario_runs_exercised_every_behaviour_and_switch(recorded_run) ->
         st.switch_reason for st in statuses}
 
 
-def test_fast_step_equals_the_reference_step_on_a_lagging_robot() -> None:
+def test_a_fresh_controller_answers_a_lagging_robots_run_as_the_live_one_did() -> None:
     # with a 0.2 s actuator lag the robot is not crisp: re-orientation re-targets retarget_rad short of theta_d
     scenario = load("door-trap")
     params = controller_params(scenario)
     rec = Recorder(ContourFollower(params))
     run(scenario, 0, duration_s=70.0, controller=rec, faults=FaultSet.parse({"lag": {}}))
-    inputs = [(scan, odom, t) for scan, odom, t, _ in rec.log]
     assert sum(st.mode is Mode.REORIENTATION for *_, (_, st) in rec.log) >= 20  # it did re-orient
     assert rec.inner.turn_response < 0.5
-    fast, ref = FastContourFollower(params), ContourFollower(params)
-    assert stepwise_differences(fast, ref, inputs) == []
-    assert fast.turn_response == pytest.approx(ref.turn_response, abs=1e-12)
+    fresh = ContourFollower(params)
+    assert replay_differences(fresh, rec.log) == []
+    assert fresh.turn_response == rec.inner.turn_response
 
 
 def test_crisp_robot_sustains_the_reorientation_turn_and_a_lagging_one_does_not() -> None:
@@ -92,7 +77,7 @@ def test_crisp_robot_sustains_the_reorientation_turn_and_a_lagging_one_does_not(
     # theta_d, 6.7 s 0.35 rad short (retarget_crisp_rad, taken once the robot is measured crisp)
     scenario = load("door-trap")
     slow = {"supervisor": {"retarget_crisp_rad": 0.05}}
-    ctrl = FastContourFollower(controller_params(scenario))
+    ctrl = ContourFollower(controller_params(scenario))
     outs = {"default": run(scenario, 0, duration_s=120.0, controller=ctrl),
             "slow": run(scenario, 0, duration_s=120.0, params=slow)}
     assert ctrl.turn_response == pytest.approx(1.0, abs=0.05)

@@ -5,7 +5,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from contourfollow.controller.compiled import jitcache
+from contourfollow.controller import jitcache
 
 
 def test_a_changed_source_drops_the_cache_of_every_kernel_file(tmp_path: Path) -> None:

@@ -1,8 +1,9 @@
-"""Compiled counterpart of :class:`contourfollow.controller.follower.ContourFollower`, method by method (imports numba).
+"""The controller's step: perception -> estimation -> supervisor -> law for one robot, on flat rows.
 
-``step`` is ``ContourFollower.step`` on flat rows (see :mod:`contourfollow.controller.compiled.layout`): parameters ``pf, pi``,
-state ``sf, si`` (updated in place), outputs ``of, oi`` and, when ``want_obs``, the observation's per-beam arrays
-in ``ob``. ``step_rows`` / ``step_rows_parallel`` step many robots from arrays (one bank row per robot).
+``step`` works on the rows of :mod:`contourfollow.controller.state`: parameters ``pf, pi``, state ``sf, si``
+(updated in place), outputs ``of, oi`` and, when ``want_obs``, the observation's per-beam arrays in ``ob``.
+``step_rows`` / ``step_rows_parallel`` step many robots from arrays (one bank row per robot).
+:class:`~contourfollow.controller.follower.ContourFollower` is the class over it.
 """
 
 from __future__ import annotations
@@ -12,16 +13,16 @@ import math
 import numpy as np
 from numba import njit, prange
 
-from contourfollow.controller.compiled import _kestimation as kf
-from contourfollow.controller.compiled import _kresponse
-from contourfollow.controller.compiled._kgeom import circular_mean, count_finite, pairwise_sum, wrap_angle
-from contourfollow.controller.compiled._klaws import circle_rate, heading_regulator, lyapunov, orbit_rate, stopping_speed, \
+from contourfollow.controller import estimation as kf
+from contourfollow.controller import response as _kresponse
+from contourfollow.controller.geometry import circular_mean, count_finite, pairwise_sum, wrap_angle
+from contourfollow.controller.laws import circle_rate, circle_reference, heading_regulator, lyapunov, orbit_rate, stopping_speed, \
     wall_following
-from contourfollow.controller.compiled._kperception import beam_directions, close_gaps, free_along_arc, guard_zone, is_valid, \
+from contourfollow.controller.perception import beam_directions, close_gaps, free_along_arc, guard_zone, is_valid, \
     nearest_side_point, observe, scan_points
-from contourfollow.controller.compiled._ksupervisor import initial_state, track_orbit, track_progress, transition
-from contourfollow.controller.compiled.layout import *  # noqa: F403 (the column names)
+from contourfollow.controller.supervisor import initial_state, orbit_closed, track_orbit, track_progress, transition
 from contourfollow.controller.perception import FOV_EDGE_RAD
+from contourfollow.controller.state import *  # noqa: F403 (the column names)
 
 _TWO_DEG = math.radians(2.0)
 _HALF_PI = 0.5 * math.pi
@@ -31,7 +32,7 @@ E_THETA, E_RATE, E_D_WALL, E_THETA_ERR, E_D_ERR, E_VAR = range(6)
 
 @njit(cache=True)
 def watchdog(pf, pi, sf, si, ranges, range_min, range_max, stamp, ox, oy, oth, t):
-    """ContourFollower._watchdog: ``(reason, argument)`` to stop (bad odometry, stale or frozen scans) or (0, 0)."""
+    """``(reason, argument)`` to stop (bad odometry, stale or frozen scans) or (0, 0)."""
     if not (math.isfinite(ox) and math.isfinite(oy) and math.isfinite(oth)):
         return W_ODOMETRY, 0
     nb = ranges.size
@@ -76,7 +77,7 @@ def watchdog(pf, pi, sf, si, ranges, range_min, range_max, stamp, ox, oy, oth, t
 
 @njit(cache=True)
 def stopped_status(sf, si, reason, arg, t, of, oi):
-    """ContourFollower._stopped_status: the current behaviour ends (supervisor and filter forgotten)."""
+    """The current behaviour ends (supervisor and filter forgotten)."""
     si[T_SUP_SET] = 0
     si[T_KF_INIT] = 0
     sf[S_ORBIT_X] = math.nan
@@ -94,7 +95,7 @@ def stopped_status(sf, si, reason, arg, t, of, oi):
 
 @njit(cache=True)
 def choose_side(pf, pi, n, xy, b, beam, inc, n_beams, heading):
-    """ContourFollower._choose_side: the forced side, or the nearer visible wall (right when neither is)."""
+    """The forced side, or the nearer visible wall (right when neither is)."""
     if pi[Q_SIDE] != 0:
         return pi[Q_SIDE]
     nl = pi[Q_LAST_BEAM] + 1
@@ -112,17 +113,17 @@ def choose_side(pf, pi, n, xy, b, beam, inc, n_beams, heading):
 
 @njit(cache=True)
 def wall_curvature(pf, pi, sf, si):
-    """ContourFollower._wall_curvature: signed wall curvature from theta_wall'/v moved to the wall (1/m)."""
+    """Signed wall curvature from theta_wall'/v moved to the wall (1/m)."""
     if not pi[Q_CURVATURE] or not si[T_KF_INIT] or si[T_SIDE] == 0:
         return 0.0
     k_path = kf.clip_rate(sf[S_KF_RATE], pf[P_RATE_BOUND]) / pf[P_V]
     den = 1.0 + si[T_SIDE] * k_path * pf[P_D_DES]
-    return k_path / (den if den > 0.2 else 0.2)  # Python's max(0.2, den)
+    return k_path / (den if den > 0.2 else 0.2)  # max(0.2, den), NaN-safe as Python's max
 
 
 @njit(cache=True)
 def wall_angles(pf, pi, sf, si, angles, chord, z):
-    """ContourFollower._wall_angles: per-beam wall angles for the filter, curvature-corrected when enabled."""
+    """Per-beam wall angles for the filter, curvature-corrected when enabled."""
     first = pi[Q_FIRST_BEAM]
     kappa = wall_curvature(pf, pi, sf, si)
     for k in range(z.size):
@@ -134,7 +135,7 @@ def wall_angles(pf, pi, sf, si, angles, chord, z):
 
 @njit(cache=True)
 def line_distance(pf, pi, sf, si, px, py, angles, theta_wall, theta_err):
-    """ContourFollower._line_distance: distance to the line along theta_wall through the centroid of the
+    """Distance to the line along theta_wall through the centroid of the
     end-points that agree with it (beams 0..lost_window always), corrected for curvature."""
     nl = px.size
     near = pi[Q_LOST_WINDOW] + 1
@@ -160,7 +161,7 @@ def line_distance(pf, pi, sf, si, px, py, angles, theta_wall, theta_err):
 
 @njit(cache=True)
 def estimate_from_state(pf, pi, sf, si, px, py, angles, d000, heading, est):
-    """ContourFollower._estimate_from_state: fills ``est``; False where the reference returns None."""
+    """The estimate from the filter's state, into ``est``; False when the filter has none yet."""
     if not si[T_KF_INIT]:
         return False
     theta = sf[S_KF_THETA]
@@ -181,7 +182,7 @@ def estimate_from_state(pf, pi, sf, si, px, py, angles, d000, heading, est):
 
 @njit(cache=True)
 def estimate(pf, pi, sf, si, z, px, py, angles, d000, heading, t, est):
-    """ContourFollower._estimate: one filter cycle (update, or predict only when no beam has an angle)."""
+    """One filter cycle (update, or predict only when no beam has an angle)."""
     t_prev = sf[S_T_PREV]
     dt = pf[P_DT] if not math.isfinite(t_prev) or t <= t_prev else t - t_prev
     if count_finite(z, z.size) > 0:
@@ -193,7 +194,7 @@ def estimate(pf, pi, sf, si, z, px, py, angles, d000, heading, t, est):
 
 @njit(cache=True)
 def law(pf, sf, si, has_est, est, heading, t, sign, n, xy, beam, inc, n_beams):
-    """ContourFollower._law: the command of the current behaviour, ``(v, omega)`` before clipping."""
+    """The command of the current behaviour, ``(v, omega)`` before clipping."""
     mode = si[T_SUP_MODE]
     if mode == REORIENT:
         return 0.0, heading_regulator(wrap_angle(sf[S_SUP_TARGET] - heading), pf[P_TURN_K], pf[P_TURN_KTH])
@@ -209,9 +210,8 @@ def law(pf, sf, si, has_est, est, heading, t, sign, n, xy, beam, inc, n_beams):
                 theta_err = wrap_angle(beta + sign * _HALF_PI)
                 return wall_following(theta_err, radius - rho, orbit_rate(theta_err, rho, v, sign), v, sign,
                                       pf[P_WALL_K], pf[P_WALL_KTH], pf[P_WALL_K1], pf[P_WALL_DS])
-        rate = circle_rate(v, radius, sign)
-        ref = sf[S_SUP_THETA0] + rate * (t - sf[S_SUP_ENTERED])
-        return v, rate + heading_regulator(wrap_angle(ref - heading), pf[P_TURN_K], pf[P_TURN_KTH])
+        ref = circle_reference(sf[S_SUP_THETA0], sf[S_SUP_ENTERED], t, v, radius, sign)
+        return v, circle_rate(v, radius, sign) + heading_regulator(wrap_angle(ref - heading), pf[P_TURN_K], pf[P_TURN_KTH])
     if not has_est:
         return v, 0.0
     if not math.isfinite(est[E_D_ERR]):  # following, no wall in this scan: hold the last estimate's heading
@@ -222,7 +222,7 @@ def law(pf, sf, si, has_est, est, heading, t, sign, n, xy, beam, inc, n_beams):
 
 @njit(cache=True)
 def clip(pf, v, omega):
-    """ContourFollower._clip: finite, within the limits; saturated when |omega| was beyond or not finite."""
+    """Finite, within the limits; saturated when |omega| was beyond or not finite."""
     w_max = pf[P_OMEGA_MAX]
     w = omega if math.isfinite(omega) else 0.0
     vv = v if math.isfinite(v) else 0.0
@@ -233,13 +233,13 @@ def clip(pf, v, omega):
 @njit(cache=True)
 def step(pf, pi, sf, si, ranges, angle_min, inc, range_min, range_max, stamp, ox, oy, oth, t,
          of, oi, ob, want_obs, directions):
-    """ContourFollower.step: perception -> estimation -> supervisor -> law for one robot (``directions``: the
+    """Perception -> estimation -> supervisor -> law for one robot (``directions``: the
     scan layout's beam_directions table, or an empty (3, 0) array)."""
     _kresponse.measure(sf, oth, t)
     reason, arg = watchdog(pf, pi, sf, si, ranges, range_min, range_max, stamp, ox, oy, oth, t)
     if reason != W_NONE:
         stopped_status(sf, si, reason, arg, t, of, oi)
-        sf[S_RESP_COMMAND] = 0.0
+        _kresponse.commanded(sf, 0.0)
         return
     n_beams, inc_abs = ranges.size, abs(inc)
     if directions.shape[1] != n_beams:
@@ -306,7 +306,7 @@ def step(pf, pi, sf, si, ranges, angle_min, inc, range_min, range_max, stamp, ox
         sf[S_ORBIT_X] = math.nan
     else:
         track_orbit(sf, ox, oy, heading, radius)
-    small = radius > 0.0 and abs(sf[S_ORBIT_TURNED]) >= 2.0 * math.pi
+    small = orbit_closed(sf, radius)
     raw = wrap_angle(circular_mean(z, z.size) - heading) if count_finite(z, z.size) > 0 else math.nan
     switched = transition(pf, sf, si, t, heading, hit, grown, impact, lost, found,
                           est[E_D_ERR] if has_est else math.nan, raw, sign, sf[S_LAST_D_ERR], ox, oy, small,
@@ -324,7 +324,7 @@ def step(pf, pi, sf, si, ranges, angle_min, inc, range_min, range_max, stamp, ox
     if has_est and si[T_SUP_MODE] == WF and not lost:
         sf[S_LAST_D_ERR] = est[E_D_ERR]
     sf[S_T_PREV] = t
-    sf[S_RESP_COMMAND] = w
+    _kresponse.commanded(sf, w)
 
     of[O_V], of[O_OMEGA] = v, w
     of[O_THETA_WALL], of[O_RATE], of[O_D_WALL] = est[E_THETA], est[E_RATE], est[E_D_WALL]

@@ -1,5 +1,5 @@
-"""The simulator steps FastContourFollower from arrays (``array_batch``) and records the same RunResult as with the
-reference controller, stepped one Scan object at a time."""
+"""The simulator steps ContourFollower from arrays (``array_batch``) and records the same RunResult as when it steps
+the same controller one Scan object at a time through ``step()`` (a wrapper that has no array API)."""
 
 from __future__ import annotations
 
@@ -9,14 +9,13 @@ import math
 import numpy as np
 import pytest
 
-from contourfollow.controller.compiled import FastContourFollower, has_numba
+from helpers_controller import Recorder
+
 from contourfollow.controller.follower import ContourFollower
 from contourfollow.scenarios import build_dataclass, load
 from contourfollow.scenarios.runner import build_env, controller_params, pick_start
 from contourfollow.sim import LidarParams, OdometryModel, RobotParams, RunResult, simulate, simulate_batch, simulate_scan
 from contourfollow.types import Pose2D
-
-pytestmark = pytest.mark.skipif(not has_numba(), reason="numba (the sim extra) is not installed")
 
 ANGLES = {"theta_wall_rad", "theta_err_rad"}
 
@@ -54,22 +53,23 @@ def _setup(name: str, seed: int):
 
 
 @pytest.mark.parametrize(("name", "duration_s"), [("straight-wall", 30.0), ("box", 45.0)])
-def test_same_seed_same_run_result_with_the_fast_controller(name: str, duration_s: float) -> None:
+def test_same_seed_same_run_result_from_arrays_or_from_scans(name: str, duration_s: float) -> None:
     params, env, kw, start = _setup(name, 3)
-    ref = simulate(env, ContourFollower(params), start, duration_s=duration_s, seed=3, **kw)
-    fast = simulate(env, FastContourFollower(params), start, duration_s=duration_s, seed=3, **kw)
+    ref = simulate(env, Recorder(ContourFollower(params)), start, duration_s=duration_s, seed=3, **kw)
+    fast = simulate(env, ContourFollower(params), start, duration_s=duration_s, seed=3, **kw)
     assert_same_run(fast, ref)
     if name == "box":  # the run went round corners: switches happened and were recorded alike
         assert len(ref.switch_reason) >= 4
 
 
-def test_batch_of_fast_controllers_equals_batch_of_references_threads_or_not() -> None:
+def test_batch_from_arrays_equals_the_batch_stepped_scan_by_scan_threads_or_not() -> None:
     params, env, kw, start = _setup("box", 0)
     starts = [start, dataclasses.replace(start, x_m=start.x_m + 0.3),
               dataclasses.replace(start, theta_rad=start.theta_rad + 0.4)]
-    ref = simulate_batch(env, [ContourFollower(params) for _ in starts], starts, duration_s=30.0, seed=5, **kw)
+    ref = simulate_batch(env, [Recorder(ContourFollower(params)) for _ in starts], starts, duration_s=30.0, seed=5,
+                         **kw)
     for parallel in (False, True):
-        fast = simulate_batch(env, [FastContourFollower(params) for _ in starts], starts, duration_s=30.0, seed=5,
+        fast = simulate_batch(env, [ContourFollower(params) for _ in starts], starts, duration_s=30.0, seed=5,
                               parallel=parallel, **kw)
         for a, b in zip(fast, ref):
             assert_same_run(a, b)
@@ -77,12 +77,12 @@ def test_batch_of_fast_controllers_equals_batch_of_references_threads_or_not() -
 
 def test_controllers_that_cannot_be_joined_are_stepped_one_by_one() -> None:
     params, env, kw, start = _setup("straight-wall", 1)
-    mixed = [FastContourFollower(params), ContourFollower(params)]
-    assert FastContourFollower.array_batch(mixed) is None
-    shared = FastContourFollower(params)
-    assert FastContourFollower.array_batch([shared, shared]) is None
-    ref = simulate_batch(env, [ContourFollower(params), ContourFollower(params)], [start, start], duration_s=10.0,
-                         seed=2, **kw)
+    mixed = [ContourFollower(params), Recorder(ContourFollower(params))]
+    assert ContourFollower.array_batch(mixed) is None
+    shared = ContourFollower(params)
+    assert ContourFollower.array_batch([shared, shared]) is None
+    ref = simulate_batch(env, [Recorder(ContourFollower(params)) for _ in range(2)], [start, start],
+                         duration_s=10.0, seed=2, **kw)
     out = simulate_batch(env, mixed, [start, start], duration_s=10.0, seed=2, **kw)
     for a, b in zip(out, ref):
         assert_same_run(a, b)
@@ -91,10 +91,10 @@ def test_controllers_that_cannot_be_joined_are_stepped_one_by_one() -> None:
 def test_a_joined_controller_keeps_its_state_for_step() -> None:
     """After a batch run each controller continues from where the batch left it, through its own step()."""
     params, env, kw, start = _setup("straight-wall", 1)
-    a, b = FastContourFollower(params), ContourFollower(params)
+    a, b = ContourFollower(params), Recorder(ContourFollower(params))
     simulate(env, a, start, duration_s=5.0, seed=4, **kw)
     simulate(env, b, start, duration_s=5.0, seed=4, **kw)
-    assert a.side == b.side is not None
+    assert a.side == b.inner.side is not None
     scan = simulate_scan(env, start, kw["lidar"], None if kw["lidar"].sigma_m == 0 else np.random.default_rng(0))
     ca, sa = a.step(scan, Pose2D(start.x_m, start.y_m, start.theta_rad), 5.0)
     cb, sb = b.step(scan, Pose2D(start.x_m, start.y_m, start.theta_rad), 5.0)
@@ -105,7 +105,7 @@ def test_step_arrays_rejects_bad_shapes_and_robot_indices() -> None:
     from contourfollow.errors import InputError
     from contourfollow.controller.params import preset
 
-    batch = FastContourFollower.array_batch([FastContourFollower(preset("default")) for _ in range(2)])
+    batch = ContourFollower.array_batch([ContourFollower(preset("default")) for _ in range(2)])
     layout = dict(angle_min_rad=-1.5, angle_increment_rad=0.1, range_min_m=0.02, range_max_m=8.0)
     for ranges, odom, robots in ((np.ones((2, 31)), np.zeros((3, 3)), None), (np.ones(31), np.zeros((2, 3)), None),
                                  (np.ones((1, 31)), np.zeros((1, 3)), [2]), (np.ones((1, 31)), np.zeros((1, 3)), [-1])):

@@ -1,0 +1,22 @@
+"""The controller reads every parameter from FollowerParams: packing into its parameter rows is complete."""
+
+from __future__ import annotations
+
+import pytest
+
+from contourfollow.controller import state as layout
+from contourfollow.controller.params import FollowerParams, preset
+
+
+def test_every_parameter_field_is_packed() -> None:
+    assert set(layout.leaf_names(FollowerParams())) == layout.packed_names()
+
+
+@pytest.mark.parametrize("params", [preset("default"), preset("paper-wf"), preset("paper-cf")])
+def test_packed_columns_hold_the_parameter_values(params: FollowerParams) -> None:
+    pf, pi = layout.pack_params(params)
+    for name, col in layout._FLOAT_FIELDS.items():
+        assert pf[col] == layout._get(params, name), name
+    for name, col in layout._INT_FIELDS.items():
+        assert pi[col] == int(layout._get(params, name)), name  # type: ignore[call-overload]
+    assert pf[layout.P_RADIUS] == params.radius_m
