@@ -8,6 +8,7 @@ import importlib.util
 import json
 import math
 import re
+import signal
 import subprocess
 import sys
 import types
@@ -93,15 +94,41 @@ def test_pose_at_interpolates_odometry_in_stamp_order_and_forgets_old_samples() 
     assert core.pose_at(1.05) is None  # samples more than 2 s older than the newest are gone
 
 
-def test_stops_without_odometry_and_on_a_bad_scan() -> None:
-    core = NodeCore()
+def test_stops_without_odometry_and_ignores_a_bad_scan_logging_it_once() -> None:
+    logged: list[str] = []
+    core = NodeCore(log=logged.append)
     out = core.on_scan(scan_msg(3.0, wall_ranges()), now_s=3.0)
     assert out.cmd.v_mps == 0.0 and out.cmd.omega_radps == 0.0
     assert json.loads(out.status_json)["reason"] == "no odometry within 0.2 s of the scan"
     core.on_odom(odom_msg(3.0, 0.0))
-    bad = scan_msg(3.0, wall_ranges(), range_max=0.01)  # range_max below range_min
-    doc = json.loads(core.on_scan(bad, now_s=3.0).status_json)
-    assert doc["mode"] == "stopped" and doc["reason"].startswith("bad LaserScan: Scan needs 0 <= range_min_m")
+    bad = scan_msg(3.1, wall_ranges(), range_max=0.01)  # range_max below range_min
+    assert core.on_scan(bad, now_s=3.1) is None and core.on_scan(bad, now_s=3.2) is None
+    assert core.ignored_scans == {"bad range limits": 2} and len(logged) == 1
+    assert logged[0].startswith("ignoring malformed LaserScans (bad range limits; said once): Scan needs 0 <=")
+    assert core.on_timer(now_s=3.45) is None and core.on_timer(now_s=3.55) is not None  # bad scans feed no watchdog
+
+
+def test_odometry_jump_stops_once_with_the_reason_then_the_behaviour_restarts() -> None:
+    logged: list[str] = []
+    core = NodeCore(NodeSettings(side="right", odom_jump_m=0.5), log=logged.append)
+    for k in range(5):
+        core.on_odom(odom_msg(1.0 + 0.1 * k, 0.02 * k))
+        assert core.on_scan(scan_msg(1.0 + 0.1 * k, wall_ranges()), now_s=1.0 + 0.1 * k).cmd.v_mps > 0.0
+    core.on_odom(odom_msg(1.5, 0.08 + 0.8))  # 0.8 m in 0.1 s
+    out = core.on_scan(scan_msg(1.5, wall_ranges()), now_s=1.5)
+    assert out.cmd.v_mps == 0.0 and json.loads(out.status_json)["reason"] == "odometry jumped 0.80 m between two messages"
+    assert len(logged) == 1 and core.pose_at(1.4).x_m == pytest.approx(0.88)  # only the pose after the jump is kept
+    core.on_odom(odom_msg(1.6, 0.9))
+    assert json.loads(core.on_scan(scan_msg(1.6, wall_ranges()), now_s=1.6).status_json)["mode"] != "stopped"
+
+
+def test_a_clock_that_starts_again_clears_the_odometry_history() -> None:
+    core = NodeCore(NodeSettings(side="right"))
+    core.on_odom(odom_msg(100.0, 5.0))
+    core.on_scan(scan_msg(100.0, wall_ranges()), now_s=100.0)
+    core.on_odom(odom_msg(0.5, 0.0))  # a restarted simulator: stamps from 0 again
+    assert core.pose_at(0.5) == Pose2D(0.0, 0.0, 0.0) and core.pose_at(100.0) is None
+    assert core.on_timer(now_s=0.5) is not None  # no scan since the clock restarted: stopped
 
 
 def test_zero_header_stamp_uses_the_arrival_time() -> None:
@@ -198,7 +225,8 @@ def _stand_in_ros(monkeypatch, script):
             return NS(value=self.params[name])
 
         def create_publisher(self, msg_type, topic, depth):
-            return NS(publish=lambda msg: log["published"].append((topic, msg)))
+            return NS(publish=lambda msg: log["published"].append((topic, msg)),
+                      wait_for_all_acked=lambda timeout: True)
 
         def create_subscription(self, msg_type, topic, callback, qos):
             self.subs[topic] = (msg_type, callback, qos)
@@ -210,13 +238,13 @@ def _stand_in_ros(monkeypatch, script):
             return NS(now=lambda: NS(nanoseconds=round(self.clock_s * 1e9)))
 
         def get_logger(self):
-            return NS(info=lambda text: log.setdefault("info", text))
+            return NS(info=lambda text: log.setdefault("info", text), warning=lambda text: None)
 
         def destroy_node(self):
             log["destroyed"] = True
 
-    def init(args=None):
-        log["args"] = args
+    def init(args=None, signal_handler_options=None):
+        log["args"], log["signal_handlers"] = args, signal_handler_options
 
     def create_node(name):
         args = log["args"] or []
@@ -224,16 +252,20 @@ def _stand_in_ros(monkeypatch, script):
         log["node"] = Node(name, overrides)
         return log["node"]
 
-    def spin(node):
+    def spin_once(node, timeout_sec):
         script(node)
+        signal.raise_signal(signal.SIGTERM)  # the node's handler asks the loop to stop
 
     def shutdown():
         log["ok"] = False
 
     rclpy = types.ModuleType("rclpy")
-    rclpy.init, rclpy.create_node, rclpy.spin, rclpy.shutdown = init, create_node, spin, shutdown
+    rclpy.init, rclpy.create_node, rclpy.spin_once, rclpy.shutdown = init, create_node, spin_once, shutdown
     rclpy.ok = lambda: log["ok"]
     modules = {"rclpy": rclpy, "rclpy.qos": NS(qos_profile_sensor_data="sensor-data"),
+               "rclpy.duration": NS(Duration=lambda seconds: seconds),
+               "rclpy.executors": NS(ExternalShutdownException=type("ExternalShutdownException", (Exception,), {})),
+               "rclpy.signals": NS(SignalHandlerOptions=NS(NO="no")),
                "rcl_interfaces": types.ModuleType("rcl_interfaces"),
                "rcl_interfaces.msg": NS(ParameterDescriptor=_Msg)}
     for pkg, names in (("geometry_msgs", ("Twist", "TwistStamped", "Vector3")), ("std_msgs", ("String", "Header")),
@@ -266,8 +298,10 @@ def test_the_node_wires_topics_parameters_and_the_watchdog(monkeypatch) -> None:
     assert log["args"][1:] == ["--ros-args", "-p", "scan_topic:=/laser", "-p", "d_des_m:=0.5", "-p", "side:=right"]
     cmds = [m for topic, m in log["published"] if topic == "/cmd_vel"]
     status = [json.loads(m.data) for topic, m in log["published"] if topic == "/contourfollow/status"]
-    assert len(cmds) == 20 + 1 + 1 and len(status) == 21  # one per scan, the watchdog's, the final stop
-    assert status[-2]["mode"] == "wall_following" and status[-1]["reason"] == "no scan for 1.00 s"
+    assert len(cmds) == 20 + 1 + 1 and len(status) == 22  # one per scan, the watchdog's, the final stop
+    assert status[-3]["mode"] == "wall_following" and status[-2]["reason"] == "no scan for 1.00 s"
+    assert status[-1]["mode"] == "stopped" and status[-1]["reason"] == "shutdown"
+    assert log["signal_handlers"] == "no"  # rclpy's handlers would shut the context down before the stop
     assert cmds[-3].linear.x == pytest.approx(0.2) and (cmds[-1].linear.x, cmds[-1].angular.z) == (0.0, 0.0)
     assert "side right, d_des 0.5 m, v 0.2 m/s" in log["info"]
 

@@ -8,11 +8,17 @@ zero command (and a ``stopped`` status) whenever no scan has arrived for ``scan_
 Everything but the rclpy plumbing is in :class:`NodeCore` (plain Python, tested without ROS): it takes message-like
 objects (anything with the ROS field names) and the node clock's time, and returns what to publish. The scan is
 paired with the odometry pose at the scan's stamp, interpolated between the odometry messages around it (as
-``contourfollow replay`` does); with no odometry within ``odom_tolerance_s`` of the scan the robot is stopped.
+``contourfollow replay`` does); with no odometry within ``odom_tolerance_s`` of the scan the robot is stopped, and
+so it is when the odometry jumps by more than ``odom_jump_m`` between two messages (the behaviour then starts
+afresh on the new odometry). A malformed ``LaserScan`` (ranges that do not match its angles, a zero or non-finite
+angle) is ignored and logged once per kind: it neither moves the robot nor feeds the watchdog.
 
-rclpy comes with ROS 2, not from PyPI, so it is imported inside :func:`main` only::
+On SIGINT or SIGTERM the node publishes a zero command (and a ``stopped`` status) before it exits with status 0.
 
-    source /opt/ros/humble/setup.bash
+rclpy is imported inside :func:`main` only: it comes with a ROS 2 installation (``source
+/opt/ros/jazzy/setup.bash``) or, for ROS 2 Jazzy on CPython 3.12, from PyPI (``pip install
+'ros-jazzy-rclpy[fastrtps]' ros-jazzy-sensor-msgs ros-jazzy-nav-msgs ros-jazzy-geometry-msgs ros-jazzy-std-msgs``)::
+
     contourfollow-ros --ros-args -p preset:=default -p d_des_m:=0.5 -p v_mps:=0.2 -p side:=right \
         -p accel_max_mps2:=0.5
 """
@@ -22,8 +28,9 @@ from __future__ import annotations
 import bisect
 import dataclasses
 import math
+import signal
 import sys
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from types import SimpleNamespace
@@ -40,8 +47,10 @@ from contourfollow.controller.params import FollowerParams, from_dict, preset
 from contourfollow.types import STOP, Command, Mode, Pose2D, Side, Status
 
 PROG = "contourfollow-ros"
-MISSING_RCLPY = (f"{PROG}: error: rclpy is not installed; it comes with ROS 2, not from PyPI: "
-                 "source /opt/ros/<distro>/setup.bash, then run contourfollow-ros again")
+ROS_PACKAGES = ("ros-jazzy-rclpy[fastrtps] ros-jazzy-sensor-msgs ros-jazzy-nav-msgs ros-jazzy-geometry-msgs "
+                "ros-jazzy-std-msgs ros-jazzy-rosgraph-msgs")
+MISSING_RCLPY = (f"{PROG}: error: rclpy is not installed: source /opt/ros/jazzy/setup.bash, or on Python 3.12 "
+                 f"pip install {ROS_PACKAGES}")
 
 
 @dataclass(frozen=True)
@@ -75,9 +84,10 @@ class NodeSettings:
     laser_y_m: float = 0.0
     laser_yaw_rad: float = 0.0
     cmd_vel_stamped: bool = False
+    odom_jump_m: float = 0.5
 
     def __post_init__(self) -> None:
-        for name in ("scan_timeout_s", "watchdog_period_s", "odom_tolerance_s"):
+        for name in ("scan_timeout_s", "watchdog_period_s", "odom_tolerance_s", "odom_jump_m"):
             value = float(getattr(self, name))
             if not (math.isfinite(value) and value > 0.0):
                 raise InputError(f"parameter {name} must be > 0; got {value}")
@@ -137,23 +147,43 @@ class NodeCore:
     Command(v_mps=0.0, omega_radps=0.0)
     """
 
-    def __init__(self, settings: NodeSettings | None = None, odom_window_s: float = 2.0) -> None:
+    def __init__(self, settings: NodeSettings | None = None, odom_window_s: float = 2.0,
+                 log: Callable[[str], None] | None = None) -> None:
         self.settings = settings or NodeSettings()
         self.params = self.settings.follower_params()
         self.follower = ContourFollower(self.params)
         self.odom_window_s = float(odom_window_s)
+        self.log = log or (lambda text: None)
         self._odom_t: list[float] = []
         self._odom_p: list[tuple[float, float, float]] = []
         self._last_scan_s: float | None = None  # node-clock arrival time of the last scan
         self._stale = False
+        self._odom_fault: str | None = None  # an odometry jump, reported with the next scan
+        self.ignored_scans: dict[str, int] = {}  # malformed LaserScans ignored, by kind
 
     # ---------------------------------------------------------------- callbacks
     def on_odom(self, msg: Any) -> None:
-        """Keep the pose of an ``Odometry`` message (in stamp order; old samples are dropped)."""
+        """Keep the pose of an ``Odometry`` message (in stamp order; old samples are dropped).
+
+        A pose more than ``odom_jump_m`` from the previous one, or a stamp more than the kept history before the
+        newest (the clock started again), clears the history and restarts the behaviour; a jump also stops the
+        robot at the next scan, with the reason on the status.
+        """
         t = rosmsg.stamp_to_s(msg.header.stamp)
         pose = rosmsg.odometry_to_pose(msg)
         if not pose.is_finite():
             return
+        if self._odom_t:
+            t_last = self._odom_t[-1]
+            x0, y0, _ = self._odom_p[-1]
+            jump_m = math.hypot(pose.x_m - x0, pose.y_m - y0)
+            if t < t_last - self.odom_window_s:  # a new clock (a restarted simulator or bag)
+                self._restart()
+            elif t >= t_last and jump_m > self.settings.odom_jump_m:
+                self._restart()
+                self._odom_fault = f"odometry jumped {jump_m:.2f} m between two messages"
+                self.log(f"{self._odom_fault} (> odom_jump_m {self.settings.odom_jump_m:g} m): stopping, "
+                         "the behaviour starts afresh")
         k = bisect.bisect_right(self._odom_t, t)
         self._odom_t.insert(k, t)
         self._odom_p.insert(k, (pose.x_m, pose.y_m, pose.theta_rad))
@@ -161,20 +191,25 @@ class NodeCore:
         if cut:
             del self._odom_t[:cut], self._odom_p[:cut]
 
-    def on_scan(self, msg: Any, now_s: float) -> NodeOutput:
-        """One control step for a ``LaserScan`` that arrived at node time ``now_s``.
+    def on_scan(self, msg: Any, now_s: float) -> NodeOutput | None:
+        """One control step for a ``LaserScan`` that arrived at node time ``now_s`` (None: a malformed scan,
+        ignored and logged once per kind).
 
         The scan's header stamp is the controller's time (the arrival time when the stamp is 0).
         """
-        if self._stale:  # scans stopped for a while: the behaviour starts afresh (as after any stop)
-            self.follower.reset()
-            self._stale = False
-        self._last_scan_s = float(now_s)
         try:
             stamp = rosmsg.stamp_to_s(msg.header.stamp) or float(now_s)
             scan = rosmsg.msg_to_scan(msg, stamp)
         except InputError as err:
-            return self._stop(f"bad LaserScan: {err}", float(now_s))
+            self._ignore_scan(str(err))
+            return None
+        if self._stale:  # scans stopped for a while: the behaviour starts afresh (as after any stop)
+            self.follower.reset()
+            self._stale = False
+        self._last_scan_s = float(now_s)
+        if self._odom_fault is not None:
+            why, self._odom_fault = self._odom_fault, None
+            return self._stop(why, stamp)
         pose = self.pose_at(stamp)
         if pose is None:
             return self._stop(f"no odometry within {self.settings.odom_tolerance_s:g} s of the scan", stamp)
@@ -184,13 +219,34 @@ class NodeCore:
     def on_timer(self, now_s: float) -> NodeOutput | None:
         """Watchdog: a stop when no scan arrived for ``scan_timeout_s`` (or none yet), else None."""
         last = self._last_scan_s
+        if last is not None and now_s < last - self.settings.scan_timeout_s:  # the clock started again
+            self._last_scan_s = last = None
         if last is not None and now_s - last <= self.settings.scan_timeout_s:
             return None
         self._stale = True
         why = "no scan received yet" if last is None else f"no scan for {now_s - last:.2f} s"
         return self._stop(why, float(now_s))
 
+    def on_shutdown(self, now_s: float) -> NodeOutput:
+        """The last output of a node that is shutting down: a stop."""
+        return self._stop("shutdown", float(now_s))
+
     # ---------------------------------------------------------------- helpers
+    def _restart(self) -> None:
+        self._odom_t.clear()
+        self._odom_p.clear()
+        self.follower.reset()
+
+    def _ignore_scan(self, error: str) -> None:
+        kind = ("wrong number of ranges" if "ranges but its angles" in error
+                else "zero angle_increment" if "angle_increment_rad must be non-zero" in error
+                else "non-finite angle or range limit" if "must be finite" in error else "bad range limits"
+                if "range_min_m" in error else "malformed")
+        count = self.ignored_scans.get(kind, 0)
+        self.ignored_scans[kind] = count + 1
+        if count == 0:
+            self.log(f"ignoring malformed LaserScans ({kind}; said once): {' '.join(error.split())}")
+
     def pose_at(self, t_s: float) -> Pose2D | None:
         """Odometry pose at ``t_s`` (interpolated within 1 s gaps, else the nearest within the tolerance)."""
         if not self._odom_t:
@@ -248,53 +304,87 @@ def _message_types() -> Any:
                                   "std_msgs/msg/Header": Header, "builtin_interfaces/msg/Time": Time})
 
 
+class _StopRequest:
+    """SIGINT/SIGTERM handlers that ask the spin loop to stop (the previous handlers come back on exit)."""
+
+    SIGNALS = (signal.SIGINT, signal.SIGTERM)
+
+    def __init__(self) -> None:
+        self.signum: int | None = None
+        self._old: dict[int, Any] = {}
+
+    def __enter__(self) -> _StopRequest:
+        for sig in self.SIGNALS:
+            self._old[sig] = signal.signal(sig, self._handle)
+        return self
+
+    def _handle(self, signum: int, frame: Any) -> None:
+        self.signum = signum
+
+    def __exit__(self, *exc: object) -> None:
+        for sig, old in self._old.items():
+            signal.signal(sig, old)
+
+
 def run_node(rclpy: Any, args: Sequence[str] | None = None) -> None:
-    """Initialise ``rclpy`` with ``args``, create the node and spin it until shutdown or Ctrl-C."""
+    """Initialise ``rclpy`` with ``args``, create the node and spin it until SIGINT, SIGTERM or an external shutdown;
+    a zero command is published before the node goes (rclpy's own signal handlers are not installed, so the
+    context is still up when the stop is sent)."""
     from nav_msgs.msg import Odometry
+    from rclpy.duration import Duration
+    from rclpy.executors import ExternalShutdownException
     from rclpy.qos import qos_profile_sensor_data
+    from rclpy.signals import SignalHandlerOptions
     from sensor_msgs.msg import LaserScan
     from std_msgs.msg import String
 
-    rclpy.init(args=list(args) if args is not None else None)
-    node = rclpy.create_node("contourfollow")
-    try:
-        core = NodeCore(_settings_from_node(node))
-        s = core.settings
-        types = _message_types()
-        cmd_type = types.types[rosmsg.TWIST_STAMPED if s.cmd_vel_stamped else rosmsg.TWIST]
-        cmd_pub = node.create_publisher(cmd_type, s.cmd_vel_topic, 10)
-        status_pub = node.create_publisher(String, s.status_topic, 10)
-
-        def now_s() -> float:
-            return node.get_clock().now().nanoseconds / 1e9
-
-        def twist(cmd: Command, t_s: float) -> Any:
-            if s.cmd_vel_stamped:
-                return rosmsg.command_to_twist_stamped(cmd, t_s, types)
-            return rosmsg.command_to_twist(cmd, types)
-
-        def publish(out: NodeOutput | None) -> None:
-            if out is not None:
-                cmd_pub.publish(twist(out.cmd, out.stamp_s))
-                status_pub.publish(rosmsg.string_msg(out.status_json, types))
-
-        node.create_subscription(Odometry, s.odom_topic, core.on_odom, qos_profile_sensor_data)
-        node.create_subscription(LaserScan, s.scan_topic, lambda msg: publish(core.on_scan(msg, now_s())),
-                                 qos_profile_sensor_data)
-        node.create_timer(s.watchdog_period_s, lambda: publish(core.on_timer(now_s())))
-        p = core.params
-        node.get_logger().info(f"contour following: side {p.side}, d_des {p.d_des_m:g} m, v {p.v_mps:g} m/s "
-                               f"(preset {s.preset}); {s.scan_topic} + {s.odom_topic} -> {s.cmd_vel_topic}")
+    with _StopRequest() as stop:
+        rclpy.init(args=list(args) if args is not None else None, signal_handler_options=SignalHandlerOptions.NO)
+        node = rclpy.create_node("contourfollow")
         try:
-            rclpy.spin(node)
-        except KeyboardInterrupt:
-            pass
-        if rclpy.ok():
-            cmd_pub.publish(twist(STOP, now_s()))  # leave the robot standing
-    finally:
-        node.destroy_node()
-        if rclpy.ok():
-            rclpy.shutdown()
+            log = node.get_logger()
+            core = NodeCore(_settings_from_node(node), log=log.warning)
+            s = core.settings
+            types = _message_types()
+            cmd_type = types.types[rosmsg.TWIST_STAMPED if s.cmd_vel_stamped else rosmsg.TWIST]
+            cmd_pub = node.create_publisher(cmd_type, s.cmd_vel_topic, 10)
+            status_pub = node.create_publisher(String, s.status_topic, 10)
+
+            def now_s() -> float:
+                return node.get_clock().now().nanoseconds / 1e9
+
+            def twist(cmd: Command, t_s: float) -> Any:
+                if s.cmd_vel_stamped:
+                    return rosmsg.command_to_twist_stamped(cmd, t_s, types)
+                return rosmsg.command_to_twist(cmd, types)
+
+            def publish(out: NodeOutput | None) -> None:
+                if out is not None:
+                    cmd_pub.publish(twist(out.cmd, out.stamp_s))
+                    status_pub.publish(rosmsg.string_msg(out.status_json, types))
+
+            node.create_subscription(Odometry, s.odom_topic, core.on_odom, qos_profile_sensor_data)
+            node.create_subscription(LaserScan, s.scan_topic, lambda msg: publish(core.on_scan(msg, now_s())),
+                                     qos_profile_sensor_data)
+            node.create_timer(s.watchdog_period_s, lambda: publish(core.on_timer(now_s())))
+            p = core.params
+            log.info(f"contour following: side {p.side}, d_des {p.d_des_m:g} m, v {p.v_mps:g} m/s "
+                     f"(preset {s.preset}); {s.scan_topic} + {s.odom_topic} -> {s.cmd_vel_topic}")
+            try:
+                while stop.signum is None and rclpy.ok():
+                    rclpy.spin_once(node, timeout_sec=0.05)
+            except (KeyboardInterrupt, ExternalShutdownException):
+                pass
+            if rclpy.ok():  # leave the robot standing
+                publish(core.on_shutdown(now_s()))
+                for pub in (cmd_pub, status_pub):
+                    pub.wait_for_all_acked(Duration(seconds=1.0))
+                why = "a signal" if stop.signum is None else signal.Signals(stop.signum).name
+                log.info(f"stopped on {why}: zero command sent")
+        finally:
+            node.destroy_node()
+            if rclpy.ok():
+                rclpy.shutdown()
 
 
 def main(argv: Sequence[str] | None = None) -> int:
