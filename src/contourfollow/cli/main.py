@@ -11,6 +11,7 @@
     contourfollow check-gains [--preset NAME] [--omega-max RADPS] [--speed MPS] [--distance M]
     contourfollow sweep CAMPAIGN.yaml [--out DIR] [--workers N] [--scheduler ADDRESS] [--resume] [--seeds N]
                         [--ladder-seeds M] [--max-duration S] [--report FILE.md] [--no-plot]
+    contourfollow ros-sim SCENARIO|FILE [--sim-time] [--rate X] [--duration S] [--record FILE.npz] [--bag FILE]
     contourfollow map-from-log LOG --out DIR [--resolution M] [--max-range M] [--no-return M] [--name NAME] [--laser front|rear]
 
 Exit codes: 0 when the work completed (a collision is a result, not an error), 2 on bad input (one line on
@@ -37,6 +38,7 @@ from typing import Any, NoReturn
 from contourfollow.cli import bench as cli_bench
 
 from contourfollow.cli import compare as cli_compare, mapping as cli_mapping, output as cli_output, replay as cli_replay
+from contourfollow.cli import ros_sim as cli_ros_sim
 from contourfollow.errors import InputError
 from contourfollow.cli import sweep as sweep_cli
 from contourfollow.types import Command, Pose2D, Scan, Status
@@ -367,6 +369,8 @@ COMMANDS: dict[str, tuple[str, Callable[[argparse.ArgumentParser], None], Handle
                 cli_compare.add_arguments, cli_compare.handler),
     "map-from-log": ("build a ROS map_server map from a log with corrected poses", cli_mapping.add_arguments,
                      cli_mapping.handler),
+    "ros-sim": ("the simulator as a ROS 2 robot: /scan, /odom, /tf out, /cmd_vel in", cli_ros_sim.add_arguments,
+                cli_ros_sim.handler),
 }
 
 
