@@ -16,7 +16,7 @@ from conftest import BIN, Listener, Procs, node_params, wait_exit
 from contourfollow.scenarios import load, runner
 from contourfollow.io.ros.bridge import mode_shares
 
-RATE = 5.0  # simulated seconds per wall second in the closed-loop runs
+RATE = 8.0  # simulated seconds per wall second in the closed-loop runs (lockstep: at most)
 SIM = ("--sim-time", "-p", "use_sim_time:=true")
 
 
@@ -29,7 +29,7 @@ def test_closed_loop_meets_the_acceptance_and_matches_the_in_process_run(scenari
                                                                          tmp_path: Path) -> None:
     node = procs.node(node_params(tmp_path, scenario, use_sim_time=True))
     rec, bag = tmp_path / "live.npz", tmp_path / "live.mcap"
-    b = bridge(procs, scenario, "--sim-time", "--rate", str(RATE), "--duration", "60", "--record", str(rec),
+    b = bridge(procs, scenario, "--sim-time", "--lockstep", "--rate", str(RATE), "--duration", "60", "--record", str(rec),
                "--bag", str(bag))
     assert wait_exit(b, 120) == 0, b.log_path.read_text()
     live = json.loads(rec.with_suffix(".json").read_text())
@@ -43,7 +43,7 @@ def test_closed_loop_meets_the_acceptance_and_matches_the_in_process_run(scenari
     assert live["settled_p95_m"] <= live["settled_p95_limit_m"]
     assert live["path_length_m"] >= 0.95 * ref.params.v_mps * 60.0
     # the same run as in-process within: p95 5 mm, path 2 %, final position 0.15 m, behaviour shares 0.03
-    assert live["fresh_command_share"] >= 0.95  # the node answered (nearly) every scan within the period
+    assert live["fresh_command_share"] >= 0.98  # the node answered (nearly) every scan before the next
     assert abs(live["settled_p95_m"] - m.distance_error_m.p95) <= 0.005
     assert abs(live["path_length_m"] - m.path_length_m) <= 0.02 * m.path_length_m
     assert math.dist(live["final_pose"][:2], ref.result.pose_true[-1, :2]) <= 0.15
@@ -106,7 +106,7 @@ def test_scans_stop_and_the_node_stops_within_its_timeout(procs: Procs, listener
 
 
 @pytest.mark.parametrize("fault, reason", [("--odom-stop-at", "no odometry within 0.2 s of the scan"),
-                                           ("--odom-jump-at", "odometry jumped 1.00 m between two messages")])
+                                           ("--odom-jump-at", "odometry jumped 1.02 m between two messages")])
 def test_odometry_faults_stop_with_the_reason(fault: str, reason: str, procs: Procs, listener: Listener,
                                               tmp_path: Path) -> None:
     node = procs.node(node_params(tmp_path, "straight-wall", use_sim_time=True))

@@ -26,6 +26,8 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
                    help="publish /clock and stamp with the simulated time (nodes need use_sim_time:=true)")
     p.add_argument("--rate", type=float, default=1.0, metavar="X",
                    help="simulated seconds per wall second, with --sim-time (default 1)")
+    p.add_argument("--lockstep", action="store_true",
+                   help="with --sim-time: the clock waits for the command answering each scan (up to 0.5 s)")
     p.add_argument("--cmd-vel-stamped", action="store_true", help="take geometry_msgs/TwistStamped on /cmd_vel")
     p.add_argument("--record", metavar="FILE.npz", help="write the run (and FILE.json: metrics, acceptance)")
     p.add_argument("--bag", metavar="FILE.mcap", help="write /scan, /odom, /tf, /cmd_vel and the status as a bag")
@@ -51,7 +53,7 @@ def handler(args: argparse.Namespace) -> int:
                                      rate=args.rate, cmd_vel_stamped=args.cmd_vel_stamped,
                                      scan_stop_at_s=args.scan_stop_at, odom_stop_at_s=args.odom_stop_at,
                                      odom_jump_at_s=args.odom_jump_at, odom_jump_m=args.odom_jump_m,
-                                     wait_s=args.wait)
+                                     wait_s=args.wait, lockstep=args.lockstep)
     core = bridge.BridgeCore(scenario, settings)
     if args.print_node_params:
         import yaml

@@ -40,6 +40,7 @@ from contourfollow.sim.robot import (OdometryModel, RobotParams, advance_odometr
 from contourfollow.types import Command, Mode, Pose2D
 
 _MODES = {m.name.lower(): int(m) for m in Mode}
+LOCKSTEP_WAIT_S = 0.5  # with lockstep, how long (wall) the simulated clock waits for the answer to a scan
 
 
 @dataclass(frozen=True)
@@ -47,7 +48,9 @@ class BridgeSettings:
     """What the bridge simulates and how it talks.
 
     ``duration_s`` of 0 runs until stopped; ``rate`` is simulated seconds per wall second (with ``sim_time`` only);
-    the fault times are simulated seconds (negative: never).
+    the fault times are simulated seconds (negative: never). ``lockstep`` (with ``sim_time``): the simulated clock
+    waits, up to :data:`LOCKSTEP_WAIT_S` of wall time, for the command that answers each scan, so a loaded machine
+    slows the run instead of delaying the commands.
     """
 
     duration_s: float = 0.0
@@ -64,6 +67,7 @@ class BridgeSettings:
     odom_jump_at_s: float = -1.0
     odom_jump_m: float = 1.0
     wait_s: float = 30.0
+    lockstep: bool = False
 
     def __post_init__(self) -> None:
         if not (math.isfinite(self.duration_s) and self.duration_s >= 0.0):
@@ -72,6 +76,8 @@ class BridgeSettings:
             raise InputError(f"rate must be > 0; got {self.rate}")
         if self.rate != 1.0 and not self.sim_time:
             raise InputError(f"rate {self.rate:g} needs the simulated clock (--sim-time): real time runs at rate 1")
+        if self.lockstep and not self.sim_time:
+            raise InputError("lockstep needs the simulated clock (--sim-time)")
 
 
 @dataclass
@@ -332,9 +338,9 @@ def run_bridge(rclpy: Any, core: BridgeCore, *, record: Path | None = None, bag:
             while stop.signum is None and rclpy.ok():
                 if s.duration_s and core.t_s >= s.duration_s - 1e-9:
                     break
-                wait = next_s - time.monotonic()
-                if wait > 0:
-                    rclpy.spin_once(node, timeout_sec=wait)
+                now = time.monotonic()
+                if now < next_s or (s.lockstep and not core.cmd_fresh and now < next_s + LOCKSTEP_WAIT_S):
+                    rclpy.spin_once(node, timeout_sec=max(0.0, next_s - now) if now < next_s else 0.002)
                     continue
                 rclpy.spin_once(node, timeout_sec=0.0)  # commands that are in, before the period ends
                 core.tick()
