@@ -107,8 +107,9 @@ def run(args: argparse.Namespace) -> int:
         path = Path(args.report)
         rel = [os.path.relpath(p, path.parent.resolve()) if Path(p).is_absolute() else
                os.path.relpath(Path(p).resolve(), path.parent.resolve()) for p in plots]
-        text = report.markdown(rows, title=f"Robustness: campaign {camp.name}", command=_command_line(args),
-                               notes=notes, plots=rel)
+        title = f"Campaign {camp.name}: {camp.description}" if camp.description else f"Campaign {camp.name}"
+        text = report.markdown(rows, title=title, command=_command_line(args), notes=notes, plots=rel,
+                               variants=list(camp.variants))
         with cli_output.atomic_path(path) as tmp:
             tmp.write_text(text)
         sys.stdout.write(f"report: {path}\n")

@@ -281,6 +281,70 @@ class RobotLimits:
 
 
 @dataclass(frozen=True)
+class EngineeringRules:
+    """The rules the project adds to the paper's controller, each of which can be switched off (all on by default).
+
+    The paper's controller is the three laws, the Kalman filter, the guard zone, the loss statistic and the
+    supervisor of Fig. 14; the parameters of those are the paper's (``wall``, ``turn``, ``kalman``, ``guard``,
+    ``loss.threshold_*``, d_des, v, R). Each rule below was added for a failure measured without it
+    (docs/theory.md has the ablation table: what switching each off does to the paper scenarios and the real maps).
+    A rule switched off takes its parameters' neutral values; the parameters keep their values for when it is on.
+
+    close_gaps : bool
+        A gap narrower than the guard zone (2 ``guard.d_lat_m``) between two supported returns is wall
+        (perception.close_gaps): dotted glass walls, chair legs, SLAM specks.
+    jump_loss : bool
+        A jump of d_000 or of the fused wall distance by more than ``loss.jump_m`` from one scan to the next is a
+        loss of the wall (a step in the contour).
+    drift_loss : bool
+        A fused wall distance that grows past ``loss.drift_factor`` d_des while following is a loss (an open
+        corner rounded wide).
+    nearer_loss : bool
+        A return on the followed side nearer than the wall line by ``loss.nearer_m`` is a loss (the line runs on
+        past an open corner beside the robot).
+    grown_exit : bool
+        While re-orienting, the guard zone is grown by ``supervisor.guard_exit_margin_m`` (leave it only when it is
+        clearly empty).
+    plain_zone : bool
+        After ``supervisor.plain_zone_after_rad`` of turning without the grown zone ever empty, the plain zone
+        decides (no endless spin in narrow places).
+    sustained_turn : bool
+        On a robot measured to follow its turn command crisply (``supervisor.crisp_response``), a blocked
+        re-orientation re-targets ``supervisor.retarget_crisp_rad`` short of theta_d instead of ``retarget_rad``.
+    small_orbit : bool
+        Once round a contour within ``supervisor.small_orbit_m`` (a post, a speck): leave it and drive on.
+    stuck_switch : bool
+        No progress beyond ``supervisor.small_orbit_m`` for ``supervisor.stuck_s`` (with ``side = "auto"``): follow
+        the other side.
+    speed_governor : bool
+        With a known deceleration (``limits.accel_max_mps2``): the guard zone reaches the stopping distance and the
+        circle's speed is held to what can stop within the free arc ahead.
+    contour_circle : bool
+        The circle performer follows the contour's nearest point (the wall law about its tangent) rather than the
+        open-loop circle of eq. 31 alone.
+    watchdog : bool
+        Stop when no usable scan came for ``scan_timeout_s`` or the scanner repeats itself (``frozen_scan_count``)
+        (non-finite odometry always stops the robot).
+    """
+
+    close_gaps: bool = True
+    jump_loss: bool = True
+    drift_loss: bool = True
+    nearer_loss: bool = True
+    grown_exit: bool = True
+    plain_zone: bool = True
+    sustained_turn: bool = True
+    small_orbit: bool = True
+    stuck_switch: bool = True
+    speed_governor: bool = True
+    contour_circle: bool = True
+    watchdog: bool = True
+
+    def __post_init__(self) -> None:
+        _typed(self)
+
+
+@dataclass(frozen=True)
 class FollowerParams:
     """Everything the :class:`~contourfollow.controller.follower.ContourFollower` needs.
 
@@ -305,6 +369,8 @@ class FollowerParams:
     curvature_correction : bool
         Correct each chord angle of eq. 3 for the wall's curvature, estimated as theta_wall'/v: on a curved wall
         the chord from beam 0 to beam i is rotated by half the arc it spans (docs/theory.md).
+    rules : EngineeringRules
+        The rules added to the paper's controller, each of which can be switched off.
     """
 
     d_des_m: float = 0.5
@@ -324,6 +390,7 @@ class FollowerParams:
     loss: LossParams = field(default_factory=LossParams)
     supervisor: SupervisorParams = field(default_factory=SupervisorParams)
     limits: RobotLimits = field(default_factory=RobotLimits)
+    rules: EngineeringRules = field(default_factory=EngineeringRules)
 
     def __post_init__(self) -> None:
         _typed(self)

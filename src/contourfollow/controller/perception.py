@@ -512,6 +512,6 @@ def guard_front_m(params: FollowerParams) -> float:
     still be stopped for)."""
     d_front = front_distance(params.d_des_m, params.guard)
     accel = params.limits.accel_max_mps2
-    if accel is None:
+    if accel is None or not params.rules.speed_governor:
         return d_front
     return max(d_front, params.guard.d_lat_m + float(stopping_distance(params.v_mps, accel, params.dt_s)))

@@ -20,7 +20,7 @@ import math
 import numpy as np
 
 from contourfollow.controller.laws import circle_speed
-from contourfollow.controller.params import FollowerParams
+from contourfollow.controller.params import EngineeringRules, FollowerParams
 from contourfollow.controller.perception import guard_front_m
 from contourfollow.controller.saturation import analyse
 from contourfollow.types import Mode
@@ -41,7 +41,8 @@ NL_MAX = 46
 
 # -------------------------------------------------------------------------------------------- integer parameters
 (Q_FIRST_BEAM, Q_LAST_BEAM, Q_LOST_WINDOW, Q_MIN_VALID, Q_MAX_REJECTED, Q_FROZEN_COUNT, Q_SIDE,
- Q_LINE_ESTIMATOR, Q_CURVATURE, Q_PREDICT_RATE, Q_GUARD_MIN_POINTS, Q_GOVERN, N_PI) = range(13)
+ Q_LINE_ESTIMATOR, Q_CURVATURE, Q_PREDICT_RATE, Q_GUARD_MIN_POINTS, Q_GOVERN, Q_CLOSE_GAPS, Q_SMALL_ORBIT,
+ Q_CONTOUR_CIRCLE, N_PI) = range(16)
 
 # ------------------------------------------------------------------------------------------------- float state
 (S_SUP_ENTERED, S_SUP_D_ERR_LOST, S_SUP_TARGET, S_SUP_THETA0, S_SUP_LEFT_X, S_SUP_LEFT_Y,
@@ -137,7 +138,10 @@ _INT_FIELDS: dict[str, int] = {
     "guard.min_points": Q_GUARD_MIN_POINTS,
 }
 # leaves encoded by hand below
-_ENCODED = ("side", "distance_estimator", "circle_radius_m", "limits.accel_max_mps2")
+_ENCODED = ("side", "distance_estimator", "circle_radius_m", "limits.accel_max_mps2",
+            *(f"rules.{f.name}" for f in dataclasses.fields(EngineeringRules)))
+#: a frozen-scan count no scanner reaches: the watchdog switched off
+_NEVER = 2**62
 
 
 def leaf_names(params: FollowerParams) -> list[str]:
@@ -200,9 +204,36 @@ def _packed(params: FollowerParams) -> tuple[np.ndarray, np.ndarray]:
     accel = params.limits.accel_max_mps2
     pi[Q_GOVERN] = int(accel is not None)
     pf[P_ACCEL] = 1.0 if accel is None else accel  # unused without Q_GOVERN
-    if not np.isfinite(pf).all():  # validated parameters are finite; a NaN here is a packing bug
-        raise AssertionError(f"unpacked parameter columns: {np.flatnonzero(~np.isfinite(pf)).tolist()}")
+    _switch_off(params.rules, pf, pi)
+    if np.isnan(pf).any():  # every column is set; a NaN here is a packing bug
+        raise AssertionError(f"unpacked parameter columns: {np.flatnonzero(np.isnan(pf)).tolist()}")
     return pf, pi
+
+
+def _switch_off(rules: EngineeringRules, pf: np.ndarray, pi: np.ndarray) -> None:
+    """The rules switched off: their flags, or their parameters' neutral values (one place for each rule)."""
+    pi[Q_CLOSE_GAPS] = int(rules.close_gaps)
+    pi[Q_SMALL_ORBIT] = int(rules.small_orbit)
+    pi[Q_CONTOUR_CIRCLE] = int(rules.contour_circle)
+    if not rules.jump_loss:
+        pf[P_LOSS_JUMP] = math.inf
+    if not rules.drift_loss:
+        pf[P_LOSS_DRIFT] = math.inf
+    if not rules.nearer_loss:
+        pf[P_LOSS_NEARER] = math.inf
+    if not rules.grown_exit:
+        pf[P_SUP_MARGIN] = 0.0
+    if not rules.plain_zone:
+        pf[P_SUP_PLAIN_AFTER] = math.inf
+    if not rules.sustained_turn:
+        pf[P_SUP_RETARGET_CRISP] = pf[P_SUP_RETARGET]
+    if not rules.stuck_switch:
+        pf[P_SUP_STUCK] = 0.0
+    if not rules.speed_governor:
+        pi[Q_GOVERN] = 0
+    if not rules.watchdog:
+        pf[P_SCAN_TIMEOUT] = math.inf
+        pi[Q_FROZEN_COUNT] = _NEVER
 
 
 def fresh_state(capacity: int) -> tuple[np.ndarray, np.ndarray]:

@@ -193,7 +193,7 @@ def estimate(pf, pi, sf, si, z, px, py, angles, d000, heading, t, est):
 
 
 @njit(cache=True)
-def law(pf, sf, si, has_est, est, heading, t, sign, n, xy, beam, inc, n_beams):
+def law(pf, pi, sf, si, has_est, est, heading, t, sign, n, xy, beam, inc, n_beams):
     """The command of the current behaviour, ``(v, omega)`` before clipping."""
     mode = si[T_SUP_MODE]
     if mode == REORIENT:
@@ -203,9 +203,11 @@ def law(pf, sf, si, has_est, est, heading, t, sign, n, xy, beam, inc, n_beams):
         radius = math.inf if si[T_SUP_SEARCHING] else pf[P_RADIUS]
         if not si[T_SUP_SEARCHING]:
             v = pf[P_V_CIRCLE]
-            # ContourFollower._law: the wall law about the tangent at the nearest point of the contour
-            rho, beta = nearest_side_point(n, xy, beam, inc, n_beams, sign, pf[P_LOSS_MAX_FACTOR] * pf[P_D_DES],
-                                           FOV_EDGE_RAD)
+            # the wall law about the tangent at the nearest point of the contour (rules.contour_circle)
+            rho = beta = math.nan
+            if pi[Q_CONTOUR_CIRCLE]:
+                rho, beta = nearest_side_point(n, xy, beam, inc, n_beams, sign, pf[P_LOSS_MAX_FACTOR] * pf[P_D_DES],
+                                               FOV_EDGE_RAD)
             if math.isfinite(rho):
                 theta_err = wrap_angle(beta + sign * _HALF_PI)
                 return wall_following(theta_err, radius - rho, orbit_rate(theta_err, rho, v, sign), v, sign,
@@ -244,14 +246,15 @@ def step(pf, pi, sf, si, ranges, angle_min, inc, range_min, range_max, stamp, ox
     n_beams, inc_abs = ranges.size, abs(inc)
     if directions.shape[1] != n_beams:
         directions = beam_directions(n_beams, angle_min, inc, pf[P_MOUNT_TH])
-    ranges = close_gaps(ranges, range_min, range_max, inc_abs, directions, 2.0 * pf[P_GUARD_LAT])
+    if pi[Q_CLOSE_GAPS]:
+        ranges = close_gaps(ranges, range_min, range_max, inc_abs, directions, 2.0 * pf[P_GUARD_LAT])
     n, xy, b, beam = scan_points(ranges, angle_min, inc, range_min, range_max, pf[P_MOUNT_X], pf[P_MOUNT_Y],
                                  pf[P_MOUNT_TH], directions)
     heading = oth
     if si[T_SIDE] == 0:
         si[T_SIDE] = choose_side(pf, pi, n, xy, b, beam, inc_abs, n_beams, heading)
     stuck = track_progress(sf, ox, oy, t, pf[P_SUP_SMALL_ORBIT], pf[P_SUP_STUCK] if pi[Q_SIDE] == 0 else 0.0)
-    if stuck:  # ContourFollower.step: the other side, from scratch
+    if stuck:  # the other side, from scratch (rules.stuck_switch)
         si[T_SIDE] = -si[T_SIDE]
         si[T_SUP_SET] = 0
         si[T_KF_INIT] = 0
@@ -295,7 +298,7 @@ def step(pf, pi, sf, si, ranges, angle_min, inc, range_min, range_max, stamp, ox
     last_d_wall = sf[S_LAST_D_WALL]
     if mode_now == WF and math.isfinite(last_d_wall) and math.isfinite(d_wall) and not lost and \
             (abs(d_wall - last_d_wall) > pf[P_LOSS_JUMP] or last_d_wall <= pf[P_LOSS_DRIFT] * pf[P_D_DES] < d_wall):
-        lost, found = True, False  # the fused distance jumped or drifted out (follower.step)
+        lost, found = True, False  # the fused distance jumped or drifted out
     if mode_now == WF and math.isfinite(d_wall) and not lost:  # a side point nearer than the wall line
         rho = nearest_side_point(n, xy, beam, inc_abs, n_beams, sign, pf[P_LOSS_MAX_FACTOR] * pf[P_D_DES], 0.0)[0]
         if rho < d_wall - pf[P_LOSS_NEARER]:
@@ -306,20 +309,20 @@ def step(pf, pi, sf, si, ranges, angle_min, inc, range_min, range_max, stamp, ox
         sf[S_ORBIT_X] = math.nan
     else:
         track_orbit(sf, ox, oy, heading, radius)
-    small = orbit_closed(sf, radius)
+    small = pi[Q_SMALL_ORBIT] != 0 and orbit_closed(sf, radius)
     raw = wrap_angle(circular_mean(z, z.size) - heading) if count_finite(z, z.size) > 0 else math.nan
     switched = transition(pf, sf, si, t, heading, hit, grown, impact, lost, found,
                           est[E_D_ERR] if has_est else math.nan, raw, sign, sf[S_LAST_D_ERR], ox, oy, small,
                           _kresponse.fraction(sf) >= pf[P_SUP_CRISP])
     if switched and si[T_SUP_MODE] == WF:
-        for k in range(z.size):  # a new wall: the angles without the curvature correction (follower.step)
+        for k in range(z.size):  # a new wall: the angles without the curvature correction
             z[k] = angles[pi[Q_FIRST_BEAM] + k]
         kf.reset(pf, sf, si, z, z.size)
         est[:] = math.nan
         has_est = estimate_from_state(pf, pi, sf, si, px, py, angles, d0, heading, est)
-    v_raw, w_raw = law(pf, sf, si, has_est, est, heading, t, sign, n, xy, beam, inc_abs, n_beams)
+    v_raw, w_raw = law(pf, pi, sf, si, has_est, est, heading, t, sign, n, xy, beam, inc_abs, n_beams)
     v, w, saturated = clip(pf, v_raw, w_raw)
-    if pi[Q_GOVERN] and si[T_SUP_MODE] == CIRCLE and v > 0.0:  # ContourFollower._govern
+    if pi[Q_GOVERN] and si[T_SUP_MODE] == CIRCLE and v > 0.0:  # the speed governor (rules.speed_governor)
         v = min(v, stopping_speed(free_along_arc(n, xy, v, w, pf[P_GUARD_LAT]), pf[P_ACCEL], pf[P_DT]))
     if has_est and si[T_SUP_MODE] == WF and not lost:
         sf[S_LAST_D_ERR] = est[E_D_ERR]

@@ -161,8 +161,10 @@ def _cells(g: Group) -> str:
             f"{_mm(g.p95_max_mm)} |")
 
 
-def markdown(rows: Sequence[Row], *, title: str, command: str, notes: Sequence[str], plots: Sequence[str]) -> str:
-    """The report: definitions, acceptance at the default levels, break levels, ladders, plots."""
+def markdown(rows: Sequence[Row], *, title: str, command: str, notes: Sequence[str], plots: Sequence[str],
+             variants: Sequence[str] = ()) -> str:
+    """The report: definitions, the controller variants (``variants``: their order in the campaign, the first the
+    baseline), acceptance at the default levels, break levels, ladders, plots."""
     faults = sorted({r["fault"] for r in rows if r["fault"]})
     scenarios = sorted({r["scenario"] for r in rows})
     seeds = sorted({r["seed"] for r in rows})
@@ -176,19 +178,41 @@ def markdown(rows: Sequence[Row], *, title: str, command: str, notes: Sequence[s
               "p95 above the scenario's `settled_p95_max_m` (or no settled sample), or a progress failure (laps, "
               "reach/return, path length, idle time). Rates are over scenarios x seeds.", ""]
     durations = by(rows, "scenario")
-    lines += ["| scenario | simulated s per run | baseline (no fault) runs broken | broken baseline runs "
-              "(seed: what) |", "|---|---|---|---|"]
+    order = list(dict.fromkeys([*variants, *sorted({r["variant"] for r in rows})]))
+    first = order[0] if order else ""
+    lines += [f"| scenario | simulated s per run | baseline (no fault{', ' + first if len(order) > 1 else ''}) "
+              "runs broken | broken baseline runs (seed: what) |", "|---|---|---|---|"]
     for scen in scenarios:
-        base = [r for r in durations[(scen,)] if not r["fault"]]
+        base = [r for r in durations[(scen,)] if not r["fault"] and r["variant"] == first]
         g = group(base)
         dur = max(float(r["duration_s"]) for r in durations[(scen,)])  # runs that collided stopped early
         which = ", ".join(f"{r['seed']}: {r['broke_by']}" for r in sorted(base, key=lambda r: r["seed"]) if r["broke"])
         lines.append(f"| {scen} | {dur:g} | {g.broke}/{g.runs} | {which or '-'} |")
+    if len(order) > 1:
+        lines += _variant_sections(rows, scenarios, order)
     if faults:
         lines += _fault_sections(rows, faults, scenarios)
     if plots:
         lines += ["", "## Plots", ""] + [f"![{p}]({p})" for p in plots]
     return "\n".join(lines) + "\n"
+
+
+def _variant_sections(rows: Sequence[Row], scenarios: Sequence[str], order: Sequence[str]) -> list[str]:
+    """One line per controller variant (in ``order``, without faults), and its broken runs per scenario."""
+    base = [r for r in rows if not r["fault"]]
+    order = [v for v in order if any(r["variant"] == v for r in base)]
+    groups = by(base, "variant")
+    lines = ["", "## Variants (no faults)", "",
+             "| variant | runs | collisions | broke | accuracy fails | progress fails | p95 median mm | p95 max mm |",
+             "|---|---|---|---|---|---|---|---|"]
+    lines += [f"| {v} " + _cells(group(groups[(v,)])) for v in order]
+    lines += ["", "Broken runs of each variant by scenario (broken / runs):", "",
+              "| variant | " + " | ".join(scenarios) + " |", "|---" * (len(scenarios) + 1) + "|"]
+    cells = by(base, "variant", "scenario")
+    for v in order:
+        row = [f"{group(cells[(v, sc)]).broke}/{len(cells[(v, sc)])}" if (v, sc) in cells else "-" for sc in scenarios]
+        lines.append(f"| {v} | " + " | ".join(row) + " |")
+    return lines
 
 
 def _fault_sections(rows: Sequence[Row], faults: Sequence[str], scenarios: Sequence[str]) -> list[str]:
