@@ -25,7 +25,6 @@ from contourfollow.types import Pose2D, Scan, Side, WallObservation
 
 _DEG = np.pi / 180.0
 _HALF_PI = np.pi / 2
-_TOL = 1e-9
 #: how far beyond the scanner's first or last beam a paper beam may be extrapolated (:func:`sample_range`)
 _MAX_EXTRAP_RAD = 20.0 * _DEG
 #: a depth jump between adjacent returns: farther apart than 0.05 m + 5 range increments (:func:`sample_range`)
@@ -201,7 +200,7 @@ def sample_range(n: int, xy: np.ndarray, b: np.ndarray, beam: np.ndarray, inc: f
         i = j = 0
     pax, pay, pbx, pby = xy[i, 0], xy[i, 1], xy[j, 0], xy[j, 1]
     ra, rb = norm(pax, pay), norm(pbx, pby)
-    tol = 1e-6  # on a scanner beam (float32 angle_min of ROS data: 4e-8 rad off), as perception.sample_ranges
+    tol = 1e-6  # a paper beam on a scanner beam (float32 angle_min of ROS data is 4e-8 rad off)
     if abs(b[i] - phi) <= tol:  # exact_a wins over exact_b, which wins over the chord
         return ra
     if abs(b[j] - phi) <= tol:
@@ -354,7 +353,7 @@ def free_along_arc(n: int, xy: np.ndarray, v: float, omega: float, half_width: f
         return math.inf
     curvature = omega / v
     best = math.inf
-    if abs(curvature) < 1e-3:
+    if abs(curvature) < 1e-3:  # 1/m: a radius over 1 km is a straight line
         for i in range(n):
             if xy[i, 0] > 0.0 and abs(xy[i, 1]) <= half_width:
                 best = min(best, xy[i, 0])

@@ -24,7 +24,12 @@ from contourfollow.controller.supervisor import initial_state, orbit_closed, tra
 from contourfollow.controller.perception import FOV_EDGE_RAD
 from contourfollow.controller.state import *  # noqa: F403 (the column names)
 
-_TWO_DEG = math.radians(2.0)
+#: a scanner repeating its scan while the odometry turned more than this is frozen (a robot standing still may
+#: see the same scan twice; one turning by two beams' worth of a 1 degree scanner cannot)
+FROZEN_TURN_RAD = math.radians(2.0)
+#: the least of 1 + sign kappa_path d_des in the path-to-wall curvature transfer: the wall's curvature stays
+#: bounded (at most 5 kappa_path) where the robot's path curves about as tightly as d_des (its centre near the wall)
+MIN_CURVATURE_TRANSFER = 0.2
 _HALF_PI = 0.5 * math.pi
 # estimate vector: theta_wall, theta_wall', d_wall, theta~, d~, P
 E_THETA, E_RATE, E_D_WALL, E_THETA_ERR, E_D_ERR, E_VAR = range(6)
@@ -69,7 +74,7 @@ def watchdog(pf, pi, sf, si, ranges, range_min, range_max, stamp, ox, oy, oth, t
     if si[T_STAMP_REPEATS] + 1 >= pi[Q_FROZEN_COUNT]:
         return W_FROZEN_STAMP, si[T_STAMP_REPEATS] + 1
     if si[T_REPEATS] + 1 >= pi[Q_FROZEN_COUNT]:
-        if abs(wrap_angle(oth - sf[S_REPEAT_HEADING])) > _TWO_DEG:
+        if abs(wrap_angle(oth - sf[S_REPEAT_HEADING])) > FROZEN_TURN_RAD:
             return W_FROZEN_TURNING, si[T_REPEATS] + 1
     sf[S_LAST_VALID_S] = t
     return W_NONE, 0
@@ -118,7 +123,7 @@ def wall_curvature(pf, pi, sf, si):
         return 0.0
     k_path = kf.clip_rate(sf[S_KF_RATE], pf[P_RATE_BOUND]) / pf[P_V]
     den = 1.0 + si[T_SIDE] * k_path * pf[P_D_DES]
-    return k_path / (den if den > 0.2 else 0.2)  # max(0.2, den), NaN-safe as Python's max
+    return k_path / (den if den > MIN_CURVATURE_TRANSFER else MIN_CURVATURE_TRANSFER)
 
 
 @njit(cache=True)
