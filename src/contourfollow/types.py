@@ -54,7 +54,7 @@ def _real(value: object, what: str) -> float:
     """``float(value)`` for a real number (bool, str, None and complex are refused); may be non-finite."""
     if isinstance(value, float) or (isinstance(value, int) and not isinstance(value, bool)):  # fast, common
         return float(value)
-    if isinstance(value, (bool, np.bool_, str, bytes)) or value is None or np.iscomplexobj(value):
+    if isinstance(value, (bool, np.bool_, str, bytes)) or value is None or np.iscomplexobj(value):  # type: ignore[arg-type]
         raise InputError(f"{what} must be a real number; got {_short(value)}")
     try:
         return float(value)  # type: ignore[arg-type]
@@ -173,7 +173,8 @@ class WallObservation:
     """What one scan says about the followed wall (perception output).
 
     ``d000_m`` is the range of the perpendicular beam (0 deg right, 180 deg left) from the robot centre;
-    ``points_xy_m[i]`` the robot-frame end-point of wall beam i (NaN where no return); ``chord_m[i]`` the distance between the end-points of beam 0 and beam i;
+    ``points_xy_m[i]`` the robot-frame end-point of wall beam i (NaN where no return); ``chord_m[i]`` the distance
+    between the end-points of beam 0 and beam i;
     ``beam_angles_rad[i]`` the world-frame wall angle of eq. 3 from beam i (index 0 unused), ``NaN`` where a beam had
     no return; ``wall_lost``/``wall_found`` the two sides of the loss-of-wall hysteresis; the impact fields give the
     world bearing and range of the nearest point inside the guard zone (NaN when it is empty).

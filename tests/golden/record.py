@@ -25,8 +25,8 @@ from contourfollow import scenarios
 from contourfollow.controller.params import FollowerParams
 from contourfollow.scenarios import build_dataclass
 from contourfollow.scenarios.runner import controller_params, run
-from contourfollow.sim.robot import RobotParams
 from contourfollow.sim.faults import FaultSet
+from contourfollow.sim.robot import RobotParams
 from contourfollow.types import Pose2D, Scan
 
 HERE = Path(__file__).resolve().parent

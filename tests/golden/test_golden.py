@@ -30,8 +30,9 @@ CLOSED = sorted(p.name for p in HERE.glob("closed-*.npz"))
 
 @pytest.mark.parametrize("name", OPEN)
 def test_controller_answers_the_stored_scans_as_recorded(name: str) -> None:
-    from contourfollow.controller.follower import ContourFollower as FastContourFollower
     from golden.record import decode_ranges, scenario_params
+
+    from contourfollow.controller.follower import ContourFollower as FastContourFollower
 
     g = np.load(HERE / name)
     params = scenario_params(json.loads(str(g["call"]))["scenario"])

@@ -17,10 +17,10 @@ from helpers_wall import scan_of_lines, unicycle
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from contourfollow.errors import InputError
 from contourfollow.controller.follower import ContourFollower
-from contourfollow.io.rosmsg import msg_to_scan
 from contourfollow.controller.params import preset
+from contourfollow.errors import InputError
+from contourfollow.io.rosmsg import msg_to_scan
 from contourfollow.types import Pose2D, Scan
 
 COMMON = settings(deadline=None, suppress_health_check=[HealthCheck.too_slow, HealthCheck.data_too_large])
@@ -85,7 +85,7 @@ def test_bad_scans_and_odometry_never_give_a_bad_command(which: int, seed: int, 
     f = ContourFollower(p)
     rng = np.random.default_rng(seed)
     pose, t = Pose2D(0.0, y0, 0.0), 0.0
-    for kind, ok in zip(kinds, odoms):
+    for kind, ok in zip(kinds, odoms, strict=False):
         r = _ranges(kind, pose, rng)
         scan = Scan(r, -math.pi / 2, math.pi / max(1, r.size - 1), 0.02, 8.0, t)
         cmd, status = f.step(scan, _odom(ok, pose, rng), t)

@@ -14,8 +14,8 @@ from helpers_wall import scan_of_lines, unicycle
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from contourfollow.evaluation.baselines import controller_names, make_controller
 from contourfollow.controller.params import FollowerParams, RobotLimits
+from contourfollow.evaluation.baselines import controller_names, make_controller
 from contourfollow.types import Mode, Pose2D, Scan, Side
 
 COMMON = settings(deadline=None, max_examples=300,

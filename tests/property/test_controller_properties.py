@@ -16,10 +16,10 @@ from helpers_wall import scan_of_lines, unicycle
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from contourfollow.errors import InputError
 from contourfollow.controller.follower import ContourFollower
 from contourfollow.controller.geometry import wrap_angle
 from contourfollow.controller.params import FollowerParams, preset
+from contourfollow.errors import InputError
 from contourfollow.types import Mode, Pose2D, Scan
 
 # Sized so that the file runs in well under 30 s and one run feeds >= 10,000 scans to ContourFollower.step

@@ -22,9 +22,10 @@ import pytest
 
 try:
     import rclpy  # noqa: F401
-except ImportError:
+except ImportError as exc:
     if os.environ.get("CI", "").lower() in ("1", "true", "yes"):
-        raise ImportError(f"the ROS 2 tests need rclpy in CI; {sys.executable} has none (make test builds .venv-ros)")
+        raise ImportError(f"the ROS 2 tests need rclpy in CI; {sys.executable} has none (make test builds .venv-ros)"
+                          ) from exc
     pytest.skip("rclpy not installed (needs Python 3.12 and the ROS 2 Jazzy wheels: make test builds .venv-ros)",
                 allow_module_level=True)
 

@@ -11,10 +11,10 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-
 from conftest import BIN, Listener, Procs, node_params, wait_exit
-from contourfollow.scenarios import load, runner
+
 from contourfollow.io.ros.bridge import mode_shares
+from contourfollow.scenarios import load, runner
 
 RATE = 8.0  # simulated seconds per wall second in the closed-loop runs (lockstep: at most)
 SIM = ("--sim-time", "-p", "use_sim_time:=true")
@@ -29,8 +29,8 @@ def test_closed_loop_meets_the_acceptance_and_matches_the_in_process_run(scenari
                                                                          tmp_path: Path) -> None:
     node = procs.node(node_params(tmp_path, scenario, use_sim_time=True))
     rec, bag = tmp_path / "live.npz", tmp_path / "live.mcap"
-    b = bridge(procs, scenario, "--sim-time", "--lockstep", "--rate", str(RATE), "--duration", "60", "--record", str(rec),
-               "--bag", str(bag))
+    b = bridge(procs, scenario, "--sim-time", "--lockstep", "--rate", str(RATE), "--duration", "60",
+               "--record", str(rec), "--bag", str(bag))
     assert wait_exit(b, 120) == 0, b.log_path.read_text()
     live = json.loads(rec.with_suffix(".json").read_text())
     ref = runner.run(load(scenario), 0, duration_s=60.0)
@@ -112,7 +112,7 @@ def test_odometry_faults_stop_with_the_reason(fault: str, reason: str, procs: Pr
     node = procs.node(node_params(tmp_path, "straight-wall", use_sim_time=True))
     b = bridge(procs, "straight-wall", "--sim-time", "--rate", "2", "--duration", "15", fault, "10")
     assert wait_exit(b, 60) == 0
-    hits = [(d["stamp_s"], c) for (_, d), c in zip(listener.status, range(len(listener.status)))
+    hits = [(d["stamp_s"], c) for (_, d), c in zip(listener.status, range(len(listener.status)), strict=True)
             if d.get("reason") == reason]
     assert hits, f"no status with {reason!r}"
     delay = hits[0][0] - 10.0

@@ -92,5 +92,6 @@ def test_heldout_map_run_meets_the_real_map_acceptance(intel: tuple[object, obje
     m = out.metrics
     fails = check_acceptance(out)
     assert not fails, (f"intel seed {seed}: {fails} (settled p95 {m.distance_error_m.p95 * 1e3:.1f} mm, "
-                       f"path {m.path_length_m:.1f} m, longest idle {longest_idle_s(out.result, out.scenario.acceptance.idle_distance_m):.0f} s, "
+                       f"path {m.path_length_m:.1f} m, "
+                       f"longest idle {longest_idle_s(out.result, out.scenario.acceptance.idle_distance_m):.0f} s, "
                        f"{m.switches} switches, min clearance {m.min_clearance_m * 1e3:.0f} mm)")

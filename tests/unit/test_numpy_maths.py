@@ -27,4 +27,4 @@ def test_sin_and_cos_equal_the_c_library() -> None:
 def test_arctan2_equals_the_c_library() -> None:
     rng = np.random.default_rng(8)
     y, x = rng.normal(0.0, 3.0, (2, 20_000))
-    assert np.array_equal(np.arctan2(y, x), [math.atan2(a, b) for a, b in zip(y, x)])
+    assert np.array_equal(np.arctan2(y, x), [math.atan2(a, b) for a, b in zip(y, x, strict=True)])

@@ -20,13 +20,13 @@ import shlex
 import sys
 import time
 from concurrent.futures import FIRST_COMPLETED, Future, ProcessPoolExecutor, wait
-from datetime import datetime, timezone
+from datetime import UTC, datetime
 from pathlib import Path
 from typing import IO, TYPE_CHECKING, Any
 
 from contourfollow.cli import output as cli_output
-from contourfollow.evaluation.baselines import controller_names, spec
 from contourfollow.errors import InputError
+from contourfollow.evaluation.baselines import controller_names, spec
 
 if TYPE_CHECKING:
     from contourfollow.evaluation.compare import runs
@@ -37,7 +37,8 @@ DEFAULT_SPEEDS = "paper,0.5,1.0"  # "paper": each scenario's own speed
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
-    p.add_argument("--controllers", metavar="NAMES", help=f"comma-separated (default all: {', '.join(controller_names())})")
+    p.add_argument("--controllers", metavar="NAMES",
+                   help=f"comma-separated (default all: {', '.join(controller_names())})")
     p.add_argument("--scenarios", metavar="NAMES",
                    help="comma-separated scenario names, shipped maps (willow, aces) or YAML paths "
                         "(default: every registered scenario and the shipped maps)")
@@ -174,7 +175,7 @@ def handler(args: argparse.Namespace) -> int:
              for r in refs for sp in speeds for seed in range(args.seeds)]
     tasks.sort(key=lambda t: -t.cost())  # long tasks first: the processes finish together
     t0 = time.monotonic()
-    date = datetime.now(timezone.utc).strftime("%Y-%m-%d %H:%M UTC")
+    date = datetime.now(UTC).strftime("%Y-%m-%d %H:%M UTC")
     with open(out_dir / "results.jsonl", "w") as sink, cli_output.Progress(
             f"compare: {len(tasks)} tasks x {len(controllers)} controllers") as progress:
         records = _run_all(tasks, args.jobs, sink, progress)

@@ -12,7 +12,8 @@
     contourfollow sweep CAMPAIGN.yaml [--out DIR] [--workers N] [--scheduler ADDRESS] [--resume] [--seeds N]
                         [--ladder-seeds M] [--max-duration S] [--report FILE.md] [--no-plot]
     contourfollow ros-sim SCENARIO|FILE [--sim-time] [--rate X] [--duration S] [--record FILE.npz] [--bag FILE]
-    contourfollow map-from-log LOG --out DIR [--resolution M] [--max-range M] [--no-return M] [--name NAME] [--laser front|rear]
+    contourfollow map-from-log LOG --out DIR [--resolution M] [--max-range M] [--no-return M] [--name NAME]
+                               [--laser front|rear]
 
 Exit codes: 0 when the work completed (a collision is a result, not an error), 2 on bad input (one line on
 stderr: ``contourfollow: error: <message>``), 130 when interrupted. Commands live in :data:`COMMANDS` (name ->
@@ -33,15 +34,20 @@ import math
 import sys
 from collections.abc import Callable, Sequence
 from pathlib import Path
-from typing import Any, NoReturn
+from typing import TYPE_CHECKING, Any, NoReturn
 
 from contourfollow.cli import bench as cli_bench
-
-from contourfollow.cli import compare as cli_compare, mapping as cli_mapping, output as cli_output, replay as cli_replay
+from contourfollow.cli import compare as cli_compare
+from contourfollow.cli import mapping as cli_mapping
+from contourfollow.cli import output as cli_output
+from contourfollow.cli import replay as cli_replay
 from contourfollow.cli import ros_sim as cli_ros_sim
-from contourfollow.errors import InputError
 from contourfollow.cli import sweep as sweep_cli
+from contourfollow.errors import InputError
 from contourfollow.types import Command, Pose2D, Scan, Status
+
+if TYPE_CHECKING:
+    from contourfollow.scenarios.runner import RunOutput
 
 PROG = "contourfollow"
 DEFAULT_OUT = Path("contourfollow-out")
@@ -131,8 +137,7 @@ def _make_out_dir(out: Path) -> Path:
 
 def _run_and_write(scenario_arg: str, args: argparse.Namespace, default_out: Path | None = None) -> int:
     """Load, run, write the outputs and print the summary (shared by ``run`` and ``demo``)."""
-    from contourfollow.scenarios import load, parse_start
-    from contourfollow.scenarios import runner
+    from contourfollow.scenarios import load, parse_start, runner
 
     scenario = load(scenario_arg)
     if scenario.unavailable is not None:
@@ -228,35 +233,35 @@ def _with_extra(out: Any, key: str, value: Any) -> Any:
     return dataclasses.replace(out, metrics=dataclasses.replace(out.metrics, extra={**out.metrics.extra, key: value}))
 
 
-def _write_outputs(out: object, out_dir: Path, *, plot: bool, animate: bool, bag: Path | None,
+def _write_outputs(out: RunOutput, out_dir: Path, *, plot: bool, animate: bool, bag: Path | None,
                    recorder: RecordingController | None) -> list[tuple[str, Path]]:
     written: list[tuple[str, Path]] = []
     path = out_dir / "metrics.json"
     with cli_output.atomic_path(path) as tmp:
-        out.metrics.to_json(tmp)  # type: ignore[attr-defined]
+        out.metrics.to_json(tmp)
     written.append(("metrics", path))
     path = out_dir / "trace.csv"
     with cli_output.atomic_path(path) as tmp:
-        out.result.to_csv(tmp)  # type: ignore[attr-defined]
+        out.result.to_csv(tmp)
     written.append(("trace", path))
     if plot or animate:
         from contourfollow.evaluation import plotting
         if plot:
             path = out_dir / "plot.png"
             with cli_output.atomic_path(path) as tmp:
-                plotting.plot_run(out, tmp)  # type: ignore[arg-type]
+                plotting.plot_run(out, tmp)
             written.append(("plot", path))
         if animate:
             path = out_dir / "animation.gif"
             with cli_output.atomic_path(path) as tmp:
-                plotting.animate_run(out, tmp)  # type: ignore[arg-type]
+                plotting.animate_run(out, tmp)
             written.append(("animation", path))
     if bag is not None and recorder is not None:
         from contourfollow.io.rosbag import write_bag
         from contourfollow.scenarios import build_dataclass
         from contourfollow.sim.lidar import LidarParams
 
-        sc = out.scenario  # type: ignore[attr-defined]
+        sc = out.scenario
         mount = build_dataclass(LidarParams, sc.lidar, f"{sc.source}: lidar").mount
         write_bag(bag, _bag_steps(recorder, out.result), laser_mount=mount, overwrite=True)  # type: ignore[arg-type]
         written.append(("bag", bag))
@@ -364,7 +369,8 @@ COMMANDS: dict[str, tuple[str, Callable[[argparse.ArgumentParser], None], Handle
     "replay": ("replay a CARMEN log or ROS bag through the controller", cli_replay.add_arguments, cli_replay.handler),
     "sweep": ("run a campaign of scenarios x seeds x faults x variants; results in SQLite", sweep_cli.add_arguments,
               sweep_cli.run),
-    "bench": ("measure ray casting, the closed loop and the controller step", cli_bench.add_arguments, cli_bench.cmd_bench),
+    "bench": ("measure ray casting, the closed loop and the controller step", cli_bench.add_arguments,
+              cli_bench.cmd_bench),
     "compare": ("run every controller on every scenario and speed; a table and COMPARISON.md",
                 cli_compare.add_arguments, cli_compare.handler),
     "map-from-log": ("build a ROS map_server map from a log with corrected poses", cli_mapping.add_arguments,

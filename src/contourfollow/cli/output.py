@@ -7,18 +7,16 @@ that piped or captured stdout holds just the summary.
 
 from __future__ import annotations
 
-import contextlib
 import math
-import os
 import sys
 import time
-from collections.abc import Iterator, Sequence
+from collections.abc import Sequence
 from pathlib import Path
 from typing import IO, Any
 
+from contourfollow.controller.saturation import BoundReport
 from contourfollow.evaluation.metrics import ErrorStats, Metrics
 from contourfollow.io.files import atomic_path  # noqa: F401 (re-exported for the commands)
-from contourfollow.controller.saturation import BoundReport
 
 
 def _have_rich() -> bool:
@@ -71,7 +69,8 @@ class Progress:
     def _start(self) -> None:
         if _have_rich():
             from rich.console import Console
-            from rich.progress import BarColumn, Progress as RichProgress, TextColumn, TimeRemainingColumn
+            from rich.progress import BarColumn, TextColumn, TimeRemainingColumn
+            from rich.progress import Progress as RichProgress
 
             self._bar = RichProgress(TextColumn("{task.description}"), BarColumn(),
                                      TextColumn("{task.percentage:>5.1f} %"), TimeRemainingColumn(),
@@ -150,7 +149,8 @@ def print_table(title: str, rows: Sequence[tuple[str, str]], stream: IO[str] | N
         table.add_column("value", overflow="fold")
         for label, value in rows:
             table.add_row(label, value)
-        need = max((len(a) for a, _ in rows), default=0) + max((len(b) for _, b in rows), default=0) + 8  # never fold a path in a log or a pipe
+        # never fold a path in a log or a pipe
+        need = max((len(a) for a, _ in rows), default=0) + max((len(b) for _, b in rows), default=0) + 8
         width = None if getattr(stream, "isatty", lambda: False)() else max(120, need)
         Console(file=stream, width=width, highlight=False).print(table)
         return
@@ -212,5 +212,5 @@ def print_columns(title: str, headers: Sequence[str], rows: Sequence[Sequence[st
     widths = [max([len(h)] + [len(r[i]) for r in rows]) for i, h in enumerate(headers)]
     stream.write(f"{title}\n")
     for line in (headers, *rows):
-        stream.write("  ".join(f"{c:<{w}}" for c, w in zip(line, widths)).rstrip() + "\n")
+        stream.write("  ".join(f"{c:<{w}}" for c, w in zip(line, widths, strict=False)).rstrip() + "\n")
     stream.flush()

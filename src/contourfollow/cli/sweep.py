@@ -1,7 +1,8 @@
 """``contourfollow sweep CAMPAIGN.yaml [--out DIR] [--workers N] [--scheduler ADDRESS] [--resume] [--seeds N]
 [--ladder-seeds M] [--max-duration S] [--report FILE.md] [--no-plot]``.
 
-Runs every run of a campaign (:mod:`contourfollow.evaluation.sweep.campaign`) and records each in ``DIR/results.sqlite`` as
+Runs every run of a campaign (:mod:`contourfollow.evaluation.sweep.campaign`) and records each in
+``DIR/results.sqlite`` as
 it finishes. Ctrl-C or a kill loses only the runs in flight; ``--resume`` runs what is missing. At the end: a
 summary table, one plot per metric against each fault level (``DIR/sweep-*.png``) and, with ``--report``, the
 Markdown report. ``--seeds``, ``--ladder-seeds`` and ``--max-duration`` make a smaller campaign (fewer seeds,

@@ -17,7 +17,7 @@ from typing import Any
 
 import numpy as np
 
-from contourfollow.controller import response
+from contourfollow.controller import perception, response
 from contourfollow.controller import state as L
 from contourfollow.controller import step as kernels
 from contourfollow.controller.params import FollowerParams
@@ -53,7 +53,7 @@ class _Bank:
     @property
     def capacity(self) -> int:
         """Longest scan (beams) a state row can remember."""
-        return self.sf.shape[1] - L.S_LAST_RANGES
+        return int(self.sf.shape[1]) - L.S_LAST_RANGES
 
     def ensure_capacity(self, n_beams: int) -> None:
         """Widen the state rows so that scans of ``n_beams`` fit (the rows keep their content)."""
@@ -144,7 +144,7 @@ class ContourFollower:
         k = kernels
         layout = (scan.n_beams, scan.angle_min_rad, scan.angle_increment_rad)
         if self._directions is None or self._directions[0] != layout:  # a scanner keeps its layout: compute once
-            self._directions = layout, k.beam_directions(*layout, self.params.laser_mount.theta_rad)
+            self._directions = layout, perception.beam_directions(*layout, self.params.laser_mount.theta_rad)
         k.step(bank.pf[j], bank.pi[j], bank.sf[j], bank.si[j], scan.ranges_m, scan.angle_min_rad,
                scan.angle_increment_rad, scan.range_min_m, scan.range_max_m, scan.stamp_s, float(odom_pose.x_m),
                float(odom_pose.y_m), float(odom_pose.theta_rad), float(t_s), of, oi, ob, True, self._directions[1])

@@ -9,8 +9,8 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from numpy.typing import ArrayLike
 from numba import njit, vectorize
+from numpy.typing import ArrayLike
 
 from contourfollow.types import Pose2D
 
@@ -30,7 +30,7 @@ def wrap_angle(a: float) -> float:
     """
     if -_PI < a <= _PI:
         return a
-    m = np.fmod(_PI - a, _TWO_PI)
+    m: float = np.fmod(_PI - a, _TWO_PI)
     if m != 0.0:
         if m < 0.0:
             m += _TWO_PI
@@ -77,11 +77,11 @@ def pairwise_sum(a: np.ndarray, n: int) -> float:
         r6 += a[i + 6]
         r7 += a[i + 7]
         i += 8
-    res = ((r0 + r1) + (r2 + r3)) + ((r4 + r5) + (r6 + r7))
+    total: float = ((r0 + r1) + (r2 + r3)) + ((r4 + r5) + (r6 + r7))
     while i < n:
-        res += a[i]
+        total += a[i]
         i += 1
-    return res
+    return total
 
 
 @njit(cache=True)

@@ -2,7 +2,8 @@
 
 numba caches a compiled function under its own source file's stamp only: when a function it calls, defined in
 another file, changes, the stale machine code is loaded again. The controller kernels call each other across
-the controller's modules and the compiled loop calls them and the casters, so :func:`refresh` hashes all of those sources and
+the controller's modules and the compiled loop calls them and the casters, so :func:`refresh` hashes all of those
+sources and
 deletes their cache entries when the hash differs from the one recorded with the cache (a changed kernel file
 means one recompilation, about a minute). Where the cache directory is not writable nothing is done (an installed
 package does not change).

@@ -50,7 +50,8 @@ def circle_rate(v: float, radius: float, sign: int) -> float:
 
 @njit(cache=True)
 def circle_reference(theta_start: float, t_start: float, t: float, v: float, radius: float, sign: int) -> float:
-    """The circle's reference heading theta_circ(t) = theta(t_start) - sign (v/R)(t - t_start) (eq. 31 started at the switching instant)."""
+    """The circle's reference heading theta_circ(t) = theta(t_start) - sign (v/R)(t - t_start) (eq. 31 started at the
+    switching instant)."""
     return theta_start + circle_rate(v, radius, sign) * (t - t_start)
 
 
@@ -78,7 +79,8 @@ def stopping_distance(v: float, accel: float, dt: float) -> float:
 
 @njit(cache=True)
 def stopping_speed(free: float, accel: float, dt: float) -> float:
-    """The largest speed whose :func:`stopping_distance` is ``free``: v dt + v^2 / 2a = free (0 when nothing is free, inf for inf)."""
+    """The largest speed whose :func:`stopping_distance` is ``free``: v dt + v^2 / 2a = free (0 when nothing is free,
+    inf for inf)."""
     if free <= 0.0:
         return 0.0
     if math.isinf(free):

@@ -112,7 +112,8 @@ class FilterParams:
     per-beam angle whose innovation exceeds it (0.5 rad: on a map's cell staircase a 0.1 m step over the 0.07 m
     chord of the 10 deg beam at 0.4 m tilts that beam's angle by up to 0.9 rad, and with 0.25 rad the gate threw
     away most beams where a wall bends away, so the angle lagged; docs/theory.md section 3); ``rate_tau_s`` is the
-    time constant of the first-order filter on theta_wall'. The wall beams default to 10..30 deg: the paper's 6..15 deg (kept in the paper presets, as
+    time constant of the first-order filter on theta_wall'. The wall beams default to 10..30 deg: the paper's 6..15 deg
+    (kept in the paper presets, as
     ``PAPER_BEAMS``) span only 0.13 m of wall at 0.5 m, and with 10 mm range noise their angles scatter by several
     degrees, all sharing the error of beam 0 (measured: settled error p95 28 mm on the straight wall against 9 mm
     with 10..30). With ``predict_rate`` the prior turns at that rate (m = theta + theta_wall' dt), so that a wall
@@ -214,7 +215,8 @@ class SupervisorParams:
     asks for (an obstacle beside the robot would otherwise ask for none); ``retarget_rad``: a re-orientation still
     blocked within this of theta_d takes a new theta_d (at least ``min_turn_rad`` on); ``retarget_crisp_rad`` takes its
     place once the controller has measured that the robot follows its turn command crisply: the measured response
-    (:mod:`contourfollow.controller.response`, the fraction of a change of turn command the odometry shows one step later;
+    (:mod:`contourfollow.controller.response`, the fraction of a change of turn command the odometry shows one step
+    later;
     1 - exp(-dt/tau) for a drive lagging by tau) is at least ``crisp_response``. With 0.05 the turn slows down
     towards each theta_d (the law's tail) and leaves the zone turning slowly; with 0.35 (``min_turn_rad``) it keeps
     turning at K tanh(k min_turn) until the zone clears: in clutter re-orientation takes up to a third less time
@@ -420,7 +422,8 @@ def from_dict(data: dict[str, Any], base: FollowerParams | None = None, source: 
 
     Unknown keys are errors that name the key and suggest the closest known one.
     """
-    return _merge(base or FollowerParams(), data, source)
+    params: FollowerParams = _merge(base or FollowerParams(), data, source)
+    return params
 
 
 def _merge(obj: Any, data: dict[str, Any], where: str) -> Any:

@@ -56,8 +56,10 @@ def beam_directions(n_beams: int, angle_min: float, inc: float, mount_th: float)
 @njit(cache=True)
 def _near(ranges: np.ndarray, a: int, b: int, inc: float, directions: np.ndarray) -> bool:
     """End-points of beams ``a`` and ``b`` (both valid) within the depth-jump distance of each other."""
-    ra, rb = ranges[a], ranges[b]
-    dx, dy = rb * directions[0, b] - ra * directions[0, a], rb * directions[1, b] - ra * directions[1, a]
+    ra: float = ranges[a]
+    rb: float = ranges[b]
+    dx: float = rb * directions[0, b] - ra * directions[0, a]
+    dy: float = rb * directions[1, b] - ra * directions[1, a]
     jump = _JUMP_M + _JUMP_PER_RAD * max(ra, rb) * inc
     return dx * dx + dy * dy <= jump * jump
 
@@ -199,7 +201,8 @@ def sample_range(n: int, xy: np.ndarray, b: np.ndarray, beam: np.ndarray, inc: f
     if n == 1:
         i = j = 0
     pax, pay, pbx, pby = xy[i, 0], xy[i, 1], xy[j, 0], xy[j, 1]
-    ra, rb = norm(pax, pay), norm(pbx, pby)
+    ra: float = norm(pax, pay)
+    rb: float = norm(pbx, pby)
     tol = 1e-6  # a paper beam on a scanner beam (float32 angle_min of ROS data is 4e-8 rad off)
     if abs(b[i] - phi) <= tol:  # exact_a wins over exact_b, which wins over the chord
         return ra
@@ -281,7 +284,7 @@ def line_residual(r: np.ndarray, px: np.ndarray, py: np.ndarray, m: int) -> tupl
 @njit(cache=True)
 def loss_statistic(r: np.ndarray, px: np.ndarray, py: np.ndarray, window: int) -> float:
     """Normalised loss-of-wall statistic over beams 0..window: line residual / d_000 (inf when not computable)."""
-    d0 = r[0]
+    d0: float = r[0]
     if not math.isfinite(d0) or d0 <= 0:
         return math.inf
     res, count = line_residual(r, px, py, min(window + 1, r.size))

@@ -5,8 +5,8 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-from contourfollow.errors import InputError
 from contourfollow.controller.params import WallLawParams
+from contourfollow.errors import InputError
 
 
 @dataclass(frozen=True)

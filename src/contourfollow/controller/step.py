@@ -16,13 +16,28 @@ from numba import njit, prange
 from contourfollow.controller import estimation as kf
 from contourfollow.controller import response as _kresponse
 from contourfollow.controller.geometry import circular_mean, count_finite, pairwise_sum, wrap_angle
-from contourfollow.controller.laws import circle_rate, circle_reference, heading_regulator, lyapunov, orbit_rate, stopping_speed, \
-    wall_following
-from contourfollow.controller.perception import beam_directions, close_gaps, free_along_arc, guard_zone, is_valid, \
-    nearest_side_point, observe, scan_points
-from contourfollow.controller.supervisor import initial_state, orbit_closed, track_orbit, track_progress, transition
-from contourfollow.controller.perception import FOV_EDGE_RAD
+from contourfollow.controller.laws import (
+    circle_rate,
+    circle_reference,
+    heading_regulator,
+    lyapunov,
+    orbit_rate,
+    stopping_speed,
+    wall_following,
+)
+from contourfollow.controller.perception import (
+    FOV_EDGE_RAD,
+    beam_directions,
+    close_gaps,
+    free_along_arc,
+    guard_zone,
+    is_valid,
+    nearest_side_point,
+    observe,
+    scan_points,
+)
 from contourfollow.controller.state import *  # noqa: F403 (the column names)
+from contourfollow.controller.supervisor import initial_state, orbit_closed, track_orbit, track_progress, transition
 
 #: a scanner repeating its scan while the odometry turned more than this is frozen (a robot standing still may
 #: see the same scan twice; one turning by two beams' worth of a 1 degree scanner cannot)
@@ -36,7 +51,8 @@ E_THETA, E_RATE, E_D_WALL, E_THETA_ERR, E_D_ERR, E_VAR = range(6)
 
 
 @njit(cache=True)
-def watchdog(pf, pi, sf, si, ranges, range_min, range_max, stamp, ox, oy, oth, t):
+def watchdog(pf: np.ndarray, pi: np.ndarray, sf: np.ndarray, si: np.ndarray, ranges: np.ndarray, range_min: float,
+             range_max: float, stamp: float, ox: float, oy: float, oth: float, t: float) -> tuple[int, int]:
     """``(reason, argument)`` to stop (bad odometry, stale or frozen scans) or (0, 0)."""
     if not (math.isfinite(ox) and math.isfinite(oy) and math.isfinite(oth)):
         return W_ODOMETRY, 0
@@ -81,7 +97,8 @@ def watchdog(pf, pi, sf, si, ranges, range_min, range_max, stamp, ox, oy, oth, t
 
 
 @njit(cache=True)
-def stopped_status(sf, si, reason, arg, t, of, oi):
+def stopped_status(sf: np.ndarray, si: np.ndarray, reason: int, arg: int, t: float, of: np.ndarray,
+                   oi: np.ndarray) -> None:
     """The current behaviour ends (supervisor and filter forgotten)."""
     si[T_SUP_SET] = 0
     si[T_KF_INIT] = 0
@@ -99,10 +116,12 @@ def stopped_status(sf, si, reason, arg, t, of, oi):
 
 
 @njit(cache=True)
-def choose_side(pf, pi, n, xy, b, beam, inc, n_beams, heading):
+def choose_side(pf: np.ndarray, pi: np.ndarray, n: int, xy: np.ndarray, b: np.ndarray, beam: np.ndarray, inc: float,
+                n_beams: int, heading: float) -> int:
     """The forced side, or the nearer visible wall (right when neither is)."""
-    if pi[Q_SIDE] != 0:
-        return pi[Q_SIDE]
+    forced: int = pi[Q_SIDE]
+    if forced != 0:
+        return forced
     nl = pi[Q_LAST_BEAM] + 1
     r, px, py, chord, ang = np.empty(nl), np.empty(nl), np.empty(nl), np.empty(nl), np.empty(nl)
     d = np.empty(2)
@@ -117,17 +136,18 @@ def choose_side(pf, pi, n, xy, b, beam, inc, n_beams, heading):
 
 
 @njit(cache=True)
-def wall_curvature(pf, pi, sf, si):
+def wall_curvature(pf: np.ndarray, pi: np.ndarray, sf: np.ndarray, si: np.ndarray) -> float:
     """Signed wall curvature from theta_wall'/v moved to the wall (1/m)."""
     if not pi[Q_CURVATURE] or not si[T_KF_INIT] or si[T_SIDE] == 0:
         return 0.0
-    k_path = kf.clip_rate(sf[S_KF_RATE], pf[P_RATE_BOUND]) / pf[P_V]
+    k_path: float = kf.clip_rate(sf[S_KF_RATE], pf[P_RATE_BOUND]) / pf[P_V]
     den = 1.0 + si[T_SIDE] * k_path * pf[P_D_DES]
     return k_path / (den if den > MIN_CURVATURE_TRANSFER else MIN_CURVATURE_TRANSFER)
 
 
 @njit(cache=True)
-def wall_angles(pf, pi, sf, si, angles, chord, z):
+def wall_angles(pf: np.ndarray, pi: np.ndarray, sf: np.ndarray, si: np.ndarray, angles: np.ndarray, chord: np.ndarray,
+                z: np.ndarray) -> None:
     """Per-beam wall angles for the filter, curvature-corrected when enabled."""
     first = pi[Q_FIRST_BEAM]
     kappa = wall_curvature(pf, pi, sf, si)
@@ -139,7 +159,8 @@ def wall_angles(pf, pi, sf, si, angles, chord, z):
 
 
 @njit(cache=True)
-def line_distance(pf, pi, sf, si, px, py, angles, theta_wall, theta_err):
+def line_distance(pf: np.ndarray, pi: np.ndarray, sf: np.ndarray, si: np.ndarray, px: np.ndarray, py: np.ndarray,
+                  angles: np.ndarray, theta_wall: float, theta_err: float) -> float:
     """Distance to the line along theta_wall through the centroid of the
     end-points that agree with it (beams 0..lost_window always), corrected for curvature."""
     nl = px.size
@@ -165,7 +186,8 @@ def line_distance(pf, pi, sf, si, px, py, angles, theta_wall, theta_err):
 
 
 @njit(cache=True)
-def estimate_from_state(pf, pi, sf, si, px, py, angles, d000, heading, est):
+def estimate_from_state(pf: np.ndarray, pi: np.ndarray, sf: np.ndarray, si: np.ndarray, px: np.ndarray, py: np.ndarray,
+                        angles: np.ndarray, d000: float, heading: float, est: np.ndarray) -> bool:
     """The estimate from the filter's state, into ``est``; False when the filter has none yet."""
     if not si[T_KF_INIT]:
         return False
@@ -186,7 +208,8 @@ def estimate_from_state(pf, pi, sf, si, px, py, angles, d000, heading, est):
 
 
 @njit(cache=True)
-def estimate(pf, pi, sf, si, z, px, py, angles, d000, heading, t, est):
+def estimate(pf: np.ndarray, pi: np.ndarray, sf: np.ndarray, si: np.ndarray, z: np.ndarray, px: np.ndarray,
+             py: np.ndarray, angles: np.ndarray, d000: float, heading: float, t: float, est: np.ndarray) -> bool:
     """One filter cycle (update, or predict only when no beam has an angle)."""
     t_prev = sf[S_T_PREV]
     dt = pf[P_DT] if not math.isfinite(t_prev) or t <= t_prev else t - t_prev
@@ -198,7 +221,9 @@ def estimate(pf, pi, sf, si, z, px, py, angles, d000, heading, t, est):
 
 
 @njit(cache=True)
-def law(pf, pi, sf, si, has_est, est, heading, t, sign, n, xy, beam, inc, n_beams):
+def law(pf: np.ndarray, pi: np.ndarray, sf: np.ndarray, si: np.ndarray, has_est: bool, est: np.ndarray, heading: float,
+        t: float, sign: int, n: int, xy: np.ndarray, beam: np.ndarray, inc: float, n_beams: int
+        ) -> tuple[float, float]:
     """The command of the current behaviour, ``(v, omega)`` before clipping."""
     mode = si[T_SUP_MODE]
     if mode == REORIENT:
@@ -218,7 +243,8 @@ def law(pf, pi, sf, si, has_est, est, heading, t, sign, n, xy, beam, inc, n_beam
                 return wall_following(theta_err, radius - rho, orbit_rate(theta_err, rho, v, sign), v, sign,
                                       pf[P_WALL_K], pf[P_WALL_KTH], pf[P_WALL_K1], pf[P_WALL_DS])
         ref = circle_reference(sf[S_SUP_THETA0], sf[S_SUP_ENTERED], t, v, radius, sign)
-        return v, circle_rate(v, radius, sign) + heading_regulator(wrap_angle(ref - heading), pf[P_TURN_K], pf[P_TURN_KTH])
+        return v, circle_rate(v, radius, sign) + heading_regulator(wrap_angle(ref - heading), pf[P_TURN_K],
+                                                                   pf[P_TURN_KTH])
     if not has_est:
         return v, 0.0
     if not math.isfinite(est[E_D_ERR]):  # following, no wall in this scan: hold the last estimate's heading
@@ -228,7 +254,7 @@ def law(pf, pi, sf, si, has_est, est, heading, t, sign, n, xy, beam, inc, n_beam
 
 
 @njit(cache=True)
-def clip(pf, v, omega):
+def clip(pf: np.ndarray, v: float, omega: float) -> tuple[float, float, bool]:
     """Finite, within the limits; saturated when |omega| was beyond or not finite."""
     w_max = pf[P_OMEGA_MAX]
     w = omega if math.isfinite(omega) else 0.0
@@ -238,8 +264,9 @@ def clip(pf, v, omega):
 
 
 @njit(cache=True)
-def step(pf, pi, sf, si, ranges, angle_min, inc, range_min, range_max, stamp, ox, oy, oth, t,
-         of, oi, ob, want_obs, directions):
+def step(pf: np.ndarray, pi: np.ndarray, sf: np.ndarray, si: np.ndarray, ranges: np.ndarray, angle_min: float,
+         inc: float, range_min: float, range_max: float, stamp: float, ox: float, oy: float, oth: float, t: float,
+         of: np.ndarray, oi: np.ndarray, ob: np.ndarray, want_obs: bool, directions: np.ndarray) -> None:
     """Perception -> estimation -> supervisor -> law for one robot (``directions``: the
     scan layout's beam_directions table, or an empty (3, 0) array)."""
     _kresponse.measure(sf, oth, t)
@@ -349,7 +376,7 @@ def step(pf, pi, sf, si, ranges, angle_min, inc, range_min, range_max, stamp, ox
 
 
 @njit(cache=True)
-def shared_directions(pf, rows, n_beams, angle_min, inc):
+def shared_directions(pf: np.ndarray, rows: np.ndarray, n_beams: int, angle_min: float, inc: float) -> np.ndarray:
     """The beam_directions table of a batch when every robot has the same mount angle, else an empty table."""
     if rows.size == 0:
         return np.empty((3, 0))
@@ -360,8 +387,9 @@ def shared_directions(pf, rows, n_beams, angle_min, inc):
 
 
 @njit(cache=True)
-def step_rows(pf, pi, sf, si, rows, ranges, odom, angle_min, inc, range_min, range_max, stamp, t,
-              of, oi):
+def step_rows(pf: np.ndarray, pi: np.ndarray, sf: np.ndarray, si: np.ndarray, rows: np.ndarray, ranges: np.ndarray,
+              odom: np.ndarray, angle_min: float, inc: float, range_min: float, range_max: float, stamp: float,
+              t: float, of: np.ndarray, oi: np.ndarray) -> None:
     """Step bank rows ``rows[q]`` with scan ``ranges[q]`` and odometry ``odom[q]``, outputs in row q."""
     ob = np.empty((N_OB, 1))
     directions = shared_directions(pf, rows, ranges.shape[1], angle_min, inc)
@@ -372,8 +400,9 @@ def step_rows(pf, pi, sf, si, rows, ranges, odom, angle_min, inc, range_min, ran
 
 
 @njit(cache=True, parallel=True)
-def step_rows_parallel(pf, pi, sf, si, rows, ranges, odom, angle_min, inc, range_min, range_max,
-                       stamp, t, of, oi):
+def step_rows_parallel(pf: np.ndarray, pi: np.ndarray, sf: np.ndarray, si: np.ndarray, rows: np.ndarray,
+                       ranges: np.ndarray, odom: np.ndarray, angle_min: float, inc: float, range_min: float,
+                       range_max: float, stamp: float, t: float, of: np.ndarray, oi: np.ndarray) -> None:
     """:func:`step_rows` spread over numba's threads (robots are independent)."""
     ob = np.empty((N_OB, 1))
     directions = shared_directions(pf, rows, ranges.shape[1], angle_min, inc)

@@ -43,7 +43,6 @@ from contourfollow.controller.state import (
     P_SUP_SMALL_ORBIT,
     P_SUP_TOL,
     REORIENT,
-    S_SUP_D_ERR_LOST,
     S_ORBIT_HEADING,
     S_ORBIT_TURNED,
     S_ORBIT_X,
@@ -51,6 +50,7 @@ from contourfollow.controller.state import (
     S_PROGRESS_T,
     S_PROGRESS_X,
     S_PROGRESS_Y,
+    S_SUP_D_ERR_LOST,
     S_SUP_ENTERED,
     S_SUP_HEADING,
     S_SUP_LEFT_X,
@@ -116,7 +116,8 @@ def orbit_closed(sf: np.ndarray, radius: float) -> bool:
 
 @njit(cache=True)
 def track_progress(sf: np.ndarray, x: float, y: float, t_s: float, radius: float, stuck_s: float) -> bool:
-    """The progress anchor after this step, and whether the robot has stayed within ``radius_m`` of it for ``stuck_s`` (the anchor then moves to the current position, so that the next verdict takes as long again); in place."""
+    """The progress anchor after this step, and whether the robot has stayed within ``radius_m`` of it for ``stuck_s``
+    (the anchor then moves to the current position, so that the next verdict takes as long again); in place."""
     if stuck_s <= 0.0:
         return False
     if not math.isfinite(sf[S_PROGRESS_X]) or norm(x - sf[S_PROGRESS_X], y - sf[S_PROGRESS_Y]) > radius:
@@ -141,7 +142,7 @@ def initial_state(sf: np.ndarray, si: np.ndarray, t_s: float, wall_visible: bool
 def reorientation_target(impact: float, sign: int, heading: float, min_turn: float) -> float:
     """theta_d = theta_impact + 90 deg for a right wall (a left turn), - 90 deg for a left wall (the corrected
     sign of docs/theory.md), and at least ``min_turn`` away from the heading."""
-    target = wrap_angle(impact + sign * math.pi / 2)
+    target: float = wrap_angle(impact + sign * math.pi / 2)
     if sign * wrap_angle(target - heading) < min_turn:
         target = wrap_angle(heading + sign * min_turn)
     return target

@@ -74,7 +74,7 @@ def _draw_map(ax: Any, env: Any) -> None:
     occupied = getattr(env, "occupied", None)
     if segments is not None:
         segs = np.asarray(segments, dtype=float).reshape(-1, 2, 2)
-        ax.add_collection(LineCollection(segs, colors="black", linewidths=1.5, zorder=2))
+        ax.add_collection(LineCollection(segs, colors="black", linewidths=1.5, zorder=2))  # type: ignore[arg-type]  # an (N, 2, 2) array is a sequence of segments
     elif occupied is not None:
         occ = np.asarray(occupied, dtype=bool)
         res = float(env.resolution_m)
@@ -93,7 +93,7 @@ def _draw_path(ax: Any, out: RunOutput) -> None:
     if xy.shape[0] >= 2:
         segs = np.stack((xy[:-1], xy[1:]), axis=1)
         colours = [MODE_COLOURS.get(int(m), "grey") for m in r.mode[:-1]]
-        ax.add_collection(LineCollection(segs, colors=colours, linewidths=2.0, zorder=4))
+        ax.add_collection(LineCollection(segs, colors=colours, linewidths=2.0, zorder=4))  # type: ignore[arg-type]  # an (N, 2, 2) array is a sequence of segments
     handles = [Line2D([], [], color=MODE_COLOURS[m], lw=2, label=MODE_LABELS[m]) for m in MODE_COLOURS]
     handles.append(Line2D([], [], color="grey", marker=".", ls="", ms=3, label="laser contour"))
     s = out.start

@@ -12,8 +12,15 @@ from typing import Any
 
 import numpy as np
 
-from contourfollow.evaluation.plotting import (MODE_COLOURS, MODE_LABELS, map_and_time_figure, mode_panel, omega_panel,
-                                    require_matplotlib, save_figure)
+from contourfollow.evaluation.plotting import (
+    MODE_COLOURS,
+    MODE_LABELS,
+    map_and_time_figure,
+    mode_panel,
+    omega_panel,
+    require_matplotlib,
+    save_figure,
+)
 from contourfollow.replay.run import ReplayResult
 
 MAX_POINTS = 200_000
@@ -33,7 +40,7 @@ def _map(ax: Any, res: ReplayResult) -> None:
     if idx.size >= 2:
         segs = np.stack((xy[:-1], xy[1:]), axis=1)
         colours = [MODE_COLOURS.get(int(m), "grey") for m in res.mode[idx[:-1]]]
-        ax.add_collection(LineCollection(segs, colors=colours, linewidths=1.6, zorder=4))
+        ax.add_collection(LineCollection(segs, colors=colours, linewidths=1.6, zorder=4))  # type: ignore[arg-type]  # an (N, 2, 2) array is a sequence of segments
     handles = [Line2D([], [], color=MODE_COLOURS[m], lw=2, label=MODE_LABELS[m]) for m in MODE_COLOURS]
     handles.append(Line2D([], [], color="0.35", marker=".", ls="", ms=3, label="laser end-points"))
     if idx.size:

@@ -39,8 +39,8 @@ from pathlib import Path
 
 import numpy as np
 
-from contourfollow.errors import InputError
 from contourfollow.controller.geometry import compose, inverse
+from contourfollow.errors import InputError
 from contourfollow.io.recording import Recording, poses_at, sort_by_stamp
 from contourfollow.types import Pose2D, Scan
 
@@ -306,9 +306,9 @@ def read_carmen(
     offset = _param_float(params, f"robot_{laser}laser_offset") or 0.0
     mount = Pose2D(offset, 0.0, 0.0) if laser == "front" else Pose2D(-offset, 0.0, math.pi)
     if chosen.startswith("ROBOTLASER"):
-        first = next((ln for ln in lines if _finite(ln.laser_pose) and _finite(ln.robot_pose)), None)
-        if first is not None:
-            mount = compose(inverse(Pose2D(*first.robot_pose)), Pose2D(*first.laser_pose))  # type: ignore[misc]
+        posed = next((ln for ln in lines if _finite(ln.laser_pose) and _finite(ln.robot_pose)), None)
+        if posed is not None:
+            mount = compose(inverse(Pose2D(*posed.robot_pose)), Pose2D(*posed.laser_pose))  # type: ignore[misc]
     mount_inv = inverse(mount)
     for i, ln in enumerate(lines):
         if ln.geometry is not None:

@@ -29,9 +29,9 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from contourfollow.errors import InputError
 from contourfollow.controller.geometry import compose
 from contourfollow.controller.params import _check, _positive, _typed
+from contourfollow.errors import InputError
 from contourfollow.types import Pose2D, Scan
 
 if TYPE_CHECKING:
@@ -120,7 +120,7 @@ class GridMap:
     @property
     def shape(self) -> tuple[int, int]:
         """``(rows, columns)``."""
-        return self.labels.shape  # type: ignore[return-value]
+        return self.labels.shape
 
     def counts(self) -> dict[str, int]:
         """Number of free, occupied and unknown cells."""
@@ -247,7 +247,7 @@ def map_from_scans(
         raise InputError(f"poses must have shape ({len(scans)}, 3); got {poses.shape}")
     good = np.all(np.isfinite(poses), axis=1)
     beams = [_beams(s, compose(Pose2D(*p), laser_mount), params)
-             for s, p, ok in zip(scans, poses, good) if ok]
+             for s, p, ok in zip(scans, poses, good, strict=False) if ok]
     beams = [b for b in beams if b[1].shape[0]]
     if not beams:
         raise InputError(f"none of the {len(scans)} scans has a finite pose and a usable beam")
@@ -258,8 +258,8 @@ def map_from_scans(
     if w * h > _MAX_CELLS:
         raise InputError(f"the map would be {w} x {h} cells (more than {_MAX_CELLS:.0e}); "
                          f"raise resolution_m (got {res}) or lower max_range_m (got {params.max_range_m})")
-    hits = np.zeros(h * w, dtype=np.int64)
-    misses = np.zeros(h * w, dtype=np.int64)
+    hits: np.ndarray = np.zeros(h * w, dtype=np.int64)
+    misses: np.ndarray = np.zeros(h * w, dtype=np.int64)
     batch: list[tuple[np.ndarray, np.ndarray, np.ndarray]] = []
     pending = 0.0
     for i, b in enumerate(beams):

@@ -13,8 +13,8 @@ from pathlib import Path
 
 import numpy as np
 
-from contourfollow.errors import InputError
 from contourfollow.controller.geometry import compose, wrap_angle
+from contourfollow.errors import InputError
 from contourfollow.types import Pose2D, Scan
 
 IDENTITY = Pose2D(0.0, 0.0, 0.0)

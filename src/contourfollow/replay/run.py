@@ -21,15 +21,16 @@ import math
 from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
 from contourfollow.controller import perception
-from contourfollow.errors import InputError
 from contourfollow.controller.follower import ContourFollower
 from contourfollow.controller.geometry import circular_mean, to_world, wrap_angle
-from contourfollow.io.recording import Recording
 from contourfollow.controller.params import FollowerParams, preset
+from contourfollow.errors import InputError
+from contourfollow.io.recording import Recording
 from contourfollow.types import Mode, Pose2D, Side
 
 SKIPPED = -1  # mode value of a scan that was not given to the controller
@@ -91,8 +92,8 @@ class ReplayResult:
 
     def raw_angle_mean_rad(self) -> np.ndarray:
         """Circular mean of each scan's raw per-beam wall angles (NaN without any)."""
-        return np.array([circular_mean(np.ascontiguousarray(row, dtype=float), len(row)) for row in self.raw_angles_rad],
-                        dtype=float)
+        return np.array([circular_mean(np.ascontiguousarray(row, dtype=float), len(row))
+                         for row in self.raw_angles_rad], dtype=float)
 
     def to_csv(self, path: str | Path, straight: np.ndarray | None = None) -> None:
         """Write one row per scan with fixed ``%.6f`` formatting; ``straight`` adds the straight-stretch flag."""
@@ -135,7 +136,7 @@ def replay_params(
     ``limits.v_max_mps`` raises that limit with it, as ``contourfollow run --speed`` does.
     """
     p = dataclasses.replace(preset(preset_name), laser_mount=recording.laser_mount)
-    changes: dict[str, object] = {}
+    changes: dict[str, Any] = {}
     if side is not None:
         changes["side"] = side
     if isinstance(distance_m, str):
@@ -301,7 +302,7 @@ def replay(
             points.append(_world_endpoints(recording, i, pose))
         if progress is not None and (i % every == 0 or i == n - 1):
             progress((i + 1) / n)
-    ev = list(zip(*events)) if events else [(), (), (), ()]
+    ev = list(zip(*events, strict=True)) if events else [(), (), (), ()]
     return ReplayResult(
         name=name, fmt=fmt, source=str(recording.source or ""), params=params,
         t_s=recording.stamps_s()[:n], pose=np.array(recording.poses[:n]),

@@ -31,9 +31,9 @@ from typing import Any
 
 import numpy as np
 
-from contourfollow.errors import InputError
 from contourfollow.controller.follower import ContourFollower
 from contourfollow.controller.geometry import circular_mean, wrap_angle
+from contourfollow.errors import InputError
 from contourfollow.io.recording import Recording
 from contourfollow.replay.run import SKIPPED, ReplayResult, mode_name
 from contourfollow.types import Mode, Side
@@ -98,7 +98,9 @@ def stretch_mask(res: ReplayResult, rule: StraightRule | None = None) -> np.ndar
 def _deviations(angles: np.ndarray) -> np.ndarray:
     a = np.asarray(angles, dtype=float).ravel()
     a = a[np.isfinite(a)]
-    return np.asarray(wrap_angle(a - circular_mean(np.ascontiguousarray(a, dtype=float), a.size)), dtype=float) if a.size else a
+    if not a.size:
+        return a
+    return np.asarray(wrap_angle(a - circular_mean(np.ascontiguousarray(a, dtype=float), a.size)), dtype=float)
 
 
 def _spread_deg(groups: list[np.ndarray]) -> tuple[float, int]:
@@ -168,7 +170,7 @@ def mode_times(res: ReplayResult) -> tuple[dict[str, float], dict[str, int]]:
     hold = np.append(gaps, last)
     times = {mode_name(int(m)): 0.0 for m in Mode}
     counts = {mode_name(int(m)): 0 for m in Mode}
-    for m, h in zip(res.mode[idx], hold):
+    for m, h in zip(res.mode[idx], hold, strict=False):
         times[mode_name(int(m))] += float(h)
         counts[mode_name(int(m))] += 1
     return times, counts
@@ -199,7 +201,7 @@ def replay_metrics(recording: Recording, res: ReplayResult, *, preset_name: str 
         "scans_skipped": int(res.n_scans - n_used),
         "skipped_no_pose": int(np.count_nonzero(res.mode == SKIPPED)),
         "truncated": res.truncated,
-        "beam_counts": {str(int(b)): int(c) for b, c in zip(beams, beam_n)},
+        "beam_counts": {str(int(b)): int(c) for b, c in zip(beams, beam_n, strict=True)},
         "duration_s": float(res.t_s[used][-1] - res.t_s[used][0]) if n_used > 1 else 0.0,
         "time_in_mode_s": times,
         "mode_fraction": {k: (v / total if total > 0 else 0.0) for k, v in times.items()},

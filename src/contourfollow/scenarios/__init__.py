@@ -29,11 +29,11 @@ import os
 from dataclasses import dataclass, field
 from importlib import resources
 from pathlib import Path
-from typing import Any
+from typing import Any, cast
 
+from contourfollow.controller.params import FollowerParams, from_dict, preset
 from contourfollow.errors import InputError
 from contourfollow.io.inputs import check_keys, did_you_mean, read_yaml
-from contourfollow.controller.params import FollowerParams, from_dict, preset
 from contourfollow.sim.faults import FaultSet
 from contourfollow.types import Pose2D
 
@@ -211,7 +211,8 @@ def _from_dict(data: dict[str, Any], path: Path) -> Scenario:
         robot=dict(data.get("robot") or {}),
         lidar=dict(data.get("lidar") or {}),
         odometry=dict(data.get("odometry") or {}),
-        lap_centre=_tuple(data["lap_centre"], 2, "lap_centre", path) if "lap_centre" in data else None,
+        lap_centre=cast("tuple[float, float]", _tuple(data["lap_centre"], 2, "lap_centre", path))
+        if "lap_centre" in data else None,
         acceptance=Acceptance(**acc_kw),
         unavailable=unavailable,
         seeds=int(data.get("seeds", 10)),

@@ -10,10 +10,10 @@ from typing import Any
 
 import numpy as np
 
-from contourfollow.evaluation import metrics as metrics_mod
-from contourfollow.errors import InputError
 from contourfollow.controller.follower import ContourFollower
 from contourfollow.controller.params import FollowerParams, from_dict, preset
+from contourfollow.errors import InputError
+from contourfollow.evaluation import metrics as metrics_mod
 from contourfollow.scenarios import Scenario, build_dataclass
 from contourfollow.sim.environment import Environment
 from contourfollow.sim.faults import FaultSet
@@ -131,32 +131,32 @@ def run(
             raise InputError(f"{what} of run must be a number; got {value!r}")
     if faults is not None and not isinstance(faults, FaultSet):
         raise InputError(f"faults of run must be a FaultSet (FaultSet.parse({{...}})); got {type(faults).__name__}")
-    params = controller_params(scenario, preset_name=preset_name, speed_mps=speed_mps, distance_m=distance_m,
-                               side=side, params=params)
+    fparams = controller_params(scenario, preset_name=preset_name, speed_mps=speed_mps, distance_m=distance_m,
+                                side=side, params=params)
     env = build_env(scenario) if env is None else env
     robot = build_dataclass(RobotParams, scenario.robot, f"{scenario.source}: robot")
     lidar = build_dataclass(LidarParams, scenario.lidar, f"{scenario.source}: lidar")
     odom = build_dataclass(OdometryModel, scenario.odometry, f"{scenario.source}: odometry")
-    if params.v_mps > robot.v_max_mps:
-        raise InputError(f"speed {params.v_mps} m/s exceeds the robot's v_max_mps {robot.v_max_mps}")
+    if fparams.v_mps > robot.v_max_mps:
+        raise InputError(f"speed {fparams.v_mps} m/s exceeds the robot's v_max_mps {robot.v_max_mps}")
     # the controller is told the simulated robot's deceleration (its speed governor: RobotLimits)
-    params = dataclasses.replace(params, limits=dataclasses.replace(params.limits,
-                                                                    accel_max_mps2=robot.accel_max_mps2))
-    pose = pick_start(scenario, env, params, robot, seed, start)
-    ctrl = controller if controller is not None else ContourFollower(params)
+    fparams = dataclasses.replace(fparams, limits=dataclasses.replace(fparams.limits,
+                                                                      accel_max_mps2=robot.accel_max_mps2))
+    pose = pick_start(scenario, env, fparams, robot, seed, start)
+    ctrl = controller if controller is not None else ContourFollower(fparams)
     duration = scenario.duration_s if duration_s is None else duration_s
     if not (math.isfinite(duration) and duration > 0):
         raise InputError(f"duration must be > 0; got {duration}")
     fs = scenario.faults.merged(faults or FaultSet())
-    result = simulate(env, ctrl, pose, duration_s=duration, dt_s=params.dt_s, robot=robot, lidar=lidar,
+    result = simulate(env, ctrl, pose, duration_s=duration, dt_s=fparams.dt_s, robot=robot, lidar=lidar,
                       odometry=odom, seed=seed, progress=progress, name=scenario.name,
-                      metadata={"d_des_m": params.d_des_m, "v_mps": params.v_mps, "source": scenario.source},
+                      metadata={"d_des_m": fparams.d_des_m, "v_mps": fparams.v_mps, "source": scenario.source},
                       faults=fs)
-    m = metrics_mod.compute(result, scenario=scenario.name, seed=seed, d_des_m=params.d_des_m,
+    m = metrics_mod.compute(result, scenario=scenario.name, seed=seed, d_des_m=fparams.d_des_m,
                             lap_centre_xy=scenario.lap_centre)
     if fs:
         m = dataclasses.replace(m, extra={**m.extra, "faults": fs.to_dict()})
-    return RunOutput(scenario, params, env, pose, result, m)
+    return RunOutput(scenario, fparams, env, pose, result, m)
 
 
 def pick_start(scenario: Scenario, env: Environment, params: FollowerParams, robot: RobotParams, seed: int,

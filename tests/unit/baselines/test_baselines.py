@@ -10,11 +10,11 @@ import numpy as np
 import pytest
 from helpers_wall import scan_of_lines
 
+from contourfollow.controller.params import FollowerParams
+from contourfollow.errors import InputError
 from contourfollow.evaluation.baselines import _common, controller_names, make_controller, spec
 from contourfollow.evaluation.baselines.pid import TwoBeamPID, TwoBeamPIDParams
 from contourfollow.evaluation.baselines.state_machine import State, StateMachineFollower, StateMachineParams
-from contourfollow.errors import InputError
-from contourfollow.controller.params import FollowerParams
 from contourfollow.scenarios import load
 from contourfollow.scenarios.runner import run
 from contourfollow.types import Mode, Pose2D, Scan, Side

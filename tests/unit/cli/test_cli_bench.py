@@ -10,9 +10,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from contourfollow.cli.main import main
 from contourfollow.evaluation.bench import TARGETS, casting
 from contourfollow.evaluation.bench.loop import map_params
-from contourfollow.cli.main import main
 
 
 def test_bench_quick_writes_the_json_and_prints_the_tables(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:

@@ -9,12 +9,11 @@ import numpy as np
 import pytest
 
 from contourfollow.cli.main import COMMANDS, RecordingController, main
-from contourfollow.errors import InputError
 from contourfollow.controller.follower import ContourFollower
 from contourfollow.controller.params import preset
 from contourfollow.controller.saturation import analyse
-from contourfollow.scenarios import list_scenarios, load
-from contourfollow.scenarios import runner
+from contourfollow.errors import InputError
+from contourfollow.scenarios import list_scenarios, load, runner
 
 
 def test_list_prints_every_scenario_with_its_description(capsys: pytest.CaptureFixture[str]) -> None:
@@ -23,7 +22,7 @@ def test_list_prints_every_scenario_with_its_description(capsys: pytest.CaptureF
     lines = out.splitlines()
     items = list_scenarios()
     assert len(lines) == len(items) >= 4
-    for (name, description), line in zip(items, lines):
+    for (name, description), line in zip(items, lines, strict=False):
         assert line.split()[0] == name
         assert description.splitlines()[0] in line
     assert err == ""

@@ -8,8 +8,8 @@ from pathlib import Path
 
 import pytest
 
-from contourfollow.evaluation.baselines import controller_names
 from contourfollow.cli.main import main
+from contourfollow.evaluation.baselines import controller_names
 from contourfollow.evaluation.compare.table import HEADERS
 
 SMALL = ["compare", "--scenarios", "straight-wall,box", "--seeds", "1", "--speeds", "paper,1.0", "--duration", "12"]

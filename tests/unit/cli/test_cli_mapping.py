@@ -45,7 +45,7 @@ def test_map_from_log_writes_a_map_the_loader_reads(tmp_path: Path, capsys: pyte
     assert grid.resolution_m == 0.1 and np.array_equal(grid.occupied, expected.labels != FREE)
     counts = expected.counts()
     h, w = expected.shape
-    for text in (f"{w} x {h} cells", f"cells free", f"{counts['free']} (", f"{counts['occupied']} (",
+    for text in (f"{w} x {h} cells", "cells free", f"{counts['free']} (", f"{counts['occupied']} (",
                  f"{counts['unknown']} (", f"{len(POSES) * 4} / 0", str(out / "room.yaml")):
         assert text in stdout, text
 

@@ -8,7 +8,6 @@ from pathlib import Path
 import pytest
 
 from contourfollow.cli import output as cli_output
-
 from contourfollow.evaluation import plotting
 from contourfollow.scenarios import load
 from contourfollow.scenarios.runner import run

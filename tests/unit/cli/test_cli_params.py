@@ -1,4 +1,5 @@
-"""`run --param`: controller parameter overrides reach the controller and metrics.json; bad ones are one line, exit 2."""
+"""`run --param`: controller parameter overrides reach the controller and metrics.json; bad ones are one line,
+exit 2."""
 
 from __future__ import annotations
 

@@ -7,8 +7,8 @@ from pathlib import Path
 
 import pytest
 
-from contourfollow.evaluation.compare import runs, table
 from contourfollow.errors import InputError
+from contourfollow.evaluation.compare import runs, table
 from contourfollow.scenarios import builtin_names, load
 from contourfollow.scenarios.runner import run
 from contourfollow.sim.grid import shipped_map

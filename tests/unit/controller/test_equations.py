@@ -66,7 +66,7 @@ def test_norm_is_hypot_within_an_ulp_everywhere() -> None:
     assert np.all(np.abs(norm(x, y) - ref) <= 2.0 * np.spacing(ref))
     assert norm(3.0, 4.0) == 5.0 and norm(1e300, 1e300) == math.hypot(1e300, 1e300)
     assert norm(0.0, 0.0) == 0.0 and norm(math.inf, math.nan) == math.inf and math.isnan(norm(math.nan, 1.0))
-    assert all(norm(float(a), float(b)) == v for a, b, v in zip(x[:200], y[:200], norm(x[:200], y[:200])))
+    assert all(norm(float(a), float(b)) == v for a, b, v in zip(x[:200], y[:200], norm(x[:200], y[:200]), strict=True))
 
 
 # --------------------------------------------------------------------------- eqs. 2-3 per-beam wall angles

@@ -8,13 +8,20 @@ import math
 
 import numpy as np
 import pytest
-
 from helpers_controller import Recorder
 
 from contourfollow.controller.follower import ContourFollower
 from contourfollow.scenarios import build_dataclass, load
 from contourfollow.scenarios.runner import build_env, controller_params, pick_start
-from contourfollow.sim import LidarParams, OdometryModel, RobotParams, RunResult, simulate, simulate_batch, simulate_scan
+from contourfollow.sim import (
+    LidarParams,
+    OdometryModel,
+    RobotParams,
+    RunResult,
+    simulate,
+    simulate_batch,
+    simulate_scan,
+)
 from contourfollow.types import Pose2D
 
 ANGLES = {"theta_wall_rad", "theta_err_rad"}
@@ -71,7 +78,7 @@ def test_batch_from_arrays_equals_the_batch_stepped_scan_by_scan_threads_or_not(
     for parallel in (False, True):
         fast = simulate_batch(env, [ContourFollower(params) for _ in starts], starts, duration_s=30.0, seed=5,
                               parallel=parallel, **kw)
-        for a, b in zip(fast, ref):
+        for a, b in zip(fast, ref, strict=True):
             assert_same_run(a, b)
 
 
@@ -84,7 +91,7 @@ def test_controllers_that_cannot_be_joined_are_stepped_one_by_one() -> None:
     ref = simulate_batch(env, [Recorder(ContourFollower(params)) for _ in range(2)], [start, start],
                          duration_s=10.0, seed=2, **kw)
     out = simulate_batch(env, mixed, [start, start], duration_s=10.0, seed=2, **kw)
-    for a, b in zip(out, ref):
+    for a, b in zip(out, ref, strict=True):
         assert_same_run(a, b)
 
 
@@ -102,8 +109,8 @@ def test_a_joined_controller_keeps_its_state_for_step() -> None:
 
 
 def test_step_arrays_rejects_bad_shapes_and_robot_indices() -> None:
-    from contourfollow.errors import InputError
     from contourfollow.controller.params import preset
+    from contourfollow.errors import InputError
 
     batch = ContourFollower.array_batch([ContourFollower(preset("default")) for _ in range(2)])
     layout = dict(angle_min_rad=-1.5, angle_increment_rad=0.1, range_min_m=0.02, range_max_m=8.0)

@@ -6,7 +6,6 @@ from __future__ import annotations
 import math
 
 import numpy as np
-import pytest
 
 from contourfollow.controller import perception
 from contourfollow.controller.follower import ContourFollower

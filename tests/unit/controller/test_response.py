@@ -1,4 +1,5 @@
-"""The online turn-response fit (contourfollow.controller.response): what a crisp, a lagging and a rate-limited drive measure."""
+"""The online turn-response fit (contourfollow.controller.response): what a crisp, a lagging and a rate-limited
+drive measure."""
 
 from __future__ import annotations
 
@@ -6,10 +7,9 @@ import math
 
 import numpy as np
 import pytest
+from helpers_kernel import rows_equal
 from hypothesis import given, settings
 from hypothesis import strategies as st
-
-from helpers_kernel import rows_equal
 
 from contourfollow.controller import response
 from contourfollow.controller import state as L
@@ -111,7 +111,7 @@ def test_the_recursive_fit_is_the_forgetting_least_squares_slope_over_the_asked_
         headings.append(h)
         commands.append(cmd)
         heading += (0.0 if math.isnan(cmd) else cmd) * DT * (1.0 + 0.05 * rng.normal())
-    rate = np.array([math.nan] + [float(wrap_angle(b - a)) / DT for a, b in zip(headings, headings[1:])])
+    rate = np.array([math.nan] + [float(wrap_angle(b - a)) / DT for a, b in zip(headings, headings[1:], strict=False)])
     asked = np.full(rate.size, math.nan)
     asked[1:] = np.array(commands[:-1]) - rate[:-1]
     with np.errstate(invalid="ignore"):

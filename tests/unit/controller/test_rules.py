@@ -58,7 +58,7 @@ def test_a_rule_switched_off_packs_its_neutral_value_and_nothing_else_changes(ru
     row, col, value = NEUTRAL[rule]
     k = 0 if row == "pf" else 1
     assert on[k][col] != value and off[k][col] == value
-    changed = {(r, c) for r, (a, b) in enumerate(zip(on, off)) for c in np.flatnonzero(a != b)}
+    changed = {(r, c) for r, (a, b) in enumerate(zip(on, off, strict=True)) for c in np.flatnonzero(a != b)}
     # the watchdog has two neutral values; the governor may also shorten the guard zone (not at these defaults)
     extra = {(1, L.Q_FROZEN_COUNT)} if rule == "watchdog" else set()
     assert changed == {(k, col)} | extra

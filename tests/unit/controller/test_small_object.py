@@ -8,8 +8,14 @@ import math
 
 import numpy as np
 import pytest
-from helpers_kernel import SupervisorInputs, guard_zone_of, orbit_closed_after, orbit_turned, supervisor_state, \
-    transition
+from helpers_kernel import (
+    SupervisorInputs,
+    guard_zone_of,
+    orbit_closed_after,
+    orbit_turned,
+    supervisor_state,
+    transition,
+)
 from helpers_wall import make_scan, scan_of_circle, unicycle
 
 from contourfollow.controller import perception

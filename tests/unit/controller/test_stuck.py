@@ -12,9 +12,9 @@ import pytest
 from contourfollow.controller import supervisor
 from contourfollow.controller.follower import ContourFollower
 from contourfollow.controller.params import FollowerParams
+from contourfollow.controller.state import fresh_state
 from contourfollow.sim.simulator import simulate
 from contourfollow.sim.world import world_from_dict
-from contourfollow.controller.state import fresh_state
 from contourfollow.types import Mode, Pose2D
 
 
@@ -31,7 +31,7 @@ def test_staying_in_the_disc_is_stuck_after_stuck_s_and_again_after_as_long() ->
     # a 0.5 m circle, one lap every 10 s, sampled at 10 Hz for 65 s: never 1.5 m from the anchor
     pts = [(0.5 * math.cos(0.2 * math.pi * t), 0.5 * math.sin(0.2 * math.pi * t), t)
            for t in np.round(np.arange(0.0, 65.0, 0.1), 1)]
-    stuck_at = [t for (_, _, t), s in zip(pts, _track(pts)) if s]
+    stuck_at = [t for (_, _, t), s in zip(pts, _track(pts), strict=True) if s]
     assert stuck_at == [30.0, 60.0]
     assert not any(_track(pts, stuck_s=0.0))  # the rule switched off
 
@@ -68,7 +68,8 @@ def test_in_a_closet_the_robot_switches_side_every_stuck_s() -> None:
     # the same step: the mode stays, and so does its reason)
     stuck = "no progress: within 1.5 m for 30 s, following the "
     for t in changes:
-        recorded = any(abs(ts - t) < 0.11 and why.startswith(stuck) for ts, why in zip(r.switch_t_s, r.switch_reason))
+        recorded = any(abs(ts - t) < 0.11 and why.startswith(stuck)
+                       for ts, why in zip(r.switch_t_s, r.switch_reason, strict=True))
         assert recorded or r.mode[int(np.argmin(np.abs(r.t_s - t)))] == Mode.REORIENTATION, t
     forced = _closet_run(ContourFollower(_params("right")))
     assert not any(why.startswith("no progress") for why in forced.switch_reason)
@@ -76,8 +77,8 @@ def test_in_a_closet_the_robot_switches_side_every_stuck_s() -> None:
 
 
 def test_stuck_s_is_validated() -> None:
-    from contourfollow.errors import InputError
     from contourfollow.controller.params import SupervisorParams
+    from contourfollow.errors import InputError
 
     with pytest.raises(InputError, match="stuck_s"):
         SupervisorParams(stuck_s=-1.0)

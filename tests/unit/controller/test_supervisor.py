@@ -221,7 +221,7 @@ def _count_switches(f: ContourFollower, beams: list[int], far_m: float, t0: floa
         s = loss_statistic_of(r[: LAST + 1], ALPHAS, window)
         above += s > target
         below += s <= target
-    switches = sum(a is not b for a, b in zip(modes, modes[1:]))
+    switches = sum(a is not b for a, b in zip(modes, modes[1:], strict=False))
     return switches, above, below, modes
 
 

@@ -90,7 +90,10 @@ def test_origin_yaw_rotates_the_map(tmp_path) -> None:
     assert grid.bounds() == pytest.approx((-1.0, 0.0, 0.0, 2.0))
 
 
-def _yaml(tmp_path, text: str, image: np.ndarray | None = np.full((2, 2), 254)) -> object:
+_FREE_IMAGE = np.full((2, 2), 254)
+
+
+def _yaml(tmp_path, text: str, image: np.ndarray | None = _FREE_IMAGE) -> object:
     if image is not None:
         write_pgm(tmp_path / "m.pgm", image)
     path = tmp_path / "bad.yaml"
@@ -133,7 +136,7 @@ def test_fields_map_server_ignores_are_accepted_with_a_warning(tmp_path) -> None
     grid = load_map(_yaml(tmp_path, extra, image=None))
     assert np.array_equal(grid.occupied, plain.occupied) and grid.resolution_m == plain.resolution_m
     assert len(grid.warnings) == 4
-    for key, note in zip(("image_format", "elevation_image", "min_height", "resolutoin"), grid.warnings):
+    for key, note in zip(("image_format", "elevation_image", "min_height", "resolutoin"), grid.warnings, strict=False):
         assert f"ignored unknown field {key!r}" in note and "bad.yaml" in note
 
 

@@ -18,8 +18,8 @@ from types import SimpleNamespace as NS
 import numpy as np
 import pytest
 
-from contourfollow.errors import InputError
 from contourfollow.controller.follower import ContourFollower
+from contourfollow.errors import InputError
 from contourfollow.io.ros import node as ros_node
 from contourfollow.io.ros.node import MISSING_RCLPY, NodeCore, NodeSettings, settings_from_parameters
 from contourfollow.types import Pose2D, Scan
@@ -116,7 +116,8 @@ def test_odometry_jump_stops_once_with_the_reason_then_the_behaviour_restarts() 
         assert core.on_scan(scan_msg(1.0 + 0.1 * k, wall_ranges()), now_s=1.0 + 0.1 * k).cmd.v_mps > 0.0
     core.on_odom(odom_msg(1.5, 0.08 + 0.8))  # 0.8 m in 0.1 s
     out = core.on_scan(scan_msg(1.5, wall_ranges()), now_s=1.5)
-    assert out.cmd.v_mps == 0.0 and json.loads(out.status_json)["reason"] == "odometry jumped 0.80 m between two messages"
+    assert out.cmd.v_mps == 0.0
+    assert json.loads(out.status_json)["reason"] == "odometry jumped 0.80 m between two messages"
     assert len(logged) == 1 and core.pose_at(1.4).x_m == pytest.approx(0.88)  # only the pose after the jump is kept
     core.on_odom(odom_msg(1.6, 0.9))
     assert json.loads(core.on_scan(scan_msg(1.6, wall_ranges()), now_s=1.6).status_json)["mode"] != "stopped"
@@ -346,5 +347,5 @@ def test_without_rclpy_the_command_exits_2_with_one_line() -> None:
                           timeout=60)
     assert proc.returncode == 2
     assert proc.stderr.splitlines() == [MISSING_RCLPY] and proc.stdout == ""
-    assert "source /opt/ros/<distro>/setup.bash" in MISSING_RCLPY
+    assert "pip install ros-jazzy-rclpy" in MISSING_RCLPY and "source /opt/ros/jazzy/setup.bash" in MISSING_RCLPY
 

@@ -11,8 +11,17 @@ import pytest
 from helpers_room import PILLAR, POSES, ROOM, room_ranges, wall_distance
 
 from contourfollow.errors import InputError
-from contourfollow.io.mapping import (FREE, OCCUPIED, UNKNOWN, MappingParams, map_from_scans, map_pgm, map_yaml,
-                                   ray_cells, ray_cells_reference)
+from contourfollow.io.mapping import (
+    FREE,
+    OCCUPIED,
+    UNKNOWN,
+    MappingParams,
+    map_from_scans,
+    map_pgm,
+    map_yaml,
+    ray_cells,
+    ray_cells_reference,
+)
 from contourfollow.sim.grid import load_map
 from contourfollow.types import Pose2D, Scan
 
@@ -140,7 +149,7 @@ def test_cell_walk_matches_the_plain_reference() -> None:
                      start[450:] + rng.uniform(-0.3, 0.3, (50, 2))])  # short, within a cell or two
     ray, row, col = ray_cells(start, end)
     for i in range(start.shape[0]):
-        got = list(zip(row[ray == i].tolist(), col[ray == i].tolist()))
+        got = list(zip(row[ray == i].tolist(), col[ray == i].tolist(), strict=True))
         assert got == ray_cells_reference(tuple(start[i]), tuple(end[i])), i
     _, row, col = ray_cells(np.array([[0.5, 0.5]]), np.array([[0.7, 0.6]]))
     assert (row.tolist(), col.tolist()) == ([0], [0])

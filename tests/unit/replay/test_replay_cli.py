@@ -8,8 +8,8 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-
 from carmen_corridor import corridor_lines, write
+
 from contourfollow.cli import main as cli
 from contourfollow.cli.replay import log_name
 from contourfollow.io.detect import log_format, sniff

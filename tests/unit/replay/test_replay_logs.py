@@ -9,8 +9,8 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-
 from carmen_corridor import LEFT_M, RIGHT_M, corridor_lines, write
+
 from contourfollow.cli import main as cli
 from contourfollow.io.detect import read_log
 from contourfollow.replay.run import SKIPPED, line_fit, replay, replay_params

@@ -39,8 +39,10 @@ def test_expansion_counts_and_unique_keys() -> None:
 @pytest.mark.parametrize(("change", "message"), [
     ({"seed": 3}, "unknown key 'seed' in c.yaml (did you mean 'seeds'?)"),
     ({"faults": {"dropuot": 0.1}}, "unknown fault 'dropuot' in c.yaml: faults (did you mean 'dropout'?)"),
-    ({"faults": {"dropout": {"defualt": 0.1}}}, "unknown key 'defualt' in c.yaml: faults.dropout (did you mean 'default'?)"),
-    ({"faults": {"dropout": {"default": 2.0}}}, "prob of Dropout (fault 'dropout') must be a number in [0, 1]; got 2.0"),
+    ({"faults": {"dropout": {"defualt": 0.1}}},
+     "unknown key 'defualt' in c.yaml: faults.dropout (did you mean 'default'?)"),
+    ({"faults": {"dropout": {"default": 2.0}}},
+     "prob of Dropout (fault 'dropout') must be a number in [0, 1]; got 2.0"),
     ({"faults": {"dropout": {"default": 0.1, "ladder": [0.1]}}}, "lists level 0.1 twice"),
     ({"faults": {"dropout": {"default": 0.1, "fields": {"prob": 0.2}}}}, "must not set the level 'prob'"),
     ({"faults": {"frozen": {"default": 1.0, "fields": {"restamp": "yes"}}}}, "restamp of FrozenScanner"),

@@ -10,10 +10,10 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from contourfollow.errors import InputError
 from contourfollow.controller.follower import ContourFollower
-from contourfollow.io.carmen import read_carmen
 from contourfollow.controller.params import FollowerParams, from_dict, preset
+from contourfollow.errors import InputError
+from contourfollow.io.carmen import read_carmen
 from contourfollow.scenarios import load, parse_start
 from contourfollow.scenarios.runner import run
 from contourfollow.sim import (
@@ -48,11 +48,14 @@ CASES: dict[str, tuple[Callable[[], object], str]] = {
     "Pose2D text": (lambda: Pose2D("a", 0.0, 0.0), "Pose2D.x_m must be a real number; got 'a'"),
     "Pose2D None": (lambda: Pose2D(0.0, None, 0.0), "Pose2D.y_m must be a real number; got None"),
     "Side number": (lambda: Side.parse(3), "side must be 'right' or 'left'; got 3"),
-    "params int field": (lambda: FollowerParams(frozen_scan_count="a"), "frozen_scan_count of FollowerParams must be an int"),
-    "params bool field": (lambda: FollowerParams(curvature_correction="yes"), "curvature_correction of FollowerParams must be true or false"),
+    "params int field": (lambda: FollowerParams(frozen_scan_count="a"),
+                         "frozen_scan_count of FollowerParams must be an int"),
+    "params bool field": (lambda: FollowerParams(curvature_correction="yes"),
+                          "curvature_correction of FollowerParams must be true or false"),
     "params nested": (lambda: FollowerParams(wall=3), "wall of FollowerParams must be a WallLawParams; got 3"),
     "params bool as number": (lambda: FollowerParams(d_des_m=True), "d_des_m of FollowerParams must be a number"),
-    "params from_dict text": (lambda: from_dict({"wall": {"k1_per_m2": "x"}}), "k1_per_m2 of WallLawParams must be a number"),
+    "params from_dict text": (lambda: from_dict({"wall": {"k1_per_m2": "x"}}),
+                              "k1_per_m2 of WallLawParams must be a number"),
     "preset number": (lambda: preset(3), "preset name must be a string"),
     "simulate env": (lambda: _sim(env=None), "env of simulate must be an Environment"),
     "simulate controller": (lambda: _sim(controller=None), "controllers of simulate need step() and reset()"),
@@ -62,7 +65,8 @@ CASES: dict[str, tuple[Callable[[], object], str]] = {
     "simulate odometry": (lambda: _sim(odometry="x"), "odometry of simulate must be a OdometryModel"),
     "simulate huge": (lambda: _sim(duration_s=1e300), "must give at most 10000000 steps"),
     "simulate faults": (lambda: _sim(faults={"dropout": 0.1}), "faults of simulate must be a FaultSet"),
-    "simulate_scan pose": (lambda: simulate_scan(W, "x", LidarParams(), None), "pose of simulate_scan must be a Pose2D"),
+    "simulate_scan pose": (lambda: simulate_scan(W, "x", LidarParams(), None),
+                           "pose of simulate_scan must be a Pose2D"),
     "build_world shape": (lambda: build_world([1]), "shapes[0] of build_world must be a Segment"),
     "world radius": (lambda: world_from_dict({"obstacles": [{"type": "circle", "center": [0, 0], "radius": "a"}]}),
                      "radius must be a finite number"),
@@ -75,7 +79,8 @@ CASES: dict[str, tuple[Callable[[], object], str]] = {
     "run duration text": (lambda: run(load("box"), 0, duration_s="a"), "duration_s of run must be a number"),
     "run speed text": (lambda: run(load("box"), 0, duration_s=1.0, speed_mps="a"), "speed_mps of run must be a number"),
     "run side": (lambda: run(load("box"), 0, duration_s=1.0, side="up"), "side"),
-    "run faults": (lambda: run(load("box"), 0, duration_s=1.0, faults={"dropout": 0.1}), "faults of run must be a FaultSet"),
+    "run faults": (lambda: run(load("box"), 0, duration_s=1.0, faults={"dropout": 0.1}),
+                   "faults of run must be a FaultSet"),
 }
 
 

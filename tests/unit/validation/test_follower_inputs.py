@@ -7,8 +7,8 @@ import math
 import numpy as np
 import pytest
 
-from contourfollow.errors import InputError
 from contourfollow.controller.follower import ContourFollower
+from contourfollow.errors import InputError
 from contourfollow.types import Pose2D, Scan
 
 SCAN = Scan(np.full(181, 1.0), -math.pi / 2, math.pi / 180, 0.02, 8.0)

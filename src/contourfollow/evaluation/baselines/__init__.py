@@ -2,7 +2,8 @@
 and the baselines people use today, each behind the ContourFollower interface
 (``step(scan, odom_pose, t_s) -> (Command, Status)``, ``reset()``).
 
-Every entry is built from a scenario's :class:`~contourfollow.controller.params.FollowerParams` (distance, speed, side, control
+Every entry is built from a scenario's :class:`~contourfollow.controller.params.FollowerParams` (distance, speed, side,
+control
 period, laser mount and robot limits); the baselines bring their own tuned gains (docs/baselines.md).
 
 Examples
@@ -20,9 +21,9 @@ from collections.abc import Callable
 from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any
 
+from contourfollow.controller.params import FollowerParams
 from contourfollow.errors import InputError
 from contourfollow.io.inputs import did_you_mean
-from contourfollow.controller.params import FollowerParams
 
 if TYPE_CHECKING:  # the controllers do not import the simulator
     from contourfollow.sim.simulator import Controller
@@ -87,7 +88,8 @@ def spec(name: str) -> ControllerSpec:
     try:
         return CONTROLLERS[name]
     except KeyError:
-        raise InputError(f"unknown controller {name!r}{did_you_mean(name, CONTROLLERS)}; known: {', '.join(CONTROLLERS)}") from None
+        raise InputError(f"unknown controller {name!r}{did_you_mean(name, CONTROLLERS)}; "
+                         f"known: {', '.join(CONTROLLERS)}") from None
 
 
 def make_controller(name: str, base: FollowerParams, **changes: Any) -> Controller:

@@ -12,9 +12,9 @@ from typing import Any, TypeVar
 import numpy as np
 
 from contourfollow.controller import perception
+from contourfollow.controller.params import FollowerParams, RobotLimits
 from contourfollow.errors import InputError
 from contourfollow.io.inputs import did_you_mean
-from contourfollow.controller.params import FollowerParams, RobotLimits
 from contourfollow.types import Command, Mode, Pose2D, Scan, Side, Status, WallEstimate
 
 T = TypeVar("T")
@@ -33,13 +33,13 @@ def is_number(v: object) -> bool:
 def check_positive(owner: object, *names: str) -> None:
     for n in names:
         v = getattr(owner, n)
-        check(owner, n, is_number(v) and v > 0, "> 0")  # type: ignore[operator]
+        check(owner, n, is_number(v) and v > 0, "> 0")
 
 
 def check_non_negative(owner: object, *names: str) -> None:
     for n in names:
         v = getattr(owner, n)
-        check(owner, n, is_number(v) and v >= 0, ">= 0")  # type: ignore[operator]
+        check(owner, n, is_number(v) and v >= 0, ">= 0")
 
 
 @dataclass(frozen=True)

@@ -19,8 +19,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from contourfollow.evaluation.baselines import _common as c
 from contourfollow.controller.params import FollowerParams
+from contourfollow.evaluation.baselines import _common as c
 from contourfollow.types import Command, Mode, Pose2D, Scan, Status
 
 _DEG = math.pi / 180.0

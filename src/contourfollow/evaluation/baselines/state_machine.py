@@ -21,9 +21,9 @@ from dataclasses import dataclass
 import numpy as np
 
 from contourfollow.controller import perception
-from contourfollow.evaluation.baselines import _common as c
 from contourfollow.controller.geometry import wrap_angle
 from contourfollow.controller.params import FollowerParams
+from contourfollow.evaluation.baselines import _common as c
 from contourfollow.types import Command, Mode, Pose2D, Scan, Side, Status
 
 _DEG = math.pi / 180.0

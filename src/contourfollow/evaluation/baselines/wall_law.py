@@ -2,7 +2,8 @@
 :func:`laws.wall_following`, with no supervisor (no re-orientation at a blocked front, no circle at a lost wall).
 
 Per scan: the side beams and their per-beam wall angles (:func:`perception.observe`), the decentralized Kalman
-filter (:func:`estimation.update`, on a state row of its own), the paper's distance d_wall = d_000 cos(theta~) (eq. 12), theta_wall' clipped
+filter (:func:`estimation.update`, on a state row of its own), the paper's distance d_wall = d_000 cos(theta~) (eq.
+12), theta_wall' clipped
 to the admissible bound of eq. 26, and the law (eqs. 29/44b). When the perpendicular beam has no return the heading
 of the last wall estimate is held (the follower's own fallback). Always reports Mode.WALL_FOLLOWING: comparing it with
 the full controller shows what the switching buys.
@@ -21,10 +22,10 @@ import numpy as np
 
 from contourfollow.controller import estimation, laws, perception
 from contourfollow.controller import state as L
-from contourfollow.evaluation.baselines import _common as c
 from contourfollow.controller.geometry import wrap_angle
 from contourfollow.controller.params import FollowerParams, WallLawParams
 from contourfollow.controller.saturation import analyse
+from contourfollow.evaluation.baselines import _common as c
 from contourfollow.types import Command, Mode, Pose2D, Scan, Status, WallEstimate
 
 #: the gains chosen by the grid search of docs/baselines.md (d_s: the controller's default when it was searched)

@@ -17,11 +17,8 @@ date, versions, the command and all numbers; the table shows the targets of issu
 
 from __future__ import annotations
 
-import json
-import sys
 from collections.abc import Callable
-from pathlib import Path
-from typing import IO, Any
+from typing import Any
 
 # Work per closed-loop measurement in robot-steps (10 a simulated second): the reference controller costs about
 # 0.5 ms a step, the others 0.02-0.5 ms, so each gets enough steps to swamp the fixed cost of a run (seeding a

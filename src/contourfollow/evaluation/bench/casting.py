@@ -17,7 +17,7 @@ import numpy as np
 from contourfollow.evaluation.bench.timing import measure, numba_threads
 from contourfollow.sim import raycast
 from contourfollow.sim.grid import OccupancyGrid, load_map, shipped_map
-from contourfollow.sim.world import SegmentWorld, build_world, rectangle
+from contourfollow.sim.world import SegmentWorld, rectangle
 
 RANGE_MAX_M = 8.0
 ROOM_M = 20.0
@@ -91,7 +91,7 @@ def _row(world: str, caster: str, threads: int, rate: Any, beams: int, diff: flo
             "scans_per_s": rate.median, "rate": rate.as_dict(), "max_diff_vs_project_m": diff, **extra}
 
 
-def caster_rows(sizes: dict[str, int], repeats: int, min_time_s: float, two_threads: bool, seed: int = 0,
+def caster_rows(sizes: dict[str, Any], repeats: int, min_time_s: float, two_threads: bool, seed: int = 0,
                 progress: Any = None) -> list[dict]:
     """scans/s of the project's casters and the references on segment worlds and the Willow grid."""
     rng = np.random.default_rng(seed)

@@ -17,9 +17,9 @@ from typing import Any
 
 import numpy as np
 
-from contourfollow.evaluation.bench.timing import numba_threads
 from contourfollow.controller.follower import ContourFollower
 from contourfollow.controller.params import FollowerParams, preset
+from contourfollow.evaluation.bench.timing import numba_threads
 from contourfollow.scenarios import MAP_DEFAULTS
 from contourfollow.sim.autostart import auto_starts
 from contourfollow.sim.grid import OccupancyGrid, load_map, shipped_map
@@ -55,7 +55,8 @@ class _Recorder:
     """Passes a controller's steps through and keeps its inputs, to replay them later."""
 
     def __init__(self, inner: ContourFollower) -> None:
-        self.inner, self.params, self.inputs = inner, inner.params, []
+        self.inner, self.params = inner, inner.params
+        self.inputs: list[tuple[Scan, Pose2D, float]] = []
 
     def reset(self) -> None:
         self.inner.reset()
@@ -101,7 +102,7 @@ def batch_rate(grid: OccupancyGrid, poses: list[Pose2D], robot_steps: int, *, co
     used = 1
     for _ in range(repeats):
         ctrls = [make(params) for _ in poses]
-        with numba_threads(threads) as used:
+        with numba_threads(threads) as used:  # noqa: F811 (1 stands when there is no repeat)
             t0, c0 = time.perf_counter(), time.process_time()
             results = simulate_batch(grid, ctrls, poses, duration_s=duration_s, dt_s=DT_S, seed=0,
                                      parallel=threads > 1)

@@ -55,7 +55,7 @@ def numba_threads_available() -> int:
         import numba
     except ImportError:
         return 1
-    return int(numba.config.NUMBA_NUM_THREADS)
+    return int(numba.config.NUMBA_NUM_THREADS)  # type: ignore[attr-defined]  # set from the environment
 
 
 @contextlib.contextmanager
@@ -67,7 +67,7 @@ def numba_threads(n: int) -> Iterator[int]:
         yield 1
         return
     old = numba.get_num_threads()
-    use = max(1, min(int(n), int(numba.config.NUMBA_NUM_THREADS)))
+    use = max(1, min(int(n), int(numba.config.NUMBA_NUM_THREADS)))  # type: ignore[attr-defined]
     numba.set_num_threads(use)
     try:
         yield use
@@ -93,7 +93,7 @@ def machine_info() -> dict[str, Any]:
                     break
     load = list(os.getloadavg()) if hasattr(os, "getloadavg") else None
     return {
-        "date": dt.datetime.now(dt.timezone.utc).isoformat(timespec="seconds"),
+        "date": dt.datetime.now(dt.UTC).isoformat(timespec="seconds"),
         "platform": platform.platform(),
         "cpu": cpu,
         "cpu_count": os.cpu_count(),

@@ -22,12 +22,11 @@ from typing import Any
 
 import numpy as np
 
-from contourfollow.evaluation.baselines import make_controller
 from contourfollow.errors import InputError
-from contourfollow.io.inputs import did_you_mean
+from contourfollow.evaluation.baselines import make_controller
 from contourfollow.evaluation.metrics import ErrorStats
-from contourfollow.scenarios import Scenario, build_dataclass, builtin_names, load
-from contourfollow.scenarios import runner
+from contourfollow.io.inputs import did_you_mean
+from contourfollow.scenarios import Scenario, build_dataclass, builtin_names, load, runner
 from contourfollow.sim.grid import SHIPPED_MAPS, shipped_map
 from contourfollow.sim.robot import RobotParams
 
@@ -73,7 +72,8 @@ def resolve_scenario(token: str) -> ScenarioRef:
         load(token)  # fails here, with its own message, when the file is bad
         return ScenarioRef(path.stem, token, token)
     known = builtin_names() + list(SHIPPED_MAPS)
-    raise InputError(f"unknown scenario {token!r}{did_you_mean(token, known)}; known: {', '.join(known)}, or a scenario / map YAML path")
+    raise InputError(f"unknown scenario {token!r}{did_you_mean(token, known)}; known: {', '.join(known)}, "
+                     "or a scenario / map YAML path")
 
 
 def parse_speed(text: str) -> str:

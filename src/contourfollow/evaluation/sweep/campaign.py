@@ -29,9 +29,9 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+from contourfollow.controller.params import from_dict
 from contourfollow.errors import InputError
 from contourfollow.io.inputs import check_keys, did_you_mean, read_yaml
-from contourfollow.controller.params import from_dict
 from contourfollow.sim.faults import FAULTS, FaultSet
 
 _KEYS = ("name", "description", "scenarios", "seeds", "duration_s", "baseline", "faults", "variants")
@@ -107,7 +107,8 @@ def _settings(data: Any, where: str) -> list[FaultSetting]:
             raise InputError(f"faults.{name}.fields in {where} must be a mapping")
         level_field = FAULTS[name].LEVEL
         if level_field in fields:
-            raise InputError(f"faults.{name}.fields in {where} must not set the level {level_field!r}; use default/ladder")
+            raise InputError(f"faults.{name}.fields in {where} must not set the level {level_field!r}; "
+                             "use default/ladder")
         ladder = spec.get("ladder") or []
         if not isinstance(ladder, Sequence) or isinstance(ladder, str):
             raise InputError(f"faults.{name}.ladder in {where} must be a list of levels; got {ladder!r}")

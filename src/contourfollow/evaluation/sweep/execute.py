@@ -28,8 +28,7 @@ CONNECT_TIMEOUT_S = 10.0  # to reach a Dask scheduler
 
 def run_one(spec: RunSpec) -> Row:
     """Run one campaign run and return its store row (key fields, flattened metrics, what broke)."""
-    from contourfollow.scenarios import load
-    from contourfollow.scenarios import runner
+    from contourfollow.scenarios import load, runner
 
     t0 = time.perf_counter()
     out = runner.run(load(spec.scenario), spec.seed, duration_s=spec.duration_s, faults=spec.setting.faults,

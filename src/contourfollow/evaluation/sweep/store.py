@@ -91,7 +91,7 @@ class Store:
         """All rows (or those with the given keys) as dicts."""
         cur = self.db.execute("SELECT * FROM runs ORDER BY rowid")
         names = [d[0] for d in cur.description]
-        out = [dict(zip(names, r)) for r in cur.fetchall()]
+        out = [dict(zip(names, r, strict=True)) for r in cur.fetchall()]
         if keys is None:
             return out
         wanted = set(keys)

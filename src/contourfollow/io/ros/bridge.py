@@ -1,4 +1,5 @@
-"""``contourfollow ros-sim``: the project's simulator as a ROS 2 robot (rclpy), with all its logic in :class:`BridgeCore`.
+"""``contourfollow ros-sim``: the project's simulator as a ROS 2 robot (rclpy), with all its logic in
+:class:`BridgeCore`.
 
 Every control period ``dt_s`` of the scenario the bridge applies the last command that arrived on ``/cmd_vel``
 (``geometry_msgs/Twist``, or ``TwistStamped``) through the robot's limits, advances the true pose and the noisy
@@ -21,7 +22,6 @@ from __future__ import annotations
 import dataclasses
 import json
 import math
-import signal
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -31,12 +31,10 @@ import numpy as np
 
 from contourfollow.errors import InputError
 from contourfollow.io import rosmsg
-from contourfollow.scenarios import Scenario, build_dataclass
-from contourfollow.scenarios import runner
+from contourfollow.scenarios import Scenario, build_dataclass, runner
 from contourfollow.sim.lidar import LidarParams, simulate_scans, to_scan
 from contourfollow.sim.result import RunResult
-from contourfollow.sim.robot import (OdometryModel, RobotParams, advance_odometry, integrate_unicycle,
-                                     limit_command)
+from contourfollow.sim.robot import OdometryModel, RobotParams, advance_odometry, integrate_unicycle, limit_command
 from contourfollow.types import Command, Mode, Pose2D
 
 _MODES = {m.name.lower(): int(m) for m in Mode}
@@ -400,8 +398,17 @@ def _ros_types() -> Any:
     from types import SimpleNamespace
 
     from builtin_interfaces.msg import Time
-    from geometry_msgs.msg import (Point, Pose, PoseWithCovariance, Quaternion, Transform, TransformStamped, Twist,
-                                   TwistWithCovariance, Vector3)
+    from geometry_msgs.msg import (
+        Point,
+        Pose,
+        PoseWithCovariance,
+        Quaternion,
+        Transform,
+        TransformStamped,
+        Twist,
+        TwistWithCovariance,
+        Vector3,
+    )
     from nav_msgs.msg import Odometry
     from sensor_msgs.msg import LaserScan
     from std_msgs.msg import Header

@@ -38,12 +38,12 @@ from typing import Any
 
 import numpy as np
 
-from contourfollow.errors import InputError
 from contourfollow.controller.follower import ContourFollower
-from contourfollow.io.inputs import read_yaml
-from contourfollow.io import rosmsg
-from contourfollow.io.recording import poses_at
 from contourfollow.controller.params import FollowerParams, from_dict, preset
+from contourfollow.errors import InputError
+from contourfollow.io import rosmsg
+from contourfollow.io.inputs import read_yaml
+from contourfollow.io.recording import poses_at
 from contourfollow.types import STOP, Command, Mode, Pose2D, Side, Status
 
 PROG = "contourfollow-ros"
