@@ -14,7 +14,7 @@ ROS_PKGS   := "ros-jazzy-rclpy[fastrtps]" ros-jazzy-sensor-msgs ros-jazzy-nav-ms
 PYTHON312  ?= $(shell for p in python3.12 $$(ls -d $$(pyenv root 2>/dev/null)/versions/3.12*/bin/python3.12 2>/dev/null); do \
                 $$p -c 'import sys; assert sys.version_info[:2] == (3, 12)' 2>/dev/null && { command -v $$p; break; }; done)
 
-.PHONY: demo test test-ros install install-ros bench clean
+.PHONY: demo test test-ros lint install install-ros bench clean
 
 $(STAMP): pyproject.toml
 	test -x $(PY) || $(PYTHON) -m venv $(VENV)
@@ -38,10 +38,15 @@ demo: $(STAMP)
 
 # The project's tests, then the live ROS 2 tests. In CI both run (a missing Python 3.12 or rclpy fails);
 # elsewhere, without Python 3.12, the ROS 2 tier is skipped with one line saying why.
-test: $(STAMP)
+test: lint
 	$(PY) -m pytest --ignore=tests/ros
 	@if [ -n "$(PYTHON312)" ] || [ "$(CI)" = "true" ]; then $(MAKE) --no-print-directory test-ros; \
 	else echo "ROS 2 tests skipped: no Python 3.12 here (ROS 2 Jazzy's rclpy wheels are for CPython 3.12)"; fi
+
+# the linter, the formatter's check and the type checker (configured in pyproject.toml)
+lint: $(STAMP)
+	$(VENV)/bin/ruff check src tests
+	$(VENV)/bin/mypy
 
 test-ros: $(ROS_STAMP)
 	$(ROS_PY) -m pytest tests/ros

@@ -48,9 +48,9 @@ class Procs:
                     "PYTHONUNBUFFERED": "1", "RCUTILS_COLORIZED_OUTPUT": "0"}
 
     def start(self, name: str, *argv: str) -> subprocess.Popen:
-        out = open(self.tmp / f"{name}.log", "w")
-        p = subprocess.Popen([str(BIN / argv[0]), *argv[1:]], env=self.env, stdout=out, stderr=subprocess.STDOUT,
-                             stdin=subprocess.DEVNULL, start_new_session=True)
+        with open(self.tmp / f"{name}.log", "w") as out:  # the child keeps its own copy of the descriptor
+            p = subprocess.Popen([str(BIN / argv[0]), *argv[1:]], env=self.env, stdout=out, stderr=subprocess.STDOUT,
+                                 stdin=subprocess.DEVNULL, start_new_session=True)
         p.log_path = self.tmp / f"{name}.log"  # type: ignore[attr-defined]
         self.procs.append(p)
         return p

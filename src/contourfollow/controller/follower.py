@@ -125,6 +125,17 @@ class ContourFollower:
         until a few seconds of steps have measured it; :mod:`contourfollow.controller.response`)."""
         return float(response.fraction(self._bank.sf[self._row]))
 
+    def warm_up(self) -> None:
+        """Compile the step (or load it from numba's cache) now, on a made-up scan, and forget that scan.
+
+        The first step of a process otherwise pays for it: a second or so from the cache, a minute or more on a
+        fresh install. A robot's node calls this before it starts listening, so that no scan waits for it.
+        """
+        ranges = np.full(181, np.inf)
+        ranges[:30] = self.params.d_des_m / np.cos(np.radians(np.arange(30)))
+        self.step(Scan(ranges, -math.pi / 2, math.pi / 180, 0.02, 8.0), Pose2D(0.0, 0.0, 0.0), 0.0)
+        self.reset()
+
     def step(self, scan: Scan, odom_pose: Pose2D, t_s: float) -> tuple[Command, Status]:
         """One control step: the command to apply until the next scan and what the controller did.
 

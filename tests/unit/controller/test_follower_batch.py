@@ -8,7 +8,7 @@ import math
 
 import numpy as np
 import pytest
-from helpers_controller import Recorder
+from helpers_controller import Recorder, replay_differences
 
 from contourfollow.controller.follower import ContourFollower
 from contourfollow.scenarios import build_dataclass, load
@@ -120,3 +120,14 @@ def test_step_arrays_rejects_bad_shapes_and_robot_indices() -> None:
             batch.step_arrays(ranges, odom, 0.0, robots=robots, **layout)
     out = batch.step_arrays(np.ones((1, 31)), np.zeros((1, 3)), 0.0, robots=[1], **layout)
     assert out.mode.shape == (1,) and np.isfinite(out.v_mps).all()
+
+
+def test_warm_up_leaves_a_controller_that_has_seen_nothing() -> None:
+    params, env, kw, start = _setup("box", 0)
+    warm = ContourFollower(params)
+    warm.warm_up()
+    assert warm.side is None and math.isnan(warm.turn_response)
+    rec = Recorder(ContourFollower(params))
+    simulate(env, rec, start, duration_s=20.0, seed=1, **kw)
+    assert len(rec.log) == 200
+    assert replay_differences(warm, rec.log) == []  # stepped without a reset: as a fresh controller

@@ -344,6 +344,7 @@ def run_node(rclpy: Any, args: Sequence[str] | None = None) -> None:
         try:
             log = node.get_logger()
             core = NodeCore(_settings_from_node(node), log=log.warning)
+            core.follower.warm_up()  # compiled before the first scan: none waits a minute for the compiler
             s = core.settings
             types = _message_types()
             cmd_type = types.types[rosmsg.TWIST_STAMPED if s.cmd_vel_stamped else rosmsg.TWIST]
