@@ -1,13 +1,9 @@
-"""A :class:`~contourfollow.sim.faults.FaultSet` at work inside one simulated batch: the hooks of the loop.
+"""A :class:`~contourfollow.sim.faults.FaultSet` made ready for one simulated batch.
 
-The simulator builds one :class:`FaultRuntime` per run and calls, each step:
-
-* :meth:`FaultRuntime.world` -- the true geometry at time t (the moving obstacle included) for clearance,
-  collisions and the true side distance;
-* :meth:`FaultRuntime.scans` -- the ranges and stamps the controllers get (latency, glass, the moving obstacle,
-  mixed pixels, dropouts, spikes, blackouts, a frozen scanner);
-* :meth:`FaultRuntime.actuate` -- the actuator lag after the rate limits;
-* :meth:`FaultRuntime.motion` -- the true motion (wheel slip), remembered for latency.
+:class:`FaultRuntime` turns the faults into what the compiled loop (:mod:`contourfollow.sim._kloop`) reads: the
+fault parameters (:meth:`FaultRuntime.fault_params`), each robot's fault Generator (``rng``), the first episode of
+a frozen scanner or a blackout (:meth:`FaultRuntime.episode_starts`), the laser's world (``sensor_env``: glass
+removed) and the path of the moving obstacle (``disc_path``).
 
 Parameter faults are applied once, on construction: ``runtime.lidar`` (noise), ``runtime.robot`` (rate limits),
 ``runtime.odometry`` (scale error). Robot ``j`` draws from its own Generator, child ``j`` of
@@ -19,13 +15,14 @@ from __future__ import annotations
 
 import dataclasses
 import math
-from collections.abc import Sequence
 
 import numpy as np
 
 from contourfollow.errors import InputError
 from contourfollow.sim import fault_env
 from contourfollow.sim.environment import Environment
+from contourfollow.sim.lidar import LidarParams
+from contourfollow.sim.robot import OdometryModel, RobotParams
 from contourfollow.sim.faults import (
     ActuatorLag,
     Blackout,
@@ -42,14 +39,12 @@ from contourfollow.sim.faults import (
     Slip,
     Spikes,
 )
-from contourfollow.sim.lidar import LidarParams, simulate_scans
-from contourfollow.sim.robot import OdometryModel, RobotParams, integrate_unicycle
 
 _TAG = 0xFA17
 
 
 class FaultRuntime:
-    """Per-run fault state and hooks (see the module docstring); ``FaultRuntime(FaultSet(), ...)`` does nothing."""
+    """The faults of one run made ready for the loop (see the module docstring); ``FaultSet()``: none."""
 
     def __init__(self, faults: FaultSet | None, env: Environment, starts: np.ndarray, *, seed: int, dt_s: float,
                  robot: RobotParams, lidar: LidarParams, odometry: OdometryModel) -> None:
@@ -80,101 +75,49 @@ class FaultRuntime:
             self.disc_path = mov.path or _default_path(np.asarray(starts, float).reshape(-1, 3)[0], mov)
         self._episodes = {cls: [_first_episode(f, g) for g in self.rng]
                           for cls in (FrozenScanner, Blackout) if (f := fs.get(cls)) is not None}
-        self._last: list[tuple[np.ndarray, float] | None] = [None] * n
         lat = fs.get(Latency)
         self.latency_s = lat.latency_s if lat else 0.0
-        self._history: list[list[tuple[float, np.ndarray, float, float]]] = [[] for _ in range(n)]
-        self._start = np.asarray(starts, float).reshape(-1, 3).copy()
 
-    # ------------------------------------------------------------------ geometry
-    def _with_disc(self, env: Environment, t_s: float) -> Environment:
-        centre = self.disc_xy(t_s)
-        if centre is None:
-            return env
-        return fault_env.WithDisc(env, centre, self.faults.get(MovingObstacle).radius_m)  # type: ignore[return-value]
+    def fault_params(self) -> np.ndarray:
+        """The fault parameters as the compiled loop reads them (columns ``F_*`` of :mod:`._kfaults`)."""
+        from contourfollow.sim import _kfaults as K
 
-    def world(self, env: Environment, t_s: float) -> Environment:
-        """The true geometry at ``t_s`` (glass included, the moving obstacle where it is then)."""
-        return self._with_disc(env, t_s)
+        fs, fp = self.faults, np.zeros(K.N_FP)
+        fp[[K.F_MIXED_P, K.F_DROP_P, K.F_SPIKE_P, K.F_SLIP_P]] = -1.0
+        fp[K.F_LAG] = math.nan
+        if (f := fs.get(MixedPixels)) is not None:
+            fp[K.F_MIXED_P], fp[K.F_MIXED_JUMP] = f.prob, f.jump_m
+        if (f := fs.get(Dropout)) is not None:
+            fp[K.F_DROP_P] = f.prob
+            fp[K.F_DROP_VALUE] = {"inf": K.DROP_INF, "nan": K.DROP_NAN, "mixed": K.DROP_MIXED}[f.value]
+        if (f := fs.get(Spikes)) is not None:
+            fp[K.F_SPIKE_P] = f.prob
+        for cls, on in ((Blackout, K.F_BLACK_ON), (FrozenScanner, K.F_FROZEN_ON)):
+            if (f := fs.get(cls)) is not None:
+                fp[on:on + 3] = 1.0, f.duration_s, math.nan if f.every_s is None else f.every_s
+        if (f := fs.get(FrozenScanner)) is not None:
+            fp[K.F_RESTAMP] = float(f.restamp)
+        fp[K.F_LATENCY] = self.latency_s
+        if (f := fs.get(ActuatorLag)) is not None:
+            fp[K.F_LAG] = 1.0 if f.tau_s == 0.0 else -math.expm1(-self.dt_s / f.tau_s)
+        if (f := fs.get(Slip)) is not None:
+            fp[K.F_SLIP_P], fp[K.F_SLIP_FRAC] = f.prob, f.frac
+        if (f := fs.get(MovingObstacle)) is not None:
+            (x0, y0), (x1, y1) = self.disc_path
+            fp[K.F_DISC_ON:K.F_DISC_Y1 + 1] = 1.0, f.radius_m, f.speed_mps, f.start_s, x0, y0, x1, y1
+        return fp
 
-    def disc_xy(self, t_s: float) -> tuple[float, float] | None:
-        """Centre of the moving obstacle at ``t_s`` (None without one)."""
-        if self.disc_path is None:
-            return None
-        mov = self.faults.get(MovingObstacle)
-        return fault_env.disc_centre(self.disc_path, mov.speed_mps, t_s - mov.start_s)
+    def episode_starts(self) -> np.ndarray:
+        """``(n, 2)``: each robot's first frozen-scanner and first blackout episode (0 without the fault)."""
+        out = np.zeros((len(self.rng), 2))
+        for col, cls in enumerate((FrozenScanner, Blackout)):
+            if cls in self._episodes:
+                out[:, col] = self._episodes[cls]
+        return out
 
-    # ------------------------------------------------------------------ scans
-    def scans(self, scan_env: Environment, idx: np.ndarray, poses: np.ndarray, t_s: float,
-              rng_lidar: Sequence[np.random.Generator]) -> tuple[np.ndarray, np.ndarray]:
-        """Ranges ``(n, k)`` and stamps ``(n,)`` delivered to the robots ``idx`` (true poses ``(n, 3)`` at ``t_s``)."""
-        t_scan = t_s - self.latency_s
-        src = poses if self.latency_s == 0.0 else np.vstack([self._pose_at(int(j), t_scan) for j in idx])
-        ranges = simulate_scans(self._with_disc(scan_env, t_scan), src, self.lidar, list(rng_lidar), t_scan)
-        stamps = np.full(idx.size, t_scan)
-        if not self.faults:
-            return ranges, stamps
-        fs, lid = self.faults, self.lidar
-        mixed, drop, spikes = fs.get(MixedPixels), fs.get(Dropout), fs.get(Spikes)
-        for q, j in enumerate(idx):
-            g, r = self.rng[j], ranges[q]
-            if mixed is not None:
-                _mixed_pixels(r, mixed, lid.range_max_m, g)
-            if drop is not None:
-                hit, kind = g.random(r.size) < drop.prob, g.random(r.size) < 0.5
-                nan = np.full(r.size, drop.value == "nan") | ((drop.value == "mixed") & kind)
-                r[hit] = np.where(nan[hit], np.nan, np.inf)
-            if spikes is not None:
-                hit, u = g.random(r.size) < spikes.prob, g.random(r.size)
-                with np.errstate(invalid="ignore"):
-                    hi = np.where(np.isfinite(r) & (r > lid.range_min_m), np.minimum(r, lid.range_max_m), lid.range_max_m)
-                r[hit] = (lid.range_min_m + u * (hi - lid.range_min_m))[hit]
-            if Blackout in self._episodes and _active(self._episodes[Blackout][j], fs.get(Blackout), t_s):
-                r[:] = np.nan
-            frozen = fs.get(FrozenScanner)
-            last = self._last[j]
-            if frozen is not None and last is not None and _active(self._episodes[FrozenScanner][j], frozen, t_s):
-                r[:] = last[0]
-                stamps[q] = t_scan if frozen.restamp else last[1]
-            self._last[j] = (r.copy(), float(stamps[q]))
-        return ranges, stamps
-
-    def _pose_at(self, j: int, t_s: float) -> np.ndarray:
-        """True pose of robot ``j`` at a past time (the start pose before t = 0), from the remembered motion."""
-        hist = self._history[j]
-        if not hist or t_s < hist[0][0]:
-            return self._start[j] if not hist else hist[0][1]
-        k = max(i for i, h in enumerate(hist) if h[0] <= t_s + 1e-12)
-        t_k, pose_k, v_k, w_k = hist[k]
-        tau = min(max(t_s - t_k, 0.0), self.dt_s)
-        return integrate_unicycle(pose_k[None, :], np.array([v_k]), np.array([w_k]), tau)[0]
-
-    # ------------------------------------------------------------------ actuation
-    def actuate(self, v_mps: np.ndarray, omega_radps: np.ndarray, v_prev_mps: np.ndarray,
-                omega_prev_radps: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """The applied command after the first-order actuator lag (unchanged without the ``lag`` fault)."""
-        lag: ActuatorLag | None = self.faults.get(ActuatorLag)
-        if lag is None:
-            return v_mps, omega_radps
-        a = 1.0 if lag.tau_s == 0.0 else -math.expm1(-self.dt_s / lag.tau_s)
-        return v_prev_mps + a * (v_mps - v_prev_mps), omega_prev_radps + a * (omega_radps - omega_prev_radps)
-
-    def motion(self, idx: np.ndarray, poses: np.ndarray, v_mps: np.ndarray, omega_radps: np.ndarray,
-               t_s: float) -> tuple[np.ndarray, np.ndarray]:
-        """The true ``(v, omega)`` of robots ``idx`` over the step from ``t_s`` (wheel slip); remembered for latency."""
-        slip: Slip | None = self.faults.get(Slip)
-        v, w = np.array(v_mps, float), np.array(omega_radps, float)
-        if slip is not None:
-            keep = np.array([1.0 - slip.frac if self.rng[j].random() < slip.prob else 1.0 for j in idx])
-            v, w = v * keep, w * keep
-        if self.latency_s > 0.0:
-            horizon = t_s - self.latency_s - 2.0 * self.dt_s
-            for q, j in enumerate(idx):
-                hist = self._history[j]
-                hist.append((t_s, np.array(poses[q], float), float(v[q]), float(w[q])))
-                while len(hist) > 2 and hist[1][0] <= horizon:
-                    hist.pop(0)
-        return v, w
+    def history_rows(self) -> int:
+        """Rows of the ring of past moves the latency needs (1 without latency)."""
+        return 1 if self.latency_s == 0.0 else int(math.ceil(self.latency_s / self.dt_s)) + 8
 
 
 def _default_path(start: np.ndarray, mov: MovingObstacle) -> tuple[tuple[float, float], tuple[float, float]]:
@@ -189,30 +132,3 @@ def _first_episode(f: FrozenScanner | Blackout, g: np.random.Generator) -> float
     if f.start_s is not None:
         return f.start_s
     return float(g.uniform(0.0, f.every_s)) if f.every_s is not None else 0.0
-
-
-def _active(start_s: float, f: FrozenScanner | Blackout, t_s: float) -> bool:
-    if t_s < start_s - 1e-9:
-        return False
-    since = t_s - start_s
-    if f.every_s is not None:
-        since = math.fmod(since + 1e-9, f.every_s) - 1e-9
-    return since < f.duration_s - 1e-9
-
-
-def _mixed_pixels(r: np.ndarray, f: MixedPixels, range_max_m: float, g: np.random.Generator) -> None:
-    """In place: at each range edge, with ``f.prob``, the far beam reads a value between the two surfaces.
-
-    A beam with no return (+inf) behind an edge counts as a surface at ``range_max_m``.
-    """
-    if r.size < 2:
-        return
-    u, w = g.random(r.size - 1), g.random(r.size - 1)
-    bg = np.where(np.isposinf(r), range_max_m, r)
-    a, b = bg[:-1], bg[1:]
-    with np.errstate(invalid="ignore"):
-        edge = np.isfinite(a) & np.isfinite(b) & (np.abs(b - a) > f.jump_m) & (u < f.prob)
-    k = np.flatnonzero(edge)
-    near, far = np.minimum(a[k], b[k]), np.maximum(a[k], b[k])
-    far_idx = np.where(b[k] > a[k], k + 1, k)
-    r[far_idx] = near + w[k] * (far - near)

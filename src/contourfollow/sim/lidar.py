@@ -8,7 +8,7 @@ Readings follow ROS REP-117:
 
 Because every noisy value below ``range_min_m`` (>= 0) becomes ``-inf``, noise never produces a negative range, and a
 noisy value above ``range_max_m`` becomes ``+inf``. Rays are cast a little beyond ``range_max_m`` (4 sigma) so that
-noise near the limit is symmetric.
+noise near the limit is symmetric. The coding is the simulator loop's own (:func:`contourfollow.sim._kstep.code_range`).
 """
 
 from __future__ import annotations
@@ -21,7 +21,7 @@ import numpy as np
 from contourfollow.errors import InputError
 from contourfollow.controller.geometry import fan_directions
 from contourfollow.sim.environment import Environment
-from contourfollow.sim.robot import step_kernels
+from contourfollow.sim.robot import _kernels
 from contourfollow.types import Pose2D, Scan
 
 
@@ -120,18 +120,9 @@ def simulate_scans(
             z = rng.standard_normal((n, k))
         else:
             z = np.stack([g.standard_normal(k) for g in rng]) if n else np.zeros((0, k))
-    jit = step_kernels()
-    if jit is not None:
-        r = np.array(r, dtype=np.float64, order="C")
-        jit.finish_scan(r, np.zeros((0, 0)) if z is None else z, float(params.sigma_m), float(params.range_min_m),
-                        float(params.range_max_m))
-        return r
-    too_close = r < params.range_min_m
-    if z is not None:
-        r = r + params.sigma_m * z  # inf stays inf
-    with np.errstate(invalid="ignore"):
-        r[r > params.range_max_m] = np.inf
-        r[too_close | (r < params.range_min_m)] = -np.inf
+    r = np.array(r, dtype=np.float64, order="C")
+    _kernels().code_rows(r, np.zeros((0, 0)) if z is None else z, float(params.sigma_m), float(params.range_min_m),
+              float(params.range_max_m))
     return r
 
 

@@ -1,14 +1,12 @@
 """Differential-drive robot model: exact unicycle integration, actuator limits and odometry noise.
 
 All functions are pure and vectorised over robots (first axis); poses are ``(n, 3)`` arrays ``[x_m, y_m, theta_rad]``.
-With numba installed, :func:`integrate_unicycle` and :func:`limit_command` run compiled kernels
-(:mod:`contourfollow.sim._stepjit`): the simulator calls them every step for a handful of robots, where numpy's
-per-call overhead, not the arithmetic, was the cost. The numpy code below is the reference they are tested against.
+They run the compiled building blocks of the simulator's loop (:mod:`contourfollow.sim._kstep`: one unicycle step,
+one command limiter, one odometry input), so a pose integrated here is the pose the loop integrates.
 """
 
 from __future__ import annotations
 
-import functools
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass
@@ -17,7 +15,6 @@ from types import ModuleType
 import numpy as np
 
 from contourfollow.errors import InputError
-from contourfollow.controller.geometry import wrap_angle
 
 
 def _bad(owner: object, name: str, allowed: str) -> InputError:
@@ -73,29 +70,9 @@ def integrate_unicycle(pose: np.ndarray, v_mps: np.ndarray, omega_radps: np.ndar
     >>> np.round(p, 6).tolist()  # half a circle of radius 1/pi
     [[0.0, 0.63662, 3.141593]]
     """
-    p = np.asarray(pose, dtype=float).reshape(-1, 3)
-    jit = step_kernels()
-    if jit is not None:
-        out = np.empty_like(p)
-        jit.integrate(np.ascontiguousarray(p), _flat(v_mps, p.shape[0]), _flat(omega_radps, p.shape[0]),
-                      float(dt_s), out)
-        return out
-    return integrate_unicycle_reference(p, v_mps, omega_radps, dt_s)
-
-
-def integrate_unicycle_reference(pose: np.ndarray, v_mps: np.ndarray, omega_radps: np.ndarray,
-                                 dt_s: float) -> np.ndarray:
-    """The numpy form of :func:`integrate_unicycle` (the reference of the compiled kernel)."""
-    p = np.asarray(pose, dtype=float).reshape(-1, 3)
-    v = np.asarray(v_mps, dtype=float)
-    w = np.asarray(omega_radps, dtype=float)
-    half = 0.5 * w * dt_s
-    chord = v * dt_s * np.sinc(half / np.pi)
-    mid = p[:, 2] + half
+    p = np.ascontiguousarray(np.asarray(pose, dtype=float).reshape(-1, 3))
     out = np.empty_like(p)
-    out[:, 0] = p[:, 0] + chord * np.cos(mid)
-    out[:, 1] = p[:, 1] + chord * np.sin(mid)
-    out[:, 2] = wrap_angle(p[:, 2] + 2.0 * half)
+    _kernels().unicycle_rows(p, _flat(v_mps, p.shape[0]), _flat(omega_radps, p.shape[0]), float(dt_s), out)
     return out
 
 
@@ -116,36 +93,19 @@ def limit_command(
     v_mps, omega_radps : arrays
         ``|v| <= v_max``, ``|v - v_prev| <= accel_max dt`` (same for omega), as close to the request as allowed.
     """
-    jit = step_kernels()
-    if jit is not None:
-        args = (v_req_mps, omega_req_radps, v_prev_mps, omega_prev_radps)
-        shape = np.broadcast_shapes(*(np.shape(a) for a in args))
-        n = math.prod(shape)
-        dv, dw = (-1.0 if r is None else r * dt_s for r in (params.accel_max_mps2, params.alpha_max_radps2))
-        v_out, w_out = np.empty(n), np.empty(n)
-        jit.limit(*(_flat(a, shape) for a in args), float(params.v_max_mps), float(params.omega_max_radps),
-                  float(dv), float(dw), v_out, w_out)
-        return v_out.reshape(shape), w_out.reshape(shape)
-    return limit_command_reference(v_req_mps, omega_req_radps, v_prev_mps, omega_prev_radps, dt_s, params)
+    args = (v_req_mps, omega_req_radps, v_prev_mps, omega_prev_radps)
+    shape = np.broadcast_shapes(*(np.shape(a) for a in args))
+    n = math.prod(shape)
+    v_out, w_out = np.empty(n), np.empty(n)
+    _kernels().limit_rows(*(_flat(a, shape) for a in args), float(dt_s), _limits(params), v_out, w_out)
+    return v_out.reshape(shape), w_out.reshape(shape)
 
 
-def limit_command_reference(v_req_mps: np.ndarray, omega_req_radps: np.ndarray, v_prev_mps: np.ndarray,
-                            omega_prev_radps: np.ndarray, dt_s: float,
-                            params: RobotParams) -> tuple[np.ndarray, np.ndarray]:
-    """The numpy form of :func:`limit_command` (the reference of the compiled kernel)."""
-    v = np.nan_to_num(np.asarray(v_req_mps, dtype=float), nan=0.0, posinf=0.0, neginf=0.0)
-    w = np.nan_to_num(np.asarray(omega_req_radps, dtype=float), nan=0.0, posinf=0.0, neginf=0.0)
-    v = np.clip(v, -params.v_max_mps, params.v_max_mps)
-    w = np.clip(w, -params.omega_max_radps, params.omega_max_radps)
-    if params.accel_max_mps2 is not None:
-        dv = params.accel_max_mps2 * dt_s
-        v = np.clip(v, v_prev_mps - dv, v_prev_mps + dv)
-        v = np.clip(v, -params.v_max_mps, params.v_max_mps)
-    if params.alpha_max_radps2 is not None:
-        dw = params.alpha_max_radps2 * dt_s
-        w = np.clip(w, omega_prev_radps - dw, omega_prev_radps + dw)
-        w = np.clip(w, -params.omega_max_radps, params.omega_max_radps)
-    return v, w
+def _limits(params: RobotParams) -> np.ndarray:
+    """``[v_max, omega_max, accel_max or NaN, alpha_max or NaN, radius]``: the limits as the kernels read them."""
+    return np.array([params.v_max_mps, params.omega_max_radps,
+                     math.nan if params.accel_max_mps2 is None else params.accel_max_mps2,
+                     math.nan if params.alpha_max_radps2 is None else params.alpha_max_radps2, params.radius_m])
 
 
 @dataclass(frozen=True)
@@ -202,19 +162,22 @@ def advance_odometry(
         z = rng.standard_normal((2, v.size))
     else:
         z = np.array([g.standard_normal(2) for g in rng]).reshape(-1, 2).T
-    v_meas = model.v_scale * v * (1.0 + model.v_noise_frac * z[0])
-    w_meas = model.omega_scale * w * (1.0 + model.omega_noise_frac * z[1])
-    return integrate_unicycle(pose_odom, v_meas, w_meas, dt_s)
+    p = np.ascontiguousarray(np.asarray(pose_odom, dtype=float).reshape(-1, 3))
+    out = np.empty_like(p)
+    odo = np.array([model.v_noise_frac, model.omega_noise_frac, model.v_scale, model.omega_scale])
+    _kernels().odometry_rows(p, _flat(v, v.size), _flat(w, w.size), _flat(z[0], v.size), _flat(z[1], v.size), odo,
+                             float(dt_s), out)
+    return out
 
 
-@functools.lru_cache(maxsize=1)
-def step_kernels() -> ModuleType | None:
-    """The compiled kernels, or None without numba (then the numpy references are used)."""
-    try:
-        from contourfollow.sim import _stepjit
-    except ImportError:
-        return None
-    return _stepjit
+def _kernels() -> ModuleType:
+    """The compiled building blocks (imports numba)."""
+    from contourfollow.sim import loop
+
+    loop.kernels()  # numba present, its cache consistent
+    from contourfollow.sim import _kstep
+
+    return _kstep
 
 
 def _flat(a: object, shape: int | tuple[int, ...]) -> np.ndarray:

@@ -9,7 +9,9 @@ step at ``t_i = i dt``:
 4. the true pose is integrated exactly over ``dt``; the odometry integrates the applied command with noise.
 
 ``faults`` (a :class:`~contourfollow.sim.faults.FaultSet`) changes the scans, the world, the actuators and the
-odometry at small hooks of :class:`~contourfollow.sim.fault_runtime.FaultRuntime`; without faults nothing changes.
+odometry (:mod:`contourfollow.sim._kfaults`); without faults nothing changes. The loop is compiled
+(:mod:`contourfollow.sim._kloop`, driven by :mod:`contourfollow.sim.loop`); a controller that is a plain Python
+object is stepped between its compiled sensing and actuation phases.
 
 A robot whose disc touches geometry (clearance < radius) has collided; by default its run ends there.
 
@@ -19,7 +21,6 @@ a lidar and an odometry stream), so robot 0 of :func:`simulate_batch` reproduces
 
 from __future__ import annotations
 
-import inspect
 import math
 from collections.abc import Callable, Mapping, Sequence
 from typing import Any, Protocol
@@ -27,18 +28,17 @@ from typing import Any, Protocol
 import numpy as np
 
 from contourfollow.errors import InputError
-from contourfollow.sim import fastloop
+from contourfollow.sim import loop
 from contourfollow.sim.environment import Environment
 from contourfollow.sim.fault_runtime import FaultRuntime
 from contourfollow.sim.faults import FaultSet
-from contourfollow.sim.lidar import LidarParams, endpoints_world, to_scan
+from contourfollow.sim.lidar import LidarParams
 from contourfollow.sim.result import RunResult
-from contourfollow.sim.robot import OdometryModel, RobotParams, advance_odometry, integrate_unicycle, limit_command
-from contourfollow.types import Command, Pose2D, Status
+from contourfollow.sim.robot import OdometryModel, RobotParams
+from contourfollow.types import Command, Pose2D, Status  # noqa: F401 (Command, Status: the examples)
 
 __all__ = ["Controller", "RunResult", "simulate", "simulate_batch"]
 
-_BISECT_ITERS = 30
 _MAX_STEPS = 10_000_000  # steps per robot: the recorded arrays must fit in memory
 
 
@@ -122,21 +122,6 @@ def simulate(
                           name=name, metadata=metadata, scan_points_every=scan_points_every, faults=faults)[0]
 
 
-def _bisect_contact(env: Environment, pose: np.ndarray, v: np.ndarray, w: np.ndarray, dt_s: float,
-                    radius_m: float) -> np.ndarray:
-    """Earliest time in (0, dt] at which each robot (free at ``pose``) first has clearance < radius."""
-    lo = np.zeros(pose.shape[0])
-    hi = np.full(pose.shape[0], dt_s)
-    for _ in range(_BISECT_ITERS):
-        mid = 0.5 * (lo + hi)
-        p = np.vstack([integrate_unicycle(pose[j:j + 1], v[j:j + 1], w[j:j + 1], float(mid[j]))
-                       for j in range(pose.shape[0])])
-        hit = env.clearance(p[:, :2]) < radius_m
-        hi = np.where(hit, mid, hi)
-        lo = np.where(hit, lo, mid)
-    return hi
-
-
 def simulate_batch(
     env: Environment,
     controllers: Sequence[Controller],
@@ -201,143 +186,26 @@ def simulate_batch(
     if faults is not None and not isinstance(faults, FaultSet):
         raise InputError(f"faults of simulate must be a FaultSet; got {type(faults).__name__}")
     fault = FaultRuntime(faults, env, pose, seed=int(seed), dt_s=dt_s, robot=robot, lidar=lidar, odometry=odometry)
-    robot, lidar, odometry = fault.robot, fault.lidar, fault.odometry
-
     children = np.random.SeedSequence(int(seed)).spawn(n_rob)
     streams = [c.spawn(2) for c in children]
-    rng_lidar = [np.random.default_rng(s[0]) for s in streams]
-    rng_odom = [np.random.default_rng(s[1]) for s in streams]
-    scan_env = fault.sensor_env
-    if parallel and "parallel" in inspect.signature(scan_env.cast).parameters:
-        scan_env = _Threaded(scan_env)
-
-    shape = (n_rob, n_steps)
-    rec: dict[str, np.ndarray] = {k: np.full(shape, np.nan) for k in (
-        "v_cmd_mps", "omega_cmd_radps", "v_applied_mps", "omega_applied_radps", "d_wall_est_m", "theta_err_rad",
-        "d_err_m", "theta_wall_rad", "true_distance_m", "clearance_m")}
-    pose_true = np.full((n_rob, n_steps, 3), np.nan)
-    pose_odom = np.full((n_rob, n_steps, 3), np.nan)
-    mode = np.zeros(shape, np.int8)
-    side = np.zeros(shape, np.int8)
-    saturated = np.zeros(shape, bool)
-    n_rec = np.zeros(n_rob, np.int64)
-    events: list[list[tuple[float, int, int, str]]] = [[] for _ in range(n_rob)]
-    points: list[list[np.ndarray]] = [[] for _ in range(n_rob)]
-    prev_mode = np.full(n_rob, -1, np.int64)
-    in_contact = np.zeros(n_rob, bool)
-    collisions = np.zeros(n_rob, np.int64)
-    collision_t = np.full(n_rob, np.nan)
-    active = np.ones(n_rob, bool)
-    odom = pose.copy()
-    v_prev = np.zeros(n_rob)
-    w_prev = np.zeros(n_rob)
-    last_pose = pose.copy()  # pose at the previous step, for contact-time bisection
-    for c in controllers:
-        c.reset()
-    # the array paths (and the compiled loop) step fault-free runs; faults go through each controller's step()
-    batch = _array_batch(controllers) if not fault.faults else None
-    report_every = max(1, n_steps // 100)
-
-    first_step = 0  # the compiled loop (fastloop.py) runs the steps below when it can; this loop is its reference
-    if batch is not None and fastloop.supports(env, batch):
-        first_step = fastloop.run(
-            env, batch, lidar=lidar, robot=robot, odometry=odometry, dt_s=dt_s, n_steps=n_steps,
-            stop_on_collision=stop_on_collision, scan_points_every=scan_points_every, rng_lidar=rng_lidar,
-            rng_odom=rng_odom, parallel=parallel, progress=progress, loop=dict(
-                rec=rec, pose=pose, odom=odom, last_pose=last_pose, v_prev=v_prev, w_prev=w_prev,
-                in_contact=in_contact, active=active, collisions=collisions, collision_t=collision_t,
-                pose_true=pose_true, pose_odom=pose_odom, mode=mode, side=side, saturated=saturated, n_rec=n_rec,
-                events=events, points=points, prev_mode=prev_mode))
-    for i in range(first_step, n_steps):
-        idx = np.flatnonzero(active)
-        if idx.size == 0:
-            break
-        t = i * dt_s
-        p = pose[idx]
-        world = fault.world(env, t)
-        clear = world.clearance(p[:, :2])
-        contact = clear < robot.radius_m
-        onset = contact & ~in_contact[idx]
-        if np.any(onset):
-            jj = idx[onset]
-            collisions[jj] += 1
-            first = jj[np.isnan(collision_t[jj])]
-            if first.size:
-                if i == 0:
-                    collision_t[first] = 0.0
-                else:
-                    tau = _bisect_contact(world, last_pose[first], v_prev[first], w_prev[first], dt_s, robot.radius_m)
-                    collision_t[first] = (i - 1) * dt_s + tau
-        in_contact[idx] = contact
-
-        ranges, stamps = fault.scans(scan_env, idx, p, t, [rng_lidar[j] for j in idx])
-        if batch is not None:
-            v_req, w_req, sgn, md, sat, est = _step_arrays(batch, idx, ranges, odom[idx], t, lidar, parallel,
-                                                           events, prev_mode)
-        else:
-            v_req = np.empty(idx.size)
-            w_req = np.empty(idx.size)
-            est = np.full((idx.size, 4), np.nan)
-            sgn = np.empty(idx.size)
-            md = np.empty(idx.size, np.int64)
-            sat = np.zeros(idx.size, bool)
-            for q, j in enumerate(idx):
-                cmd, st = controllers[j].step(to_scan(ranges[q], lidar, float(stamps[q])), Pose2D(*odom[j]), t)
-                v_req[q] = cmd.v_mps
-                w_req[q] = cmd.omega_radps
-                sgn[q] = st.side.sign
-                md[q] = int(st.mode)
-                sat[q] = bool(st.saturated)
-                e = st.estimate
-                if e is not None:
-                    est[q] = (e.d_wall_m, e.theta_err_rad, e.d_err_m, e.theta_wall_rad)
-                if md[q] != prev_mode[j]:
-                    if prev_mode[j] >= 0:
-                        events[j].append((t, int(prev_mode[j]), int(md[q]), str(st.switch_reason)))
-                    prev_mode[j] = md[q]
-        v_app, w_app = limit_command(v_req, w_req, v_prev[idx], w_prev[idx], dt_s, robot)
-        v_app, w_app = fault.actuate(v_app, w_app, v_prev[idx], w_prev[idx])
-
-        pose_true[idx, i] = p
-        pose_odom[idx, i] = odom[idx]
-        rec["v_cmd_mps"][idx, i] = v_req
-        rec["omega_cmd_radps"][idx, i] = w_req
-        rec["v_applied_mps"][idx, i] = v_app
-        rec["omega_applied_radps"][idx, i] = w_app
-        for k, name_k in enumerate(("d_wall_est_m", "theta_err_rad", "d_err_m", "theta_wall_rad")):
-            rec[name_k][idx, i] = est[:, k]
-        rec["true_distance_m"][idx, i] = world.side_distance(p, sgn, lidar.range_max_m)
-        rec["clearance_m"][idx, i] = clear
-        mode[idx, i] = md
-        side[idx, i] = sgn
-        saturated[idx, i] = sat
-        n_rec[idx] = i + 1
-        if scan_points_every and i % scan_points_every == 0:
-            _keep_points(points, idx, ranges, p, lidar)
-
-        moving = ~contact if stop_on_collision else np.ones(idx.size, bool)
-        if stop_on_collision:
-            active[idx[contact]] = False
-        mv = idx[moving]
-        last_pose[mv] = pose[mv]
-        v_true, w_true = fault.motion(mv, pose[mv], v_app[moving], w_app[moving], t)
-        pose[mv] = integrate_unicycle(pose[mv], v_true, w_true, dt_s)
-        odom[mv] = advance_odometry(odom[mv], v_app[moving], w_app[moving], dt_s, odometry, [rng_odom[j] for j in mv])
-        v_prev[mv] = v_app[moving]
-        w_prev[mv] = w_app[moving]
-        if progress is not None and (i + 1) % report_every == 0:
-            progress((i + 1) / n_steps)
+    out = loop.run(env, fault.sensor_env, controllers, pose, fault=fault, lidar=fault.lidar, robot=fault.robot,
+                   odometry=fault.odometry, dt_s=dt_s, n_steps=n_steps, stop_on_collision=stop_on_collision,
+                   scan_points_every=scan_points_every, rng_lidar=[np.random.default_rng(s[0]) for s in streams],
+                   rng_odom=[np.random.default_rng(s[1]) for s in streams], parallel=parallel, progress=progress)
     if progress is not None:
         progress(1.0)
-
+    floats, pose_true, pose_odom, mode, side, saturated = out["rec"]
+    rec = dict(zip(loop.REC_NAMES, floats))
+    n_rec, collisions, collision_t = out["n_rec"], out["collisions"], out["collision_t"]
     results = []
     for j in range(n_rob):
         m = int(n_rec[j])
-        ev = events[j]
+        ev = out["events"][j]
         meta: dict[str, Any] = {"name": name, "seed": int(seed), "robot_index": j,
                                 "d_des_m": _param(controllers[j], "d_des_m"), "v_mps": _param(controllers[j], "v_mps")}
         meta.update(dict(metadata or {}))
-        pts = np.concatenate(points[j]).astype(np.float32, copy=False) if points[j] else np.zeros((0, 2), np.float32)
+        pts = out["points"][j]
+        pts = np.concatenate(pts).astype(np.float32, copy=False) if pts else np.zeros((0, 2), np.float32)
         results.append(RunResult(
             t_s=np.arange(m) * dt_s, pose_true=pose_true[j, :m].copy(), pose_odom=pose_odom[j, :m].copy(),
             **{k: a[j, :m].copy() for k, a in rec.items()},
@@ -349,53 +217,9 @@ def simulate_batch(
     return results
 
 
-def _array_batch(controllers: Sequence[Controller]) -> Any:
-    """The controllers joined for stepping from arrays, when their class offers it (``array_batch``), else None."""
-    join = getattr(type(controllers[0]), "array_batch", None)
-    return join(controllers) if join is not None else None
-
-
-def _step_arrays(batch: Any, idx: np.ndarray, ranges: np.ndarray, odom: np.ndarray, t: float, lidar: LidarParams,
-                 parallel: bool, events: list[list[tuple[float, int, int, str]]], prev_mode: np.ndarray
-                 ) -> tuple[np.ndarray, ...]:
-    """One step of robots ``idx`` through ``batch.step_arrays``: what the per-robot loop records, and the events."""
-    out = batch.step_arrays(ranges, odom, t, angle_min_rad=lidar.angle_min_rad,
-                            angle_increment_rad=lidar.angle_increment_rad, range_min_m=lidar.range_min_m,
-                            range_max_m=lidar.range_max_m, stamp_s=t, robots=idx, parallel=parallel)
-    md = out.mode.astype(np.int64)
-    for q in np.flatnonzero(md != prev_mode[idx]):
-        j = idx[q]
-        if prev_mode[j] >= 0:
-            events[j].append((t, int(prev_mode[j]), int(md[q]),
-                              batch.reason(int(j), int(out.reason_code[q]), int(out.reason_arg[q]))))
-        prev_mode[j] = md[q]
-    est = np.column_stack((out.d_wall_m, out.theta_err_rad, out.d_err_m, out.theta_wall_rad))
-    return out.v_mps.copy(), out.omega_radps.copy(), out.side_sign.astype(float), md, out.saturated.copy(), est
-
-
 def _param(controller: Any, key: str) -> float | None:
     value = getattr(getattr(controller, "params", None), key, None)
     try:
         return None if value is None else float(value)
     except (TypeError, ValueError):
         return None
-
-
-class _Threaded:
-    """An environment whose ``cast`` runs with ``parallel=True`` (for environments that take that flag)."""
-
-    def __init__(self, env: Environment) -> None:
-        self._env = env
-
-    def cast(self, origins_xy: np.ndarray, angles_rad: np.ndarray, range_max_m: float) -> np.ndarray:
-        return self._env.cast(origins_xy, angles_rad, range_max_m, parallel=True)  # type: ignore[call-arg]
-
-    def __getattr__(self, name: str) -> Any:
-        return getattr(self._env, name)
-
-
-def _keep_points(points: list[list[np.ndarray]], idx: np.ndarray, ranges: np.ndarray, p: np.ndarray,
-                 lidar: LidarParams) -> None:
-    pts = endpoints_world(ranges, p, lidar)
-    for j, part in zip(idx, np.split(pts, np.cumsum(np.isfinite(ranges).sum(axis=1))[:-1])):
-        points[j].append(part)

@@ -20,7 +20,8 @@ KERNEL_MODULES = (
     "contourfollow.controller.compiled._ksupervisor", "contourfollow.controller.compiled._klaws", "contourfollow.controller.compiled._kresponse",
     "contourfollow.controller.compiled._kfollower", "contourfollow.controller.response",
     "contourfollow.controller.compiled.layout", "contourfollow.types", "contourfollow.controller.perception", "contourfollow.sim._gridjit",
-    "contourfollow.sim._numba_kernels", "contourfollow.sim._loopjit",
+    "contourfollow.sim._numba_kernels", "contourfollow.sim._kctrl", "contourfollow.sim._kstep",
+    "contourfollow.sim._kfaults", "contourfollow.sim._kloop",
 )
 _STAMP = "contourfollow-kernels.stamp"
 
