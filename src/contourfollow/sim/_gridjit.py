@@ -1,4 +1,4 @@
-"""Numba kernels behind :mod:`contourfollow.sim.gridcast` (imported lazily: this module imports numba at the top).
+"""Numba kernels behind :mod:`contourfollow.sim.gridcast` (plain Python without numba, see :mod:`._jit`).
 
 All kernels work in *padded grid units*: a map of ``h x w`` cells is stored as ``(h + 2) x (w + 2)`` with a ring of
 occupied cells around it (the outside of the map is an obstacle), and a point ``(u, v)`` lies in cell
@@ -10,7 +10,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from numba import njit, prange
+from contourfollow.sim._jit import njit, prange
 
 # A jump of the ray marcher must be at least this long (cells); shorter safe radii use one exact DDA step instead.
 JUMP_MIN_CELLS = 1.0

@@ -14,12 +14,17 @@ from collections.abc import Sequence
 from typing import Any
 
 import numpy as np
-from numba import njit
+from contourfollow.sim._jit import njit
 
 from contourfollow.controller.compiled import FollowerBatch
-from contourfollow.controller.compiled._kfollower import shared_directions
-from contourfollow.controller.compiled._kfollower import step as _step
-from contourfollow.controller.compiled._kgeom import wrap_angle
+from contourfollow.sim._jit import HAVE_NUMBA
+
+if HAVE_NUMBA:
+    from contourfollow.controller.compiled._kfollower import shared_directions
+    from contourfollow.controller.compiled._kfollower import step as _step
+    from contourfollow.controller.compiled._kgeom import wrap_angle
+else:  # Python controllers only: the compiled follower is not there to be stepped
+    from contourfollow.controller.geometry import wrap_angle  # type: ignore[assignment]
 from contourfollow.controller.compiled.layout import N_OB, N_OF, N_OI, O_D_ERR, O_D_WALL, O_OMEGA, O_THETA_ERR, \
     O_THETA_WALL, O_V, R_MODE, R_REASON, R_REASON_ARG, R_SATURATED, R_SIDE
 

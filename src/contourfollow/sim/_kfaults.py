@@ -18,7 +18,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from numba import njit
+from contourfollow.sim._jit import njit
 
 from contourfollow.sim._kstep import unicycle
 

@@ -24,7 +24,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from numba import njit, prange
+from contourfollow.sim._jit import njit, prange
 
 from contourfollow.sim._kctrl import C_MODE, C_OMEGA, C_SAT, C_SIDE, C_V, control, directions, scratch
 from contourfollow.sim._kfaults import F_LAG, F_LATENCY, disc_at, lag, pose_at, remember, scan_faults, slip_keep
@@ -186,12 +186,25 @@ def run_steps(i0, i1, every, wd, ws, cfg, st, rng, fst, rec, scr, bank, cmd, cod
 
 @njit(cache=True, parallel=True)
 def run_steps_parallel(i0, i1, every, wd, ws, cfg, st, rng, fst, rec, scr, bank, cmd, codes, kept):
-    """:func:`run_steps` with the robots spread over numba's threads."""
+    """:func:`run_steps` with the robots spread over numba's threads. A parallel loop takes arrays, not tuples of
+    them: the tuples are opened here and made again inside the loop."""
     n = st[0].shape[0]
     dirs = directions(bank[0], cfg[2].size, cfg[1][0], cfg[1][1])
-    out = scratch(n)
+    of, oi, ob = scratch(n)
     slots = keep_slots(i0, i1, every)
+    w0, w1, w2, w3, w4, w5, w6, w7, w8, w9 = wd
+    z0, z1, z2, z3, z4, z5, z6, z7, z8, z9 = ws
+    c0, c1, c2, c3, c4, c5, c6, c7 = cfg
+    s0, s1, s2, s3, s4, s5, s6, s7, s8, s9, s10, s11 = st
+    g0, g1, g2 = rng
+    f0, f1, f2, f3, f4, f5, f6, f7, f8 = fst
+    (r0, r1, r2, r3, r4, r5, r6, r7, r8, r9), p1, p2, p3, p4, p5 = rec
+    x0, x1, x2, x3, x4, x5 = scr
+    b0, b1, b2, b3 = bank
     for j in prange(n):  # an unsigned index: made int64 for the typed lists
-        run_robot(np.int64(j), i0, i1, slots, wd, ws, cfg, st, rng, fst, rec, scr, bank, out, dirs, cmd, codes,
-                  kept)
+        run_robot(np.int64(j), i0, i1, slots, (w0, w1, w2, w3, w4, w5, w6, w7, w8, w9),
+                  (z0, z1, z2, z3, z4, z5, z6, z7, z8, z9), (c0, c1, c2, c3, c4, c5, c6, c7),
+                  (s0, s1, s2, s3, s4, s5, s6, s7, s8, s9, s10, s11), (g0, g1, g2), (f0, f1, f2, f3, f4, f5, f6, f7, f8),
+                  ((r0, r1, r2, r3, r4, r5, r6, r7, r8, r9), p1, p2, p3, p4, p5), (x0, x1, x2, x3, x4, x5),
+                  (b0, b1, b2, b3), (of, oi, ob), dirs, cmd, codes, kept)
     return chunk_end(i0, i1, st[6], st[9])

@@ -20,7 +20,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from numba import njit
+from contourfollow.sim._jit import njit
 
 from contourfollow.sim._gridjit import cast_scan as grid_scan
 from contourfollow.sim._gridjit import side_distance_one

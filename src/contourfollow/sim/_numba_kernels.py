@@ -1,4 +1,4 @@
-"""numba-compiled grid kernels behind :mod:`contourfollow.sim.raycast` (imported only when numba is installed).
+"""numba-compiled grid kernels behind :mod:`contourfollow.sim.raycast` (plain Python without numba, see :mod:`._jit`).
 
 The intersection and distance formulas are the same as the numpy references in ``raycast.py`` so that results agree
 to rounding; see that module for conventions.
@@ -9,7 +9,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from numba import njit, prange
+from contourfollow.sim._jit import njit, prange
 
 
 @njit(cache=True, inline="always")

@@ -33,10 +33,12 @@ _SQRT2 = math.sqrt(2.0)
 @functools.lru_cache(maxsize=1)
 def _jit() -> ModuleType | None:
     """The compiled kernels, or ``None`` when numba is not installed (then the references are used)."""
-    try:
-        from contourfollow.sim import _gridjit
-    except ImportError:
+    from contourfollow.sim import _jit
+
+    if not _jit.HAVE_NUMBA:
         return None
+    from contourfollow.sim import _gridjit
+
     return _gridjit
 
 

@@ -33,11 +33,7 @@ _CHUNK_ROBOT_STEPS = 32_768  # robot-steps per chunk, at most (bounds the kept e
 
 
 def kernels() -> Any:
-    """The compiled loop (imports numba; its cache made consistent with the sources first)."""
-    try:
-        import numba  # noqa: F401
-    except ImportError:
-        raise InputError("the simulator needs numba: pip install contourfollow[sim]") from None
+    """The compiled loop (its numba cache made consistent with the sources first; plain Python without numba)."""
     from contourfollow.controller.compiled import jitcache
 
     jitcache.refresh()
@@ -71,9 +67,9 @@ def run(env: Any, sensor_env: Any, controllers: Sequence[Any], pose: np.ndarray,
         parallel: bool, progress: Callable[[float], None] | None) -> dict[str, Any]:
     """Run the loop; returns the records (``rec``, ``pose_true``, ``pose_odom``, ``mode``, ``side``, ``saturated``),
     ``n_rec``, ``collisions``, ``collision_t``, the switch ``events`` and the kept ``points`` of each robot."""
-    from numba.typed import List
+    from contourfollow.sim import _jit, _kctrl
 
-    from contourfollow.sim import _kctrl
+    List = _jit.typed_list
 
     k = kernels()
     n_rob, n_beams = pose.shape[0], lidar.n_beams

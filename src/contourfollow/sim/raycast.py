@@ -232,10 +232,12 @@ def side_distance_reference(
 
 def _numba_kernels() -> Any | None:
     """The compiled kernels module, or None when numba is not installed (imported on first use)."""
-    try:
-        from contourfollow.sim import _numba_kernels as nk
-    except ImportError:
+    from contourfollow.sim import _jit
+
+    if not _jit.HAVE_NUMBA:
         return None
+    from contourfollow.sim import _numba_kernels as nk
+
     return nk
 
 

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import dataclasses
+
 import math
 
 import numpy as np
@@ -79,16 +81,23 @@ def test_params_validate() -> None:
         simulate_scans(WALL, np.zeros((1, 3)), LidarParams(), None)
 
 
-def test_compiled_noise_and_rep117_equal_numpy(monkeypatch) -> None:
-    from contourfollow.sim import lidar as lidar_mod
-
-    if lidar_mod.step_kernels() is None:
-        pytest.skip("numba is not installed: the numpy coding is the only implementation")
+def test_noise_and_rep117_coding_follow_the_rules() -> None:
     w = build_world([Segment((0.5, -5.0), (0.5, 5.0)), Segment((-3.0, -5.0), (-3.0, 5.0))])
     poses = np.array([[0.0, 0.0, 0.0], [0.49, 0.0, 1.0], [0.3, 1.0, 3.0]])
     params = LidarParams(range_min_m=0.05, range_max_m=3.0, sigma_m=0.03)
-    a = lidar_mod.simulate_scans(w, poses, params, [np.random.default_rng(s) for s in range(3)])
-    monkeypatch.setattr(lidar_mod, "step_kernels", lambda: None)
-    b = lidar_mod.simulate_scans(w, poses, params, [np.random.default_rng(s) for s in range(3)])
-    assert np.array_equal(a, b)
-    assert np.isneginf(a).any() and np.isposinf(a).any() and np.isfinite(a).any()
+    got = simulate_scans(w, poses, params, [np.random.default_rng(s) for s in range(3)])
+    # the true ranges (cast a little beyond range_max, no noise, no coding) and each robot's own k draws
+    reach = params.range_max_m + 4 * params.sigma_m
+    true = w.cast(poses[:, :2], poses[:, 2:3] + params.beam_angles_rad()[None, :], reach)
+    z = np.stack([np.random.default_rng(s).standard_normal(params.n_beams) for s in range(3)])
+    noisy = true + params.sigma_m * z
+    close = (true < params.range_min_m) | (noisy < params.range_min_m)
+    assert np.all(np.isneginf(got[close]))
+    far = ~close & (noisy > params.range_max_m)
+    assert np.all(np.isposinf(got[far]))
+    rest = ~close & ~far
+    np.testing.assert_array_equal(got[rest], noisy[rest])
+    assert np.all((got[rest] >= params.range_min_m) & (got[rest] <= params.range_max_m))
+    assert close.any() and far.any() and rest.any()
+    quiet = simulate_scans(w, poses, dataclasses.replace(params, sigma_m=0.0), None)
+    assert np.array_equal(np.isposinf(quiet), true > params.range_max_m)

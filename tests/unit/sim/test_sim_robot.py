@@ -112,25 +112,44 @@ def test_per_robot_streams_match_single_generator_draws() -> None:
     np.testing.assert_array_equal(p[1], q[0])
 
 
-@pytest.mark.parametrize("robot", [RobotParams(), RobotParams(accel_max_mps2=None, alpha_max_radps2=None)])
-def test_compiled_kernels_equal_the_numpy_references(robot: RobotParams) -> None:
-    from contourfollow.sim import robot as robot_mod
-
-    if robot_mod.step_kernels() is None:
-        pytest.skip("numba is not installed: the numpy references are the only implementation")
+def test_unicycle_step_is_the_exact_circle_arc() -> None:
     rng = np.random.default_rng(3)
     pose = rng.uniform(-5, 5, (200, 3))
+    pose[:, 2] = rng.uniform(-np.pi, np.pi, 200)
     v, w = rng.uniform(-1.5, 1.5, 200), rng.uniform(-6, 6, 200)
     w[:3] = [0.0, 1e-12, -1e-300]  # straight and nearly straight arcs
-    np.testing.assert_allclose(integrate_unicycle(pose, v, w, 0.1),
-                               robot_mod.integrate_unicycle_reference(pose, v, w, 0.1), rtol=0, atol=1e-12)
-    np.testing.assert_allclose(integrate_unicycle(pose[:1], 0.4, 0.2, 0.5),
-                               robot_mod.integrate_unicycle_reference(pose[:1], 0.4, 0.2, 0.5), rtol=0, atol=1e-12)
+    dt = 0.1
+    got = integrate_unicycle(pose, v, w, dt)
+    x, y, th = pose.T
+    turn = np.abs(w) > 1e-6
+    r = np.where(turn, v / np.where(turn, w, 1.0), 0.0)
+    want_x = np.where(turn, x + r * (np.sin(th + w * dt) - np.sin(th)), x + v * dt * np.cos(th))
+    want_y = np.where(turn, y - r * (np.cos(th + w * dt) - np.cos(th)), y + v * dt * np.sin(th))
+    np.testing.assert_allclose(got[:, 0], want_x, rtol=0, atol=1e-12)
+    np.testing.assert_allclose(got[:, 1], want_y, rtol=0, atol=1e-12)
+    np.testing.assert_allclose(np.cos(got[:, 2] - (th + w * dt)), 1.0, rtol=0, atol=1e-12)
+    assert np.all((got[:, 2] > -np.pi) & (got[:, 2] <= np.pi))
+    one = integrate_unicycle(pose[:1], 0.4, 0.2, 0.5)  # scalars broadcast over the poses
+    assert one.shape == (1, 3) and np.array_equal(one[0], integrate_unicycle(pose[:1], [0.4], [0.2], 0.5)[0])
+
+
+@pytest.mark.parametrize("robot", [RobotParams(), RobotParams(accel_max_mps2=None, alpha_max_radps2=None)])
+def test_limiter_keeps_its_bounds_and_grants_what_it_can(robot: RobotParams) -> None:
+    rng = np.random.default_rng(3)
+    v, w = rng.uniform(-1.5, 1.5, 200), rng.uniform(-6, 6, 200)
     v[3:6] = [np.nan, np.inf, -np.inf]  # bad requests become 0
     prev = rng.uniform(-1, 1, (2, 200))
-    for args in ((v, w, prev[0], prev[1]), (np.full(200, 0.9), np.full(200, -3.0), prev[0], prev[1])):
-        got = limit_command(*args, 0.1, robot)
-        ref = robot_mod.limit_command_reference(*args, 0.1, robot)
-        for a, b in zip(got, ref):
-            assert np.shape(a) == np.shape(b)
-            np.testing.assert_array_equal(a, b)
+    dt = 0.1
+    got_v, got_w = limit_command(v, w, prev[0], prev[1], dt, robot)
+    assert got_v.shape == got_w.shape == (200,)
+    req_v, req_w = np.nan_to_num(v, nan=0.0, posinf=0.0, neginf=0.0), w
+    for got, req, p, top, rate in ((got_v, req_v, prev[0], robot.v_max_mps, robot.accel_max_mps2),
+                                   (got_w, req_w, prev[1], robot.omega_max_radps, robot.alpha_max_radps2)):
+        assert np.all(np.abs(got) <= top)
+        lo, hi = -top, top
+        if rate is not None:
+            assert np.all(np.abs(got - p) <= rate * dt + 1e-12)
+            lo, hi = np.maximum(lo, p - rate * dt), np.minimum(hi, p + rate * dt)
+        np.testing.assert_array_equal(got, np.clip(req, lo, hi))  # the nearest allowed value to the request
+    v2, _ = limit_command(0.9, -3.0, np.zeros((2, 1)), 0.0, dt, robot)  # broadcast shapes
+    assert v2.shape == (2, 1)
