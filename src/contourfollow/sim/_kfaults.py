@@ -30,17 +30,15 @@ DROP_INF, DROP_NAN, DROP_MIXED = 0, 1, 2
 
 
 @njit(cache=True)
-def disc_at(fp: np.ndarray, t: float) -> np.ndarray:
+def disc_at(fp: np.ndarray, t: float) -> tuple[float, float, float, float]:
     """The moving disc at ``t``: ``(on, cx, cy, radius)``, back and forth on its path from the first end."""
-    out = np.zeros(4)
     if fp[F_DISC_ON] == 0.0:
-        return out
+        return 0.0, 0.0, 0.0, 0.0
     x0, y0, x1, y1 = fp[F_DISC_X0], fp[F_DISC_Y0], fp[F_DISC_X1], fp[F_DISC_Y1]
     length = math.hypot(x1 - x0, y1 - y0)
     s = (fp[F_DISC_V] * max(t - fp[F_DISC_T0], 0.0)) % (2.0 * length)
     u = (s if s <= length else 2.0 * length - s) / length
-    out[0], out[1], out[2], out[3] = 1.0, x0 + u * (x1 - x0), y0 + u * (y1 - y0), fp[F_DISC_R]
-    return out
+    return 1.0, x0 + u * (x1 - x0), y0 + u * (y1 - y0), fp[F_DISC_R]
 
 
 @njit(cache=True)

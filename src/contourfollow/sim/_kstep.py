@@ -254,3 +254,18 @@ def code_rows(r, z, sigma, range_min, range_max):
     for i in range(n):
         for j in range(k):
             r[i, j] = code_range(r[i, j], sigma * z[i, j] if sigma > 0.0 else 0.0, range_min, range_max)
+
+
+@njit(cache=True)
+def disc_cast_rows(disc, origins, angles, reach, base):
+    """:func:`disc_hit` in place on the world's ranges ``base (n, k)`` of rays from ``origins (n, 2)``."""
+    for i in range(base.shape[0]):
+        for b in range(base.shape[1]):
+            base[i, b] = disc_hit(disc, origins[i, 0], origins[i, 1], angles[i, b], reach, base[i, b])
+
+
+@njit(cache=True)
+def disc_side_rows(disc, pose, sign, max_m, base):
+    """The nearer of the world's side distances ``base (n,)`` and the disc's, in place."""
+    for i in range(base.size):
+        base[i] = min(base[i], disc_side_distance(disc, pose[i, 0], pose[i, 1], pose[i, 2], sign[i], max_m))

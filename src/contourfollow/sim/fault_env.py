@@ -1,7 +1,8 @@
 """Environments changed by faults: a world with a moving disc in it, and the laser's view of a world with glass.
 
 * :class:`WithDisc` wraps any :class:`~contourfollow.sim.environment.Environment` and adds a disc (the moving
-  obstacle at one instant) to every query: casts, clearance, side distance, ``is_free``.
+  obstacle at one instant) to every query: casts, clearance, side distance, ``is_free`` (with the disc geometry
+  of the simulator's loop, :mod:`contourfollow.sim._kstep`).
 * :func:`glass_panes` picks glass panes; :func:`sensor_world` is the world the laser sees (glass segments removed),
   while collisions and clearance keep using the whole world.
 """
@@ -9,6 +10,7 @@
 from __future__ import annotations
 
 import math
+from typing import Any
 
 import numpy as np
 
@@ -23,21 +25,20 @@ class WithDisc:
         self.env = env
         self.cx, self.cy = float(centre_xy[0]), float(centre_xy[1])
         self.radius_m = float(radius_m)
+        self._disc = (1.0, self.cx, self.cy, self.radius_m)  # the compiled functions' disc
+
+    def _kernels(self) -> Any:
+        from contourfollow.sim.robot import _kernels
+
+        return _kernels()
 
     def cast(self, origins_xy: np.ndarray, angles_rad: np.ndarray, range_max_m: float, **kw: object) -> np.ndarray:
         """The nearer of the world's hit and the disc's (``inf`` when neither is within ``range_max_m``)."""
-        base = np.asarray(self.env.cast(origins_xy, angles_rad, range_max_m, **kw), dtype=float)  # type: ignore[call-arg]
-        o = np.asarray(origins_xy, dtype=float).reshape(-1, 2)
-        a = np.asarray(angles_rad, dtype=float)
-        fx, fy = o[:, 0:1] - self.cx, o[:, 1:2] - self.cy
-        b = fx * np.cos(a) + fy * np.sin(a)
-        c = fx * fx + fy * fy - self.radius_m ** 2
-        disc = b * b - c
-        with np.errstate(invalid="ignore"):
-            root = np.sqrt(np.maximum(disc, 0.0))
-        s = np.where(c <= 0.0, 0.0, -b - root)  # inside the disc: 0
-        hit = (disc >= 0.0) & (s >= 0.0) & (s <= range_max_m)
-        return np.where(hit & (s < base), s, base)
+        base = np.array(self.env.cast(origins_xy, angles_rad, range_max_m, **kw), dtype=float)  # type: ignore[call-arg]
+        o = np.ascontiguousarray(np.asarray(origins_xy, dtype=float).reshape(-1, 2))
+        a = np.ascontiguousarray(np.broadcast_to(np.asarray(angles_rad, dtype=float), base.shape))
+        self._kernels().disc_cast_rows(self._disc, o, a, float(range_max_m), base)
+        return base
 
     def _disc_gap(self, p: np.ndarray) -> np.ndarray:
         return np.maximum(np.hypot(p[:, 0] - self.cx, p[:, 1] - self.cy) - self.radius_m, 0.0)
@@ -49,26 +50,11 @@ class WithDisc:
 
     def side_distance(self, pose_xyt: np.ndarray, side_sign: np.ndarray, max_m: float) -> np.ndarray:
         """The world's side distance, or the nearest point of the disc in the same half-plane if that is nearer."""
-        pose = np.asarray(pose_xyt, dtype=float).reshape(-1, 3)
-        base = np.asarray(self.env.side_distance(pose, side_sign, max_m), dtype=float)
-        sgn = np.broadcast_to(np.asarray(side_sign, dtype=float), (pose.shape[0],))
-        c, s = np.cos(pose[:, 2]), np.sin(pose[:, 2])
-        dx, dy = self.cx - pose[:, 0], self.cy - pose[:, 1]
-        lx, ly = c * dx + s * dy, sgn * (c * dy - s * dx)  # robot frame, side flipped so the half-plane is ly <= 0
-        r = self.radius_m
-        dist = np.hypot(lx, ly)
-        # nearest disc point to the robot centre, if it lies in the half-plane
-        with np.errstate(invalid="ignore", divide="ignore"):
-            ny = np.where(dist > 0, ly - r * ly / dist, ly)
-        d = np.where(ny <= 0.0, np.maximum(dist - r, 0.0), np.inf)
-        # otherwise the nearest point of (disc ∩ half-plane) lies on the boundary line ly = 0
-        half = np.sqrt(np.maximum(r * r - ly * ly, 0.0))
-        on_line = (np.abs(ly) <= r) & (ny > 0.0)
-        lo, hi = lx - half, lx + half
-        line_d = np.where((lo <= 0.0) & (hi >= 0.0), 0.0, np.minimum(np.abs(lo), np.abs(hi)))
-        d = np.where(on_line, line_d, d)
-        d = np.where(d > max_m, np.inf, d)
-        return np.minimum(base, d)
+        pose = np.ascontiguousarray(np.asarray(pose_xyt, dtype=float).reshape(-1, 3))
+        base = np.array(self.env.side_distance(pose, side_sign, max_m), dtype=float).reshape(-1)
+        sgn = np.ascontiguousarray(np.broadcast_to(np.asarray(side_sign, dtype=float), (pose.shape[0],)))
+        self._kernels().disc_side_rows(self._disc, pose, sgn, float(max_m), base)
+        return base
 
     def bounds(self) -> tuple[float, float, float, float]:
         """The world's bounds grown to hold the disc."""
@@ -84,11 +70,13 @@ class WithDisc:
 
 def disc_centre(path: tuple[tuple[float, float], tuple[float, float]], speed_mps: float, t_s: float) -> tuple[float, float]:
     """Where a disc going back and forth on ``path`` at ``speed_mps`` from its first end at t = 0 is at ``t_s``."""
-    (x0, y0), (x1, y1) = path
-    length = math.hypot(x1 - x0, y1 - y0)
-    s = (speed_mps * max(t_s, 0.0)) % (2.0 * length)
-    u = (s if s <= length else 2.0 * length - s) / length
-    return (x0 + u * (x1 - x0), y0 + u * (y1 - y0))
+    from contourfollow.sim import _kfaults as K
+
+    fp = np.zeros(K.N_FP)
+    (fp[K.F_DISC_X0], fp[K.F_DISC_Y0]), (fp[K.F_DISC_X1], fp[K.F_DISC_Y1]) = path
+    fp[K.F_DISC_ON], fp[K.F_DISC_V] = 1.0, speed_mps
+    _, cx, cy, _ = K.disc_at(fp, float(t_s))
+    return (float(cx), float(cy))
 
 
 def glass_panes(segments: np.ndarray, fraction: float, pane_m: float,
