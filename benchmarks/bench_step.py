@@ -11,9 +11,9 @@ given):
 3. a batch of 1000 robots on Willow (``simulate_batch``) in robot-steps per second, with one thread and with
    numba's threads (``parallel=True``).
 
-The loops are run three ways: the reference controller (the Python loop, one Scan object per robot and step),
-FastContourFollower stepped the same way (``fast-per-scan``), and FastContourFollower as the simulator runs it (the
-compiled loop of ``sim/fastloop.py``).
+The loops are run three ways: the reference controller (a Python controller, one Scan object per robot and step
+between the loop's compiled sensing and actuation), FastContourFollower stepped the same way (``fast-per-scan``),
+and FastContourFollower as the simulator runs it (the whole loop compiled, ``sim/_kloop.py``).
 """
 
 from __future__ import annotations
@@ -52,7 +52,7 @@ def straight_wall_scans(count: int, d_m: float = 0.5) -> tuple[list[Scan], list[
 
 
 class PerScan:
-    """A FastContourFollower stepped one Scan object at a time (no ``array_batch``: the simulator's Python loop)."""
+    """A FastContourFollower stepped one Scan object at a time (no ``array_batch``: stepped as a Python controller)."""
 
     def __init__(self, params: FollowerParams) -> None:
         self.inner = FastContourFollower(params)

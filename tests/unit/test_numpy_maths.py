@@ -1,7 +1,7 @@
 """The test session's NumPy computes float64 sin, cos and arctan2 exactly as the C library does.
 
-The compiled controller and loop (numba) call the C library; the reference controller and the Python loop call
-NumPy. Bit-for-bit comparisons of the two (tests/unit/sim/test_sim_fastloop.py, tests/helpers_fast.py) hold only
+The compiled controller and loop (numba) call the C library; the reference controller and the numpy helpers call
+NumPy. Bit-for-bit comparisons of the two (tests/unit/fast/test_fast_simulator.py, tests/helpers_fast.py) hold only
 when both compute the same numbers; on CPUs with AVX-512, NumPy's own kernels differ by an ulp or a few, and
 tests/conftest.py turns them off. This test fails if that did not take effect.
 """

@@ -236,27 +236,31 @@ def label_components(mask: np.ndarray) -> tuple[np.ndarray, int]:
 
 
 @njit(cache=True)
+def clearance_one(safe: np.ndarray, feat_r: np.ndarray, feat_c: np.ndarray, uu: float, vv: float) -> float:
+    """gridcast.clearance_cells of one point: distance (cells) to the nearest of the occupied cells nearest (by
+    centre) to the point's cell and its 8 neighbours; 0 inside an obstacle or off the padded grid."""
+    h, w = safe.shape
+    if not (uu >= 1.0 and uu < w - 1 and vv >= 1.0 and vv < h - 1):
+        return 0.0
+    cx, cy = int(math.floor(uu)), int(math.floor(vv))
+    if safe[cy, cx] < 0.0:
+        return 0.0
+    best = np.inf
+    for dr in (-1, 0, 1):
+        for dc in (-1, 0, 1):
+            col, row = feat_c[cy + dr, cx + dc], feat_r[cy + dr, cx + dc]
+            ex = max(max(col - uu, uu - (col + 1)), 0.0)
+            ey = max(max(row - vv, vv - (row + 1)), 0.0)
+            best = min(best, math.hypot(ex, ey))
+    return best
+
+
+@njit(cache=True)
 def clearance_batch(safe: np.ndarray, feat_r: np.ndarray, feat_c: np.ndarray, u: np.ndarray, v: np.ndarray,
                     out: np.ndarray) -> None:
-    """gridcast.clearance_cells point by point: distance (cells) to the nearest of the occupied cells nearest
-    (by centre) to the point's cell and its 8 neighbours; 0 inside an obstacle or off the padded grid."""
-    h, w = safe.shape
+    """:func:`clearance_one` of every point."""
     for i in range(u.size):
-        uu, vv = u[i], v[i]
-        out[i] = 0.0
-        if not (uu >= 1.0 and uu < w - 1 and vv >= 1.0 and vv < h - 1):
-            continue
-        cx, cy = int(math.floor(uu)), int(math.floor(vv))
-        if safe[cy, cx] < 0.0:
-            continue
-        best = np.inf
-        for dr in (-1, 0, 1):
-            for dc in (-1, 0, 1):
-                col, row = feat_c[cy + dr, cx + dc], feat_r[cy + dr, cx + dc]
-                ex = max(max(col - uu, uu - (col + 1)), 0.0)
-                ey = max(max(row - vv, vv - (row + 1)), 0.0)
-                best = min(best, math.hypot(ex, ey))
-        out[i] = best
+        out[i] = clearance_one(safe, feat_r, feat_c, u[i], v[i])
 
 
 @njit(cache=True, inline="always")

@@ -2,7 +2,7 @@
 the moving disc.
 
 The fault parameters of a run are one float array ``fp`` (columns ``F_*``; a negative probability or a zero flag:
-the fault is absent), made by :func:`contourfollow.sim.fault_runtime.fault_params`. Robot ``j`` draws from its own
+the fault is absent), made by :meth:`contourfollow.sim.fault_runtime.FaultRuntime.fault_params`. Robot ``j`` draws from its own
 Generator ``gf[j]``, in the order of the faults' definitions: per step the mixed pixels (``u`` then ``w``, one per
 neighbour pair), the dropouts (hit then kind, one per beam), the spikes (hit then ``u``) and, when it moves, the
 slip. numba's ``random()`` gives numpy's numbers and advances the Generator itself, one draw at a time as numpy's

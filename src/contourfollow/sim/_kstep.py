@@ -23,10 +23,10 @@ import numpy as np
 from contourfollow.sim._jit import njit
 
 from contourfollow.sim._gridjit import cast_scan as grid_scan
-from contourfollow.sim._gridjit import side_distance_one
+from contourfollow.sim._gridjit import clearance_one, side_distance_one
 from contourfollow.sim._kctrl import wrap_angle
 from contourfollow.sim._numba_kernels import _cast_one as segment_ray
-from contourfollow.sim._numba_kernels import nearest_grid
+from contourfollow.sim._numba_kernels import nearest_one
 
 GRID, SEGMENTS, EMPTY = 0, 1, 2
 BISECT_ITERS = 30
@@ -103,22 +103,9 @@ def world_clearance(wd, x: float, y: float) -> float:
     if kind == EMPTY:
         return np.inf
     if kind == SEGMENTS:
-        pose = np.zeros((1, 3))
-        pose[0, 0], pose[0, 1] = x, y
-        return nearest_grid(segs, start, items, sf[0], sf[1], sf[2], si[0], si[1], pose, np.zeros(1), np.inf)[0]
+        return nearest_one(segs, start, items, sf[0], sf[1], sf[2], si[0], si[1], x, y, 0.0, 0.0, np.inf)
     u, v = to_cells(gf, x, y)
-    h, w = safe.shape
-    if not (u >= 1.0 and u < w - 1 and v >= 1.0 and v < h - 1):
-        return 0.0
-    cx, cy = int(math.floor(u)), int(math.floor(v))
-    if safe[cy, cx] < 0.0:
-        return 0.0
-    best = np.inf
-    for dr in (-1, 0, 1):
-        for dc in (-1, 0, 1):
-            col, row = feat_c[cy + dr, cx + dc], feat_r[cy + dr, cx + dc]
-            best = min(best, math.hypot(max(max(col - u, u - (col + 1)), 0.0), max(max(row - v, v - (row + 1)), 0.0)))
-    return best * gf[3]
+    return clearance_one(safe, feat_r, feat_c, u, v) * gf[3]
 
 
 @njit(cache=True)
@@ -137,9 +124,7 @@ def side_distance(wd, disc, x: float, y: float, th: float, sign: float, max_m: f
     if kind == EMPTY:
         d = np.inf
     elif kind == SEGMENTS:
-        pose = np.empty((1, 3))
-        pose[0, 0], pose[0, 1], pose[0, 2] = x, y, th
-        d = nearest_grid(segs, start, items, sf[0], sf[1], sf[2], si[0], si[1], pose, np.full(1, sign), max_m)[0]
+        d = nearest_one(segs, start, items, sf[0], sf[1], sf[2], si[0], si[1], x, y, th, sign, max_m)
     else:
         u, v = to_cells(gf, x, y)
         d = side_distance_one(safe, u, v, th - gf[2], sign, max_m / gf[3]) * gf[3]

@@ -159,42 +159,46 @@ def _dist(px, py, c, s, sgn, segs, j):  # type: ignore[no-untyped-def]
 
 
 @njit(cache=True)
-def nearest_grid(segs, start, items, gx0, gy0, cell, nx, ny, pose, sgn, dmax):  # type: ignore[no-untyped-def]
-    """Distance from ``pose[:, :2]`` to the nearest segment point, restricted to the half-plane of ``sgn`` (0: none).
+def nearest_one(segs, start, items, gx0, gy0, cell, nx, ny, px, py, th, g, dmax):  # type: ignore[no-untyped-def]
+    """Distance from ``(px, py)`` to the nearest segment point, restricted to the half-plane of ``g`` (0: none)
+    of heading ``th``; ``inf`` beyond ``dmax``.
 
     Ring search: after the cells at Chebyshev index distance ``r`` are seen, every unseen cell is at least
     ``r * cell`` away, so the search stops once the best distance is below that (or beyond ``dmax``).
     """
-    n = pose.shape[0]
-    out = np.empty(n)
-    for i in range(n):
-        px = pose[i, 0]
-        py = pose[i, 1]
-        c = math.cos(pose[i, 2])
-        s = math.sin(pose[i, 2])
-        g = sgn[i]
-        cx = min(max(int(math.floor((px - gx0) / cell)), 0), nx - 1)
-        cy = min(max(int(math.floor((py - gy0) / cell)), 0), ny - 1)
-        rlim = max(max(cx, nx - 1 - cx), max(cy, ny - 1 - cy))
-        best = math.inf
-        r = 0
-        while r <= rlim:
-            for ix in range(max(cx - r, 0), min(cx + r, nx - 1) + 1):
-                edge_x = ix == cx - r or ix == cx + r
-                iy = cy - r
-                while iy <= cy + r:
-                    if 0 <= iy < ny:
-                        cc = ix * ny + iy
-                        for q in range(start[cc], start[cc + 1]):
-                            d = _dist(px, py, c, s, g, segs, items[q])
-                            if d < best:
-                                best = d
-                    if edge_x or r == 0:
-                        iy += 1
-                    else:
-                        iy += 2 * r
-            if best <= r * cell or r * cell > dmax:
-                break
-            r += 1
-        out[i] = best if best <= dmax else math.inf
+    c = math.cos(th)
+    s = math.sin(th)
+    cx = min(max(int(math.floor((px - gx0) / cell)), 0), nx - 1)
+    cy = min(max(int(math.floor((py - gy0) / cell)), 0), ny - 1)
+    rlim = max(max(cx, nx - 1 - cx), max(cy, ny - 1 - cy))
+    best = math.inf
+    r = 0
+    while r <= rlim:
+        for ix in range(max(cx - r, 0), min(cx + r, nx - 1) + 1):
+            edge_x = ix == cx - r or ix == cx + r
+            iy = cy - r
+            while iy <= cy + r:
+                if 0 <= iy < ny:
+                    cc = ix * ny + iy
+                    for q in range(start[cc], start[cc + 1]):
+                        d = _dist(px, py, c, s, g, segs, items[q])
+                        if d < best:
+                            best = d
+                if edge_x or r == 0:
+                    iy += 1
+                else:
+                    iy += 2 * r
+        if best <= r * cell or r * cell > dmax:
+            break
+        r += 1
+    return best if best <= dmax else math.inf
+
+
+@njit(cache=True)
+def nearest_grid(segs, start, items, gx0, gy0, cell, nx, ny, pose, sgn, dmax):  # type: ignore[no-untyped-def]
+    """:func:`nearest_one` of every row of ``pose`` with side ``sgn``."""
+    out = np.empty(pose.shape[0])
+    for i in range(pose.shape[0]):
+        out[i] = nearest_one(segs, start, items, gx0, gy0, cell, nx, ny, pose[i, 0], pose[i, 1], pose[i, 2], sgn[i],
+                             dmax)
     return out

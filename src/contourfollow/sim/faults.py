@@ -2,7 +2,8 @@
 
 Each fault is a small frozen dataclass with one *level* field (the number a campaign varies and ``--fault
 NAME=LEVEL`` sets) and a few shape fields. A :class:`FaultSet` holds at most one fault of each kind; the simulator
-applies it at a few hooks (:mod:`contourfollow.sim.fault_runtime`). All randomness comes from a
+applies it inside its compiled loop (:mod:`contourfollow.sim.fault_runtime` prepares it,
+:mod:`contourfollow.sim._kfaults` applies it). All randomness comes from a
 :class:`numpy.random.Generator` per robot, spawned from the run's seed, separate from the lidar and odometry
 streams: a run without faults is byte-identical to one made before faults existed.
 

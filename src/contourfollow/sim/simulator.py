@@ -45,9 +45,9 @@ _MAX_STEPS = 10_000_000  # steps per robot: the recorded arrays must fit in memo
 class Controller(Protocol):
     """Anything with ``reset()`` and ``step(scan, odom_pose, t_s) -> (Command, Status)``.
 
-    A controller class may also offer ``array_batch(controllers)`` returning an object with ``step_arrays`` (and
-    ``reason``), as :class:`~contourfollow.controller.compiled.FastContourFollower` does: the loop then steps all robots in one call
-    from the scan and odometry arrays, with the same results.
+    Such a controller is stepped in Python between the loop's compiled sensing and actuation; when every
+    controller is a :class:`~contourfollow.controller.compiled.FastContourFollower`, the whole loop runs compiled,
+    with the same results.
     """
 
     def reset(self) -> None: ...
@@ -144,9 +144,9 @@ def simulate_batch(
     """Run N robots together (one batched ray cast per step), each with its own controller and noise streams.
 
     Parameters are those of :func:`simulate`, with ``controllers`` and ``starts`` (``Pose2D`` list or ``(N, 3)``
-    array) of the same length N; ``parallel`` passes numba threading to the cast of a
-    :class:`~contourfollow.sim.world.SegmentWorld` and to controllers stepped from arrays. The robots do not see
-    each other. Returns one :class:`RunResult` per robot; robot ``j`` uses seed child ``j``.
+    array) of the same length N; ``parallel`` spreads the robots of a compiled loop over numba's threads. ``env``
+    is a :class:`~contourfollow.sim.world.SegmentWorld` or an :class:`~contourfollow.sim.grid.OccupancyGrid`. The
+    robots do not see each other. Returns one :class:`RunResult` per robot; robot ``j`` uses seed child ``j``.
     """
     robot = RobotParams() if robot is None else robot
     lidar = LidarParams() if lidar is None else lidar

@@ -68,7 +68,7 @@ class _Recorder:
         return self.inner.step(scan, odom_pose, t_s)
 
 
-NONE = "none (turn on the spot)"  # stepped by the Python loop (the compiled loop takes FastContourFollower only)
+NONE = "none (turn on the spot)"  # a Python controller: stepped between the compiled sense and act phases
 
 
 def controllers() -> dict[str, Callable[[FollowerParams], Any]]:
