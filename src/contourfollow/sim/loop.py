@@ -28,7 +28,7 @@ from contourfollow.types import Pose2D
 # the simulator's per-step float records, in the order the kernel writes them
 REC_NAMES = ("v_cmd_mps", "omega_cmd_radps", "v_applied_mps", "omega_applied_radps", "d_wall_est_m",
              "theta_err_rad", "d_err_m", "theta_wall_rad", "true_distance_m", "clearance_m")
-_MIN_CHUNK = 64
+_MIN_CHUNK = 256
 _CHUNK_ROBOT_STEPS = 32_768  # robot-steps per chunk, at most (bounds the kept end-points and reason codes of a chunk)
 
 
