@@ -46,6 +46,7 @@ test: lint
 # the linter, the formatter's check and the type checker (configured in pyproject.toml)
 lint: $(STAMP)
 	$(VENV)/bin/ruff check src tests
+	$(VENV)/bin/ruff format --check src tests
 	$(VENV)/bin/mypy
 
 test-ros: $(ROS_STAMP)

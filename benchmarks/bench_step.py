@@ -11,9 +11,9 @@ given):
 3. a batch of 1000 robots on Willow (``simulate_batch``) in robot-steps per second, with one thread and with
    numba's threads (``parallel=True``).
 
-The loops are run three ways: the reference controller (the Python loop, one Scan object per robot and step),
-FastContourFollower stepped the same way (``fast-per-scan``), and FastContourFollower as the simulator runs it (the
-compiled loop of ``sim/fastloop.py``).
+The loops are run three ways: the reference controller (a Python controller, one Scan object per robot and step
+between the loop's compiled sensing and actuation), FastContourFollower stepped the same way (``fast-per-scan``),
+and FastContourFollower as the simulator runs it (the whole loop compiled, ``sim/_kloop.py``).
 """
 
 from __future__ import annotations
@@ -52,7 +52,7 @@ def straight_wall_scans(count: int, d_m: float = 0.5) -> tuple[list[Scan], list[
 
 
 class PerScan:
-    """A FastContourFollower stepped one Scan object at a time (no ``array_batch``: the simulator's Python loop)."""
+    """A FastContourFollower stepped one Scan object at a time (no ``array_batch``: stepped as a Python controller)."""
 
     def __init__(self, params: FollowerParams) -> None:
         self.inner = FastContourFollower(params)
@@ -105,10 +105,12 @@ def main() -> None:
     from contourfollow.sim.grid import load_map, shipped_map
     from contourfollow.sim.simulator import simulate, simulate_batch
 
-    results: dict[str, object] = {"machine": f"{platform.node()} {platform.processor() or platform.machine()}",
-                                  "python": platform.python_version(), "numba_threads": get_num_threads()}
-    kinds: dict[str, Callable[[FollowerParams], object]] = {"reference": ContourFollower,
-                                                            "fast": FastContourFollower}
+    results: dict[str, object] = {
+        "machine": f"{platform.node()} {platform.processor() or platform.machine()}",
+        "python": platform.python_version(),
+        "numba_threads": get_num_threads(),
+    }
+    kinds: dict[str, Callable[[FollowerParams], object]] = {"reference": ContourFollower, "fast": FastContourFollower}
     loops = {"reference": ContourFollower, "fast-per-scan": PerScan, "fast": FastContourFollower}
 
     # 1. step()
@@ -136,8 +138,11 @@ def main() -> None:
             return len(simulate(env, make(p), starts[0], duration_s=duration, seed=1).t_s)
 
         wall, cpu, n = timed(one, repeats)
-        results[f"single_{kind}"] = {"sim_s_per_wall_s": n * p.dt_s / wall, "sim_s_per_cpu_s": n * p.dt_s / cpu,
-                                     "steps": n}
+        results[f"single_{kind}"] = {
+            "sim_s_per_wall_s": n * p.dt_s / wall,
+            "sim_s_per_cpu_s": n * p.dt_s / cpu,
+            "steps": n,
+        }
         print(f"   {kind:13s} {n * p.dt_s / wall:8.0f} per wall-s   {n * p.dt_s / cpu:8.0f} per CPU-s   ({n} steps)")
 
     # 3. a batch of 1000 robots on Willow
@@ -149,17 +154,21 @@ def main() -> None:
             seconds = (10.0 if kind == "fast" else 1.0) * (0.4 if args.quick else 1.0)
 
             def batch(make=make, seconds=seconds, parallel=parallel) -> int:  # type: ignore[no-untyped-def]
-                rs = simulate_batch(env, [make(p) for _ in range(n_rob)], batch_starts, duration_s=seconds,
-                                    seed=2, parallel=parallel)
+                rs = simulate_batch(
+                    env, [make(p) for _ in range(n_rob)], batch_starts, duration_s=seconds, seed=2, parallel=parallel
+                )
                 return sum(len(r.t_s) for r in rs)
 
-            simulate_batch(env, [make(p) for _ in range(4)], batch_starts[:4], duration_s=0.3, seed=0,
-                           parallel=parallel)
+            simulate_batch(
+                env, [make(p) for _ in range(4)], batch_starts[:4], duration_s=0.3, seed=0, parallel=parallel
+            )
             wall, cpu, n = timed(batch, repeats if kind == "fast" else 1)
             label = f"batch_{kind}_{'threads' if parallel else '1thread'}"
             results[label] = {"robot_steps_per_wall_s": n / wall, "robot_steps_per_cpu_s": n / cpu}
-            print(f"   {kind:13s} {'threads' if parallel else '1 thread':8s} {n / wall:9.0f} per wall-s "
-                  f"{n / cpu:9.0f} per CPU-s")
+            print(
+                f"   {kind:13s} {'threads' if parallel else '1 thread':8s} {n / wall:9.0f} per wall-s "
+                f"{n / cpu:9.0f} per CPU-s"
+            )
     if args.json:
         with open(args.json, "w", encoding="utf-8") as fh:
             json.dump(results, fh, indent=2)

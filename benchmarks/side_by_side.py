@@ -21,14 +21,34 @@ import sys
 import time
 from pathlib import Path
 
-FAULTS = {"noise": 0.01, "dropout": 0.1, "spikes": 0.05, "mixed_pixels": 0.5, "frozen": 1.0, "blackout": 1.0,
-          "latency": 0.1, "odom_scale": 0.05, "slip": 0.05, "lag": 0.2, "rate_limit": 0.5, "glass": 0.1,
-          "moving_obstacle": 0.2}
-PAPER = ["straight-wall", "smooth-wall", "near-circle", "box", "office", "door-trap", "corridor-obstacles",
-         "blocked-corridor"]
+FAULTS = {
+    "noise": 0.01,
+    "dropout": 0.1,
+    "spikes": 0.05,
+    "mixed_pixels": 0.5,
+    "frozen": 1.0,
+    "blackout": 1.0,
+    "latency": 0.1,
+    "odom_scale": 0.05,
+    "slip": 0.05,
+    "lag": 0.2,
+    "rate_limit": 0.5,
+    "glass": 0.1,
+    "moving_obstacle": 0.2,
+}
+PAPER = [
+    "straight-wall",
+    "smooth-wall",
+    "near-circle",
+    "box",
+    "office",
+    "door-trap",
+    "corridor-obstacles",
+    "blocked-corridor",
+]
 
 # the measurement, run in the tree under test (its own imports)
-PROBE = r'''
+PROBE = r"""
 import json, sys, time
 import numpy as np
 try:
@@ -58,12 +78,13 @@ if what == "cast":
     angles = lid.angle_min_rad + lid.angle_increment_rad * np.arange(lid.n_beams)
     heads = rng.uniform(-np.pi, np.pi, origins.shape[0])
     fan = angles[None, :] + heads[:, None]
-    grid.cast(origins, fan, lid.range_max_m)
-    t0, n = time.perf_counter(), 0
-    while time.perf_counter() - t0 < 1.0:
-        grid.cast(origins, fan, lid.range_max_m)
-        n += origins.shape[0]
-    out["willow_scans_per_s"] = n / (time.perf_counter() - t0)
+    for threads, parallel in ((1, False), (2, True)):
+        grid.cast(origins, fan, lid.range_max_m, parallel=parallel)
+        t0, n = time.perf_counter(), 0
+        while time.perf_counter() - t0 < 1.0:
+            grid.cast(origins, fan, lid.range_max_m, parallel=parallel)
+            n += origins.shape[0]
+        out[f"willow_scans_per_s_{threads}_threads"] = n / (time.perf_counter() - t0)
 elif what == "one":
     simulate_batch(grid, [ContourFollower(params)], poses[:1], duration_s=10.0, seed=0)
     t0 = time.perf_counter()
@@ -85,14 +106,19 @@ else:  # scenario runs: "runs:<fault or none>"
             run(scenarios.load(name), seed, faults=fs)
     out["wall_s_per_run"] = (time.perf_counter() - t0) / (2 * len(paper))
 print(json.dumps(out))
-'''
+"""
 
 
 def measure(tree: Path, what: str) -> dict[str, float]:
     """One measurement in a fresh process on ``tree``."""
     env = {**os.environ, "PYTHONPATH": str(tree / "src")}
-    proc = subprocess.run([sys.executable, "-c", PROBE, what, json.dumps(FAULTS), json.dumps(PAPER)], env=env,
-                          capture_output=True, text=True, timeout=3600)
+    proc = subprocess.run(
+        [sys.executable, "-c", PROBE, what, json.dumps(FAULTS), json.dumps(PAPER)],
+        env=env,
+        capture_output=True,
+        text=True,
+        timeout=3600,
+    )
     if proc.returncode != 0:
         raise SystemExit(f"side_by_side: {what} failed on {tree}: {proc.stderr.strip().splitlines()[-1:]}")
     return json.loads(proc.stdout.strip().splitlines()[-1])
@@ -130,8 +156,18 @@ def main() -> int:
             name = key.split()[0][5:]
             print(f"  {name:16s} old {med['old'][key] / base['old']:6.2f}   new {med['new'][key] / base['new']:6.2f}")
     if args.json:
-        args.json.write_text(json.dumps({"started": started, "trees": {k: str(v) for k, v in trees.items()},
-                                         "samples": results, "medians": med}, indent=2) + "\n")
+        args.json.write_text(
+            json.dumps(
+                {
+                    "started": started,
+                    "trees": {k: str(v) for k, v in trees.items()},
+                    "samples": results,
+                    "medians": med,
+                },
+                indent=2,
+            )
+            + "\n"
+        )
     return 0
 
 

@@ -22,12 +22,12 @@ import platform
 import sys
 import time
 from concurrent.futures import ProcessPoolExecutor
-from datetime import datetime, timezone
+from datetime import UTC, datetime
 from pathlib import Path
 from typing import Any
 
-from contourfollow.evaluation.baselines import make_controller
 from contourfollow.cli.output import atomic_path
+from contourfollow.evaluation.baselines import make_controller
 from contourfollow.evaluation.compare.runs import progress_failures
 from contourfollow.scenarios import load
 from contourfollow.scenarios.runner import run
@@ -43,14 +43,25 @@ def _grid(**axes: list[Any]) -> list[dict[str, Any]]:
 # The first search (kp <= 4, L >= 0.2, theta >= 30 for the PID; kp <= 4, ka <= 2 for the state machine; k1 <= 20,
 # k >= 2 for the wall law) had its winners on the grid's edges: these grids extend past them (docs/baselines.md).
 GRIDS: dict[str, list[dict[str, Any]]] = {
-    "pid-two-beam": _grid(kp_radps_per_m=[2.0, 4.0, 8.0, 16.0], kd_rad_per_m=[0.0, 0.5],
-                          ki_radps2_per_m=[0.0, 0.2, 0.5, 1.0], lookahead_m=[0.1, 0.2, 0.4],
-                          theta_deg=[15.0, 30.0, 50.0]),
-    "state-machine": [{**c, "found_margin_m": min(0.15, c["lost_margin_m"])} for c in _grid(
-        kp_radps_per_m=[2.0, 4.0, 8.0, 16.0], ka_radps_per_rad=[1.0, 2.0, 4.0, 8.0], front_margin_m=[0.05, 0.15],
-        lost_margin_m=[0.1, 0.15, 0.3])],
-    "wall-law-only": _grid(K_theta_radps=[0.35, 0.5, 0.7], k_theta_per_rad=[1.0, 2.0, 4.0],
-                           k1_per_m2=[1.0 / 0.09, 20.0, 40.0]),
+    "pid-two-beam": _grid(
+        kp_radps_per_m=[2.0, 4.0, 8.0, 16.0],
+        kd_rad_per_m=[0.0, 0.5],
+        ki_radps2_per_m=[0.0, 0.2, 0.5, 1.0],
+        lookahead_m=[0.1, 0.2, 0.4],
+        theta_deg=[15.0, 30.0, 50.0],
+    ),
+    "state-machine": [
+        {**c, "found_margin_m": min(0.15, c["lost_margin_m"])}
+        for c in _grid(
+            kp_radps_per_m=[2.0, 4.0, 8.0, 16.0],
+            ka_radps_per_rad=[1.0, 2.0, 4.0, 8.0],
+            front_margin_m=[0.05, 0.15],
+            lost_margin_m=[0.1, 0.15, 0.3],
+        )
+    ],
+    "wall-law-only": _grid(
+        K_theta_radps=[0.35, 0.5, 0.7], k_theta_per_rad=[1.0, 2.0, 4.0], k1_per_m2=[1.0 / 0.09, 20.0, 40.0]
+    ),
 }
 
 
@@ -61,8 +72,12 @@ def score_run(controller: str, changes: dict[str, Any], scenario: str, seed: int
     p95 = out.metrics.distance_error_m.p95
     p95 = 1.0 if not math.isfinite(p95) else min(p95, 1.0)
     failed = bool(progress_failures(out)) or out.metrics.collided
-    return {"p95_m": p95, "collided": float(out.metrics.collided), "failed": float(failed),
-            "objective": p95 + 1.0 * out.metrics.collided + 0.5 * failed}
+    return {
+        "p95_m": p95,
+        "collided": float(out.metrics.collided),
+        "failed": float(failed),
+        "objective": p95 + 1.0 * out.metrics.collided + 0.5 * failed,
+    }
 
 
 def _score_candidate(args: tuple[str, dict[str, Any], tuple[int, ...]]) -> dict[str, float]:
@@ -76,8 +91,9 @@ def _score_candidate(args: tuple[str, dict[str, Any], tuple[int, ...]]) -> dict[
     return out
 
 
-def _score_all(pool: ProcessPoolExecutor, controller: str, candidates: list[dict[str, Any]],
-               seeds: tuple[int, ...]) -> list[dict[str, float]]:
+def _score_all(
+    pool: ProcessPoolExecutor, controller: str, candidates: list[dict[str, Any]], seeds: tuple[int, ...]
+) -> list[dict[str, float]]:
     jobs = [(controller, c, seeds) for c in candidates]
     out = []
     for i, res in enumerate(pool.map(_score_candidate, jobs, chunksize=1)):
@@ -92,8 +108,14 @@ def _score_all(pool: ProcessPoolExecutor, controller: str, candidates: list[dict
 def _table(candidates: list[dict[str, Any]], scores: list[dict[str, float]], order: list[int]) -> list[str]:
     keys = list(candidates[0])
     p95 = [f"p95 {s}" for s in SCENARIOS]
-    lines = ["| rank | " + " | ".join(keys) + " | objective | " + " | ".join(f"settled {k} (mm)" for k in p95)
-             + " | collided | failed |", "|" + "---|" * (len(keys) + 4 + len(p95))]
+    lines = [
+        "| rank | "
+        + " | ".join(keys)
+        + " | objective | "
+        + " | ".join(f"settled {k} (mm)" for k in p95)
+        + " | collided | failed |",
+        "|" + "---|" * (len(keys) + 4 + len(p95)),
+    ]
     for rank, i in enumerate(order, 1):
         s = scores[i]
         vals = " | ".join(f"{candidates[i][k]:g}" for k in keys)
@@ -117,16 +139,32 @@ def tune(pool: ProcessPoolExecutor, controller: str, top: int) -> tuple[dict[str
     order2 = sorted(range(len(best)), key=lambda j: (s2[j]["objective"], j))
     winner = cands[best[order2[0]]]
     minutes = (time.perf_counter() - t0) / 60.0
-    lines = [f"## {controller}", "",
-             f"Grid: {len(cands)} candidates ({'; '.join(f'{k} in {_values(cands, k)}' for k in cands[0])}); "
-             f"{minutes:.1f} min.", "", f"Stage 1 (seed 0), best {min(10, len(cands))}:", ""]
+    lines = [
+        f"## {controller}",
+        "",
+        f"Grid: {len(cands)} candidates ({'; '.join(f'{k} in {_values(cands, k)}' for k in cands[0])}); "
+        f"{minutes:.1f} min.",
+        "",
+        f"Stage 1 (seed 0), best {min(10, len(cands))}:",
+        "",
+    ]
     lines += _table(cands, s1, order1[:10])
     lines += ["", f"Stage 2 (seeds 1, 2, 3), the best {len(best)} of stage 1:", ""]
     lines += _table([cands[i] for i in best], s2, order2)
-    edges = [k for k in winner if len({c[k] for c in cands}) > 1 and winner[k] in (
-        min(c[k] for c in cands), max(c[k] for c in cands))]
-    lines += ["", "Chosen: " + ", ".join(f"`{k} = {v:g}`" for k, v in winner.items()) + ". On the grid's edge: "
-              + (", ".join(edges) if edges else "none") + ".", ""]
+    edges = [
+        k
+        for k in winner
+        if len({c[k] for c in cands}) > 1 and winner[k] in (min(c[k] for c in cands), max(c[k] for c in cands))
+    ]
+    lines += [
+        "",
+        "Chosen: "
+        + ", ".join(f"`{k} = {v:g}`" for k, v in winner.items())
+        + ". On the grid's edge: "
+        + (", ".join(edges) if edges else "none")
+        + ".",
+        "",
+    ]
     return winner, lines
 
 
@@ -150,11 +188,14 @@ def main() -> int:
             winner, lines = tune(pool, name, args.top)
             print(f"{name}: {winner}")
             sections += lines
-    head = ["# Baseline tuning: result tables", "",
-            "Generated by `" + cmd.strip() + "` (see the script's docstring and docs/baselines.md for the objective).",
-            f"Date {datetime.now(timezone.utc):%Y-%m-%d %H:%M} UTC; {platform.platform()}, {os.cpu_count()} CPUs, "
-            f"Python {platform.python_version()}; {args.jobs} processes, {(time.perf_counter() - t0) / 60:.1f} min.",
-            ""]
+    head = [
+        "# Baseline tuning: result tables",
+        "",
+        "Generated by `" + cmd.strip() + "` (see the script's docstring and docs/baselines.md for the objective).",
+        f"Date {datetime.now(UTC):%Y-%m-%d %H:%M} UTC; {platform.platform()}, {os.cpu_count()} CPUs, "
+        f"Python {platform.python_version()}; {args.jobs} processes, {(time.perf_counter() - t0) / 60:.1f} min.",
+        "",
+    ]
     path = Path(args.out)
     with atomic_path(path) as tmp:
         tmp.write_text("\n".join(head + sections))

@@ -13,8 +13,8 @@ contourfollow:
     odom_topic: /odom            # nav_msgs/Odometry in
     cmd_vel_topic: /cmd_vel      # geometry_msgs/Twist (or TwistStamped) out
     status_topic: /contourfollow/status  # std_msgs/String holding the status JSON
-    scan_timeout_s: 0.5          # no scan for this long: zero command
-    watchdog_period_s: 0.1       # how often that is checked, s
+    scan_timeout_s: 0.5          # no scan for this long: zero command by then at the latest
+    watchdog_period_s: 0.1       # how often that is checked, s (< scan_timeout_s)
     odom_tolerance_s: 0.2        # no odometry within this of a scan's stamp: zero command
     odom_jump_m: 0.5             # odometry moving more than this between two messages: stop, start afresh
     laser_x_m: 0.0               # laser pose in base_link (x, y, yaw)

@@ -19,8 +19,12 @@ from pathlib import Path
 
 _AVX512 = "AVX512F AVX512CD AVX512_KNL AVX512_KNM AVX512_SKX AVX512_CLX AVX512_CNL AVX512_ICL AVX512_SPR X86_V4"
 if "numpy" in sys.modules:
-    warnings.warn("numpy was imported before tests/conftest.py: on an AVX-512 CPU the bit-for-bit comparisons of "
-                  "the compiled code with the reference may fail", RuntimeWarning, stacklevel=1)
+    warnings.warn(
+        "numpy was imported before tests/conftest.py: on an AVX-512 CPU the bit-for-bit comparisons of "
+        "the compiled code with the reference may fail",
+        RuntimeWarning,
+        stacklevel=1,
+    )
 os.environ.setdefault("NPY_DISABLE_CPU_FEATURES", _AVX512)
 
 _TESTS = str(Path(__file__).resolve().parent)

@@ -102,40 +102,67 @@ class Supervisor:
     __hash__ = None  # type: ignore[assignment]
 
 
-def supervisor_state(mode: Mode, entered_s: float, reason: int, reason_arg: int = 0, *, d_err_lost_m: float = _NAN,
-                     theta_target_rad: float = _NAN, circle_theta0_rad: float = _NAN, searching: bool = False,
-                     left_x_m: float = _NAN, left_y_m: float = _NAN,
-                     params: FollowerParams = FollowerParams()) -> Supervisor:
+def supervisor_state(
+    mode: Mode,
+    entered_s: float,
+    reason: int,
+    reason_arg: int = 0,
+    *,
+    d_err_lost_m: float = _NAN,
+    theta_target_rad: float = _NAN,
+    circle_theta0_rad: float = _NAN,
+    searching: bool = False,
+    left_x_m: float = _NAN,
+    left_y_m: float = _NAN,
+    params: FollowerParams = FollowerParams(),
+) -> Supervisor:
     """Rows of a supervisor in ``mode`` entered at ``entered_s`` for switch reason code ``reason`` (``state.W_*``)
     with the given fields (the others at set_state's defaults)."""
     sf, si = L.fresh_state(0)
-    supervisor.set_state(sf, si, int(mode), entered_s, reason, reason_arg, d_err_lost_m, theta_target_rad,
-                         circle_theta0_rad, searching)
+    supervisor.set_state(
+        sf, si, int(mode), entered_s, reason, reason_arg, d_err_lost_m, theta_target_rad, circle_theta0_rad, searching
+    )
     sf[L.S_SUP_LEFT_X], sf[L.S_SUP_LEFT_Y] = left_x_m, left_y_m
     return Supervisor(sf, si, params)
 
 
 def with_fields(s: Supervisor, **fields: float) -> Supervisor:
     """A copy of ``s`` with some float fields replaced (d_err_lost_m, theta_target_rad, circle_theta0_rad)."""
-    cols = {"d_err_lost_m": L.S_SUP_D_ERR_LOST, "theta_target_rad": L.S_SUP_TARGET,
-            "circle_theta0_rad": L.S_SUP_THETA0}
+    cols = {"d_err_lost_m": L.S_SUP_D_ERR_LOST, "theta_target_rad": L.S_SUP_TARGET, "circle_theta0_rad": L.S_SUP_THETA0}
     out = s.copy()
     for name, value in fields.items():
         out.sf[cols[name]] = value
     return out
 
 
-def transition(s: Supervisor, i: SupervisorInputs, sign: int, last_d_err_m: float,
-               p: SupervisorParams) -> tuple[Supervisor, bool]:
+def transition(
+    s: Supervisor, i: SupervisorInputs, sign: int, last_d_err_m: float, p: SupervisorParams
+) -> tuple[Supervisor, bool]:
     """``supervisor.transition`` on a copy of ``s``'s rows with supervisor parameters ``p``: the new state and
     whether the mode changed (``s`` itself is left as it was)."""
     params = FollowerParams(supervisor=p)
     pf, _ = L.pack_params(params)
     new = s.copy(params)
-    switched = supervisor.transition(pf, new.sf, new.si, i.t_s, i.heading_rad, i.guard_hit, i.guard_hit_grown,
-                                     i.impact_angle_rad, i.wall_lost, i.wall_found, i.d_err_m,
-                                     i.theta_err_raw_rad, sign, last_d_err_m, i.x_m, i.y_m, i.small_object,
-                                     i.crisp)
+    switched = supervisor.transition(
+        pf,
+        new.sf,
+        new.si,
+        i.t_s,
+        i.heading_rad,
+        i.guard_hit,
+        i.guard_hit_grown,
+        i.impact_angle_rad,
+        i.wall_lost,
+        i.wall_found,
+        i.d_err_m,
+        i.theta_err_raw_rad,
+        sign,
+        last_d_err_m,
+        i.x_m,
+        i.y_m,
+        i.small_object,
+        i.crisp,
+    )
     return new, bool(switched)
 
 
@@ -204,14 +231,13 @@ class Filter:
 
     @property
     def local_rad(self) -> np.ndarray:
-        return self.sf[L.S_KF_LOCAL:L.S_KF_LOCAL + self.nk].copy()
+        return self.sf[L.S_KF_LOCAL : L.S_KF_LOCAL + self.nk].copy()
 
 
 # --------------------------------------------------------------------------------------------------------- laws
 def wall_law(theta_err: float, d_err: float, rate: float, v: float, sign: int, p: WallLawParams) -> Command:
     """``laws.wall_following`` with the gains of ``p``, as a Command."""
-    out = laws.wall_following(theta_err, d_err, rate, v, sign, p.K_theta_radps, p.k_theta_per_rad, p.k1_per_m2,
-                              p.d_s_m)
+    out = laws.wall_following(theta_err, d_err, rate, v, sign, p.K_theta_radps, p.k_theta_per_rad, p.k1_per_m2, p.d_s_m)
     return Command(float(out[0]), float(out[1]))
 
 
@@ -240,16 +266,26 @@ def loss_statistic_of(ranges: np.ndarray, alphas_rad: np.ndarray, window_deg: in
     return float(perception.loss_statistic(r, px, py, window_deg))
 
 
-def nearest_side_point_of(points: perception.ScanPoints, sign: int, max_range_m: float,
-                          edge_rad: float = perception.FOV_EDGE_RAD) -> tuple[float, float]:
+def nearest_side_point_of(
+    points: perception.ScanPoints, sign: int, max_range_m: float, edge_rad: float = perception.FOV_EDGE_RAD
+) -> tuple[float, float]:
     """``perception.nearest_side_point`` of a ScanPoints (``perception.points_of``)."""
-    rho, beta = perception.nearest_side_point(points.bearing_rad.size, points.xy_m, points.beam_index,
-                                              points.increment_rad, points.n_beams, sign, max_range_m, edge_rad)
+    rho, beta = perception.nearest_side_point(
+        points.bearing_rad.size,
+        points.xy_m,
+        points.beam_index,
+        points.increment_rad,
+        points.n_beams,
+        sign,
+        max_range_m,
+        edge_rad,
+    )
     return float(rho), float(beta)
 
 
-def guard_zone_of(points: perception.ScanPoints, d_front_m: float, d_lat_m: float,
-                  min_points: int) -> tuple[bool, float, float]:
+def guard_zone_of(
+    points: perception.ScanPoints, d_front_m: float, d_lat_m: float, min_points: int
+) -> tuple[bool, float, float]:
     """``perception.guard_zone`` of a ScanPoints."""
     xy = np.ascontiguousarray(points.xy_m, dtype=float)
     hit, bearing, rng = perception.guard_zone(xy.shape[0], xy, d_front_m, d_lat_m, min_points)

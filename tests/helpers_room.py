@@ -11,8 +11,10 @@ import numpy as np
 ROOM = (0.025, 0.025, 6.025, 4.025)
 PILLAR = (2.525, 1.525, 3.025, 2.025)
 #: Scan poses [x, y, theta] inside the room, around the pillar, facing all ways.
-POSES = np.array([[x, y, th] for x in (0.8, 1.9, 4.2, 5.3) for y in (0.7, 2.0, 3.3)
-                  for th in (0.3,)] + [[1.5, 1.0, 2.0], [4.5, 3.0, -1.0], [2.8, 0.7, 1.6], [2.8, 3.3, -1.5]])
+POSES = np.array(
+    [[x, y, th] for x in (0.8, 1.9, 4.2, 5.3) for y in (0.7, 2.0, 3.3) for th in (0.3,)]
+    + [[1.5, 1.0, 2.0], [4.5, 3.0, -1.0], [2.8, 0.7, 1.6], [2.8, 3.3, -1.5]]
+)
 
 
 def _box_exit(px: np.ndarray, py: np.ndarray, c: np.ndarray, s: np.ndarray, box: tuple[float, ...]) -> np.ndarray:

@@ -9,8 +9,13 @@ import numpy as np
 from contourfollow.types import Pose2D, Scan
 
 
-def scan_of_lines(pose: Pose2D, lines: list[tuple[float, float, float]], angles_rad: np.ndarray,
-                  range_max_m: float = 8.0, mount: Pose2D = Pose2D(0.0, 0.0, 0.0)) -> np.ndarray:
+def scan_of_lines(
+    pose: Pose2D,
+    lines: list[tuple[float, float, float]],
+    angles_rad: np.ndarray,
+    range_max_m: float = 8.0,
+    mount: Pose2D = Pose2D(0.0, 0.0, 0.0),
+) -> np.ndarray:
     """Ranges from a laser at ``mount`` on a robot at ``pose`` to infinite lines ``a x + b y = c`` (|(a, b)| = 1)."""
     c0, s0 = math.cos(pose.theta_rad), math.sin(pose.theta_rad)
     ox = pose.x_m + c0 * mount.x_m - s0 * mount.y_m
@@ -28,8 +33,14 @@ def scan_of_lines(pose: Pose2D, lines: list[tuple[float, float, float]], angles_
     return best
 
 
-def scan_of_circle(pose: Pose2D, centre: tuple[float, float], radius_m: float, angles_rad: np.ndarray,
-                   inside: bool, range_max_m: float = 8.0) -> np.ndarray:
+def scan_of_circle(
+    pose: Pose2D,
+    centre: tuple[float, float],
+    radius_m: float,
+    angles_rad: np.ndarray,
+    inside: bool,
+    range_max_m: float = 8.0,
+) -> np.ndarray:
     """Ranges to a circle, from inside it (the robot follows its interior) or from outside."""
     phi = pose.theta_rad + angles_rad
     ux, uy = np.cos(phi), np.sin(phi)
@@ -52,8 +63,12 @@ def make_scan(ranges: np.ndarray, angle_min_rad: float, inc_rad: float, stamp_s:
 def unicycle(pose: Pose2D, v: float, w: float, dt: float) -> Pose2D:
     """Exact unicycle step."""
     if abs(w) < 1e-12:
-        return Pose2D(pose.x_m + v * dt * math.cos(pose.theta_rad), pose.y_m + v * dt * math.sin(pose.theta_rad),
-                      pose.theta_rad)
+        return Pose2D(
+            pose.x_m + v * dt * math.cos(pose.theta_rad), pose.y_m + v * dt * math.sin(pose.theta_rad), pose.theta_rad
+        )
     th = pose.theta_rad + w * dt
-    return Pose2D(pose.x_m + v / w * (math.sin(th) - math.sin(pose.theta_rad)),
-                  pose.y_m - v / w * (math.cos(th) - math.cos(pose.theta_rad)), th)
+    return Pose2D(
+        pose.x_m + v / w * (math.sin(th) - math.sin(pose.theta_rad)),
+        pose.y_m - v / w * (math.cos(th) - math.cos(pose.theta_rad)),
+        th,
+    )

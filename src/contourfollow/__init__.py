@@ -19,12 +19,25 @@ if TYPE_CHECKING:
     from contourfollow.controller.follower import ContourFollower
     from contourfollow.controller.params import FollowerParams, preset
 
-__all__ = ["Command", "ContourFollower", "FollowerParams", "InputError", "Mode", "Pose2D", "Scan", "Side", "Status",
-           "preset"]
+__all__ = [
+    "Command",
+    "ContourFollower",
+    "FollowerParams",
+    "InputError",
+    "Mode",
+    "Pose2D",
+    "Scan",
+    "Side",
+    "Status",
+    "preset",
+]
 __version__ = "0.1.0"
 
-_LAZY = {"ContourFollower": "contourfollow.controller.follower", "FollowerParams": "contourfollow.controller.params",
-         "preset": "contourfollow.controller.params"}
+_LAZY = {
+    "ContourFollower": "contourfollow.controller.follower",
+    "FollowerParams": "contourfollow.controller.params",
+    "preset": "contourfollow.controller.params",
+}
 
 
 def __getattr__(name: str) -> Any:

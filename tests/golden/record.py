@@ -87,9 +87,15 @@ class Recording:
         cmd, st = self.inner.step(scan, odom, t_s)  # type: ignore[attr-defined]
         self.scan_meta = (scan.angle_min_rad, scan.angle_increment_rad, scan.range_min_m, scan.range_max_m)
         d = st.estimate.d_wall_m if st.estimate is not None else np.nan
-        self.rows.append((encode_ranges(scan.ranges_m), float(scan.stamp_s),
-                          (odom.x_m, odom.y_m, odom.theta_rad), float(t_s),
-                          (cmd.v_mps, cmd.omega_radps, int(st.mode), st.side.sign, d)))
+        self.rows.append(
+            (
+                encode_ranges(scan.ranges_m),
+                float(scan.stamp_s),
+                (odom.x_m, odom.y_m, odom.theta_rad),
+                float(t_s),
+                (cmd.v_mps, cmd.omega_radps, int(st.mode), st.side.sign, d),
+            )
+        )
         return cmd, st
 
 
@@ -98,8 +104,7 @@ def scenario_params(scenario: str) -> FollowerParams:
     sc = scenarios.load(scenario)
     params = controller_params(sc)
     robot = build_dataclass(RobotParams, sc.robot, "robot")
-    return dataclasses.replace(params, limits=dataclasses.replace(params.limits,
-                                                                  accel_max_mps2=robot.accel_max_mps2))
+    return dataclasses.replace(params, limits=dataclasses.replace(params.limits, accel_max_mps2=robot.accel_max_mps2))
 
 
 def record_open(name: str, scenario: str, seed: int, duration_s: float, faults: dict) -> None:
@@ -118,26 +123,43 @@ def record_open(name: str, scenario: str, seed: int, duration_s: float, faults: 
         out.append((cmd.v_mps, cmd.omega_radps, int(st.mode), st.side.sign, d))
     a = np.array(out)
     np.savez_compressed(
-        HERE / f"open-{name}.npz", ranges=np.stack([r[0] for r in rec.rows]),
-        stamp=np.array([r[1] for r in rec.rows]), odom=np.array([r[2] for r in rec.rows]),
-        t=np.array([r[3] for r in rec.rows]), scan_meta=np.array(rec.scan_meta),
-        call=json.dumps({"scenario": scenario}), v=a[:, 0], omega=a[:, 1], mode=a[:, 2].astype(np.int8),
-        side=a[:, 3].astype(np.int8), d_wall=a[:, 4])
+        HERE / f"open-{name}.npz",
+        ranges=np.stack([r[0] for r in rec.rows]),
+        stamp=np.array([r[1] for r in rec.rows]),
+        odom=np.array([r[2] for r in rec.rows]),
+        t=np.array([r[3] for r in rec.rows]),
+        scan_meta=np.array(rec.scan_meta),
+        call=json.dumps({"scenario": scenario}),
+        v=a[:, 0],
+        omega=a[:, 1],
+        mode=a[:, 2].astype(np.int8),
+        side=a[:, 3].astype(np.int8),
+        d_wall=a[:, 4],
+    )
 
 
-def record_closed(name: str, scenario: str, seed: int, duration_s: float | None, faults: dict,
-                  speed: float | None) -> None:
+def record_closed(
+    name: str, scenario: str, seed: int, duration_s: float | None, faults: dict, speed: float | None
+) -> None:
     sc = scenarios.load(scenario)
-    out = run(sc, seed, duration_s=duration_s, speed_mps=speed,
-              faults=FaultSet.parse(faults, "golden") if faults else None)
+    out = run(
+        sc, seed, duration_s=duration_s, speed_mps=speed, faults=FaultSet.parse(faults, "golden") if faults else None
+    )
     r = out.result
     m = json.loads(out.metrics.to_json())
     np.savez_compressed(
-        HERE / f"closed-{name}.npz", pose_true=r.pose_true[::EVERY], v_cmd=r.v_cmd_mps[::EVERY],
-        omega_cmd=r.omega_cmd_radps[::EVERY], mode=r.mode[::EVERY], n_steps=len(r.t_s),
-        collisions=r.collisions, metrics=json.dumps(m, default=float),
-        call=json.dumps({"scenario": scenario, "seed": seed, "duration_s": duration_s, "faults": faults,
-                         "speed_mps": speed}))
+        HERE / f"closed-{name}.npz",
+        pose_true=r.pose_true[::EVERY],
+        v_cmd=r.v_cmd_mps[::EVERY],
+        omega_cmd=r.omega_cmd_radps[::EVERY],
+        mode=r.mode[::EVERY],
+        n_steps=len(r.t_s),
+        collisions=r.collisions,
+        metrics=json.dumps(m, default=float),
+        call=json.dumps(
+            {"scenario": scenario, "seed": seed, "duration_s": duration_s, "faults": faults, "speed_mps": speed}
+        ),
+    )
 
 
 def main() -> None:

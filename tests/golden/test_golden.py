@@ -42,8 +42,13 @@ def test_controller_answers_the_stored_scans_as_recorded(name: str) -> None:
     out = np.empty((len(g["t"]), 5))
     for i in range(len(g["t"])):
         cmd, st = ctrl.step(Scan(ranges[i], *meta, float(g["stamp"][i])), Pose2D(*g["odom"][i]), float(g["t"][i]))
-        out[i] = (cmd.v_mps, cmd.omega_radps, int(st.mode), st.side.sign,
-                  st.estimate.d_wall_m if st.estimate is not None else np.nan)
+        out[i] = (
+            cmd.v_mps,
+            cmd.omega_radps,
+            int(st.mode),
+            st.side.sign,
+            st.estimate.d_wall_m if st.estimate is not None else np.nan,
+        )
     assert np.array_equal(out[:, 2], g["mode"]), f"first mode difference at step {np.argmax(out[:, 2] != g['mode'])}"
     assert np.array_equal(out[:, 3], g["side"])
     np.testing.assert_allclose(out[:, 0], g["v"], rtol=0, atol=CMD_TOL)
@@ -69,8 +74,13 @@ def test_scenario_run_retraces_the_stored_path(name: str) -> None:
     g = np.load(HERE / name)
     call = json.loads(str(g["call"]))
     faults = FaultSet.parse(call["faults"], "golden") if call["faults"] else None
-    out = run(scenarios.load(call["scenario"]), call["seed"], duration_s=call["duration_s"],
-              speed_mps=call["speed_mps"], faults=faults)
+    out = run(
+        scenarios.load(call["scenario"]),
+        call["seed"],
+        duration_s=call["duration_s"],
+        speed_mps=call["speed_mps"],
+        faults=faults,
+    )
     r = out.result
     assert len(r.t_s) == int(g["n_steps"])
     keep = slice(None, None, 5)

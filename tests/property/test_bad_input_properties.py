@@ -74,12 +74,17 @@ def _odom(kind: str, pose: Pose2D, rng: np.random.Generator) -> Pose2D:
 
 
 @settings(COMMON, max_examples=EXAMPLES)
-@given(which=st.integers(0, len(PARAMS) - 1), seed=st.integers(0, 2**32 - 1),
-       kinds=st.lists(st.sampled_from(KINDS), min_size=STEPS, max_size=STEPS),
-       odoms=st.lists(st.sampled_from(ODOM), min_size=STEPS, max_size=STEPS),
-       y0=st.floats(0.3, 0.9), dts=st.sampled_from([0.1, 0.0, -0.1, 1e-3, 5.0]))
-def test_bad_scans_and_odometry_never_give_a_bad_command(which: int, seed: int, kinds: list[str], odoms: list[str],
-                                                         y0: float, dts: float) -> None:
+@given(
+    which=st.integers(0, len(PARAMS) - 1),
+    seed=st.integers(0, 2**32 - 1),
+    kinds=st.lists(st.sampled_from(KINDS), min_size=STEPS, max_size=STEPS),
+    odoms=st.lists(st.sampled_from(ODOM), min_size=STEPS, max_size=STEPS),
+    y0=st.floats(0.3, 0.9),
+    dts=st.sampled_from([0.1, 0.0, -0.1, 1e-3, 5.0]),
+)
+def test_bad_scans_and_odometry_never_give_a_bad_command(
+    which: int, seed: int, kinds: list[str], odoms: list[str], y0: float, dts: float
+) -> None:
     p = PARAMS[which]
     lim = p.limits
     f = ContourFollower(p)
@@ -99,15 +104,29 @@ def test_bad_scans_and_odometry_never_give_a_bad_command(which: int, seed: int, 
         t += dts if dts > 0 else 0.1 * (dts == 0.0)
 
 
-JUNK = st.one_of(st.none(), st.booleans(), st.text(max_size=3), st.floats(), st.integers(-10**30, 10**30),
-                 st.complex_numbers(max_magnitude=10), st.lists(st.floats(), max_size=3))
+JUNK = st.one_of(
+    st.none(),
+    st.booleans(),
+    st.text(max_size=3),
+    st.floats(),
+    st.integers(-(10**30), 10**30),
+    st.complex_numbers(max_magnitude=10),
+    st.lists(st.floats(), max_size=3),
+)
 
 
 @settings(COMMON, max_examples=400)
-@given(ranges=st.one_of(JUNK, st.lists(st.one_of(st.floats(), st.text(max_size=1)), max_size=4)),
-       a0=JUNK, inc=JUNK, rmin=JUNK, rmax=JUNK, stamp=JUNK)
-def test_scan_of_anything_builds_or_raises_input_error(ranges: object, a0: object, inc: object, rmin: object,
-                                                       rmax: object, stamp: object) -> None:
+@given(
+    ranges=st.one_of(JUNK, st.lists(st.one_of(st.floats(), st.text(max_size=1)), max_size=4)),
+    a0=JUNK,
+    inc=JUNK,
+    rmin=JUNK,
+    rmax=JUNK,
+    stamp=JUNK,
+)
+def test_scan_of_anything_builds_or_raises_input_error(
+    ranges: object, a0: object, inc: object, rmin: object, rmax: object, stamp: object
+) -> None:
     try:
         s = Scan(ranges, a0, inc, rmin, rmax, stamp)  # type: ignore[arg-type]
     except InputError as exc:
@@ -126,18 +145,19 @@ def test_pose_of_anything_builds_or_raises_input_error(x: object, y: object, th:
         assert str(exc).startswith("Pose2D.")
         return
     assert all(isinstance(v, float) for v in (p.x_m, p.y_m, p.theta_rad))
-    cmd, _ = ContourFollower(PARAMS[0]).step(Scan(np.full(181, 1.0), -math.pi / 2, math.pi / 180, 0.02, 8.0),
-                                             p, 0.0)
+    cmd, _ = ContourFollower(PARAMS[0]).step(Scan(np.full(181, 1.0), -math.pi / 2, math.pi / 180, 0.02, 8.0), p, 0.0)
     assert math.isfinite(cmd.v_mps) and math.isfinite(cmd.omega_radps)
 
 
 @settings(COMMON, max_examples=300)
 @given(n=st.integers(0, 400), a0=st.floats(-4.0, 4.0), span=st.floats(0.1, 6.3), beams=st.integers(2, 400))
-def test_laser_scan_message_with_ranges_not_matching_its_angles_is_refused(n: int, a0: float, span: float,
-                                                                            beams: int) -> None:
+def test_laser_scan_message_with_ranges_not_matching_its_angles_is_refused(
+    n: int, a0: float, span: float, beams: int
+) -> None:
     inc = span / (beams - 1)
-    msg = SimpleNamespace(ranges=np.full(n, 1.0), angle_min=a0, angle_max=a0 + span, angle_increment=inc,
-                          range_min=0.02, range_max=8.0)
+    msg = SimpleNamespace(
+        ranges=np.full(n, 1.0), angle_min=a0, angle_max=a0 + span, angle_increment=inc, range_min=0.02, range_max=8.0
+    )
     try:
         scan = msg_to_scan(msg, stamp_s=0.0)
     except InputError as exc:

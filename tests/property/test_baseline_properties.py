@@ -18,11 +18,16 @@ from contourfollow.controller.params import FollowerParams, RobotLimits
 from contourfollow.evaluation.baselines import controller_names, make_controller
 from contourfollow.types import Mode, Pose2D, Scan, Side
 
-COMMON = settings(deadline=None, max_examples=300,
-                  suppress_health_check=[HealthCheck.too_slow, HealthCheck.data_too_large])
+COMMON = settings(
+    deadline=None, max_examples=300, suppress_health_check=[HealthCheck.too_slow, HealthCheck.data_too_large]
+)
 SPECIALS = np.array([np.inf, -np.inf, np.nan, -1.0, 0.0, 1e300, -1e300, 5e-324])
-LAYOUTS = [(181, -math.pi / 2, math.pi / 180, 0.02, 8.0), (720, 0.0, math.pi / 360, 0.05, 12.0),
-           (360, -math.pi, math.pi / 180, 0.15, 6.0), (1081, -3 * math.pi / 4, math.pi / 720, 0.02, 30.0)]
+LAYOUTS = [
+    (181, -math.pi / 2, math.pi / 180, 0.02, 8.0),
+    (720, 0.0, math.pi / 360, 0.05, 12.0),
+    (360, -math.pi, math.pi / 180, 0.15, 6.0),
+    (1081, -3 * math.pi / 4, math.pi / 720, 0.02, 30.0),
+]
 BASELINES = [n for n in controller_names() if n != "contour-follower"]  # the follower has its own property tests
 
 
@@ -36,8 +41,7 @@ def layouts(draw: st.DrawFn) -> tuple[int, float, float, float, float]:
     return n, draw(st.floats(-4.0, 4.0)), inc, range_min, range_min + draw(st.floats(1e-3, 50.0))
 
 
-def scan_for(rng: np.random.Generator, layout: tuple[int, float, float, float, float], pose: Pose2D,
-             kind: str) -> Scan:
+def scan_for(rng: np.random.Generator, layout: tuple[int, float, float, float, float], pose: Pose2D, kind: str) -> Scan:
     n, angle_min, inc, range_min, range_max = layout
     angles = angle_min + inc * np.arange(n)
     if kind in ("wall", "corner", "end"):
@@ -54,22 +58,33 @@ def scan_for(rng: np.random.Generator, layout: tuple[int, float, float, float, f
     else:
         ranges = rng.uniform(-1.0, 10.0, n) * rng.choice([1.0, 1e-3, 1e3])
     bad = rng.random(n) < rng.choice([0.0, 0.0, 0.05, 0.5])
-    return Scan(np.where(bad, rng.choice(SPECIALS, n), ranges), angle_min, inc, range_min, range_max,
-                float(rng.uniform(0, 100)))
+    return Scan(
+        np.where(bad, rng.choice(SPECIALS, n), ranges), angle_min, inc, range_min, range_max, float(rng.uniform(0, 100))
+    )
 
 
 @COMMON
-@given(data=st.data(), name=st.sampled_from(BASELINES), steps=st.integers(1, 12),
-       side=st.sampled_from(["right", "left", "auto"]), omega_max=st.floats(0.05, 8.0),
-       v=st.floats(0.01, 1.5), seed=st.integers(0, 2**32 - 1))
-def test_baseline_commands_are_finite_and_within_the_limits(data: st.DataObject, name: str, steps: int, side: str,
-                                                            omega_max: float, v: float, seed: int) -> None:
+@given(
+    data=st.data(),
+    name=st.sampled_from(BASELINES),
+    steps=st.integers(1, 12),
+    side=st.sampled_from(["right", "left", "auto"]),
+    omega_max=st.floats(0.05, 8.0),
+    v=st.floats(0.01, 1.5),
+    seed=st.integers(0, 2**32 - 1),
+)
+def test_baseline_commands_are_finite_and_within_the_limits(
+    data: st.DataObject, name: str, steps: int, side: str, omega_max: float, v: float, seed: int
+) -> None:
     limits = RobotLimits(v_max_mps=max(v, data.draw(st.floats(0.01, 2.0))), omega_max_radps=omega_max)
     base = FollowerParams(v_mps=v, side=side, limits=limits, d_des_m=data.draw(st.floats(0.3, 1.5)))
     ctrl = make_controller(name, base)
     rng = np.random.default_rng(seed)
-    pose = Pose2D(float(rng.uniform(-5, 5)), float(rng.choice([-1, 1]) * rng.uniform(0.3, 1.2)),
-                  float(rng.uniform(-math.pi, math.pi)))
+    pose = Pose2D(
+        float(rng.uniform(-5, 5)),
+        float(rng.choice([-1, 1]) * rng.uniform(0.3, 1.2)),
+        float(rng.uniform(-math.pi, math.pi)),
+    )
     layout = data.draw(layouts())
     t = float(rng.uniform(-10, 10))
     kind = data.draw(st.sampled_from(["wall", "wall", "corner", "end", "random"]))

@@ -109,9 +109,11 @@ def _check(cmd: object, status: object, p: FollowerParams) -> None:
 def test_random_step_sequences_give_bounded_finite_commands(data: st.DataObject, which: int, steps: int) -> None:
     p = PARAMS[which]
     f = ContourFollower(p)
-    pose = Pose2D(data.draw(MODERATE),
-                  data.draw(st.one_of(st.floats(0.3, 0.8), st.floats(-0.8, -0.3), st.floats(-3.0, 3.0))),
-                  data.draw(st.one_of(st.floats(-0.8, 0.8), st.floats(-0.8, 0.8).map(lambda a: a + math.pi), MODERATE)))
+    pose = Pose2D(
+        data.draw(MODERATE),
+        data.draw(st.one_of(st.floats(0.3, 0.8), st.floats(-0.8, -0.3), st.floats(-3.0, 3.0))),
+        data.draw(st.one_of(st.floats(-0.8, 0.8), st.floats(-0.8, 0.8).map(lambda a: a + math.pi), MODERATE)),
+    )
     t = data.draw(MODERATE)
     layout = data.draw(layouts())
     for _ in range(steps):
@@ -130,11 +132,16 @@ def test_random_step_sequences_give_bounded_finite_commands(data: st.DataObject,
 
 @settings(COMMON, max_examples=300)
 @given(
-    angle_min=st.floats(), inc=st.floats(), range_min=st.floats(), range_max=st.floats(), stamp=st.floats(),
+    angle_min=st.floats(),
+    inc=st.floats(),
+    range_min=st.floats(),
+    range_max=st.floats(),
+    stamp=st.floats(),
     n=st.integers(0, 5),
 )
-def test_scan_metadata_is_validated(angle_min: float, inc: float, range_min: float, range_max: float,
-                                    stamp: float, n: int) -> None:
+def test_scan_metadata_is_validated(
+    angle_min: float, inc: float, range_min: float, range_max: float, stamp: float, n: int
+) -> None:
     """Scan() either builds or raises InputError (never another exception) for any metadata."""
     meta = (angle_min, inc, range_min, range_max, stamp)
     try:
@@ -170,7 +177,9 @@ def test_degenerate_constant_scans_over_a_long_run(fill: float) -> None:
     p = preset("default")
     f = ContourFollower(p)
     for k in range(60):
-        cmd, status = f.step(Scan(np.full(181, fill), -math.pi / 2, math.pi / 180, 0.02, 8.0, 0.1 * k),
-                             Pose2D(0.0, 0.0, 0.05 * k), 0.1 * k)
+        cmd, status = f.step(
+            Scan(np.full(181, fill), -math.pi / 2, math.pi / 180, 0.02, 8.0, 0.1 * k),
+            Pose2D(0.0, 0.0, 0.05 * k),
+            0.1 * k,
+        )
         _check(cmd, status, p)
-

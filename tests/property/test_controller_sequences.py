@@ -38,8 +38,7 @@ PARAMS = [
     preset("default"),
     preset("default").with_overrides(side="left", distance_estimator="eq12", curvature_correction=False),
     preset("paper-cf").with_overrides(side="right"),
-    preset("default").with_overrides(laser_mount=Pose2D(0.12, -0.03, 0.1), scan_timeout_s=0.25,
-                                     frozen_scan_count=2),
+    preset("default").with_overrides(laser_mount=Pose2D(0.12, -0.03, 0.1), scan_timeout_s=0.25, frozen_scan_count=2),
 ]
 
 
@@ -83,12 +82,16 @@ def _check_command(cmd: object, p: FollowerParams) -> None:
 
 @settings(COMMON, max_examples=1000)
 @given(data=st.data(), which=st.integers(0, len(PARAMS) - 1), steps=st.integers(1, 12))
-def test_adversarial_sequences_give_bounded_commands_and_the_same_answers_twice(data: st.DataObject, which: int,
-                                                                              steps: int) -> None:
+def test_adversarial_sequences_give_bounded_commands_and_the_same_answers_twice(
+    data: st.DataObject, which: int, steps: int
+) -> None:
     p = PARAMS[which]
     fast, ref = ContourFollower(p), ContourFollower(p)
-    pose = Pose2D(data.draw(MODERATE), data.draw(st.one_of(st.floats(0.3, 0.8), st.floats(-0.8, -0.3))),
-                  data.draw(st.one_of(st.floats(-0.8, 0.8), st.floats(2.3, 4.0), MODERATE)))
+    pose = Pose2D(
+        data.draw(MODERATE),
+        data.draw(st.one_of(st.floats(0.3, 0.8), st.floats(-0.8, -0.3))),
+        data.draw(st.one_of(st.floats(-0.8, 0.8), st.floats(2.3, 4.0), MODERATE)),
+    )
     t = data.draw(MODERATE)
     stamp = data.draw(st.sampled_from([0.0, 1.0]))
     layout = data.draw(layouts())
@@ -117,8 +120,11 @@ def test_reset_forgets_everything() -> None:
     for f in (fast,):  # only one of the two has seen anything before the reset
         for k in range(30):  # a left wall: the side chosen is left, the run goes on
             pose = Pose2D(0.02 * k, -0.5, 0.0)
-            f.step(Scan(scan_of_lines(pose, [(0.0, 1.0, 0.0)], angles), -math.pi / 2, math.pi / 180, 0.02, 8.0,
-                        0.1 * k), pose, 0.1 * k)
+            f.step(
+                Scan(scan_of_lines(pose, [(0.0, 1.0, 0.0)], angles), -math.pi / 2, math.pi / 180, 0.02, 8.0, 0.1 * k),
+                pose,
+                0.1 * k,
+            )
         f.reset()
     assert fast.side is None and ref.side is None
     pose = Pose2D(0.0, 0.5, 0.0)
@@ -132,8 +138,11 @@ def test_bad_input_raises_one_line_errors_naming_the_argument() -> None:
 
     fast = ContourFollower(preset("default"))
     scan = Scan(np.ones(5), 0.0, 0.1, 0.02, 8.0)
-    for args, name in (((np.ones(5), Pose2D(0, 0, 0), 0.0), "scan"), ((scan, (0, 0, 0), 0.0), "odom_pose"),
-                       ((scan, Pose2D(0, 0, 0), math.nan), "t_s")):
+    for args, name in (
+        ((np.ones(5), Pose2D(0, 0, 0), 0.0), "scan"),
+        ((scan, (0, 0, 0), 0.0), "odom_pose"),
+        ((scan, Pose2D(0, 0, 0), math.nan), "t_s"),
+    ):
         with pytest.raises(InputError) as err:
             fast.step(*args)  # type: ignore[arg-type]
         assert str(err.value).startswith(name) and "\n" not in str(err.value)

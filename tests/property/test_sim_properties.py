@@ -15,8 +15,11 @@ segment = st.tuples(coord, coord, coord, coord)
 
 
 @settings(max_examples=60, deadline=None)
-@given(segs=st.lists(segment, min_size=1, max_size=40), seed=st.integers(0, 2**31 - 1),
-       cell=st.sampled_from([None, 0.3, 1.0, 5.0]))
+@given(
+    segs=st.lists(segment, min_size=1, max_size=40),
+    seed=st.integers(0, 2**31 - 1),
+    cell=st.sampled_from([None, 0.3, 1.0, 5.0]),
+)
 def test_fast_cast_equals_reference(segs: list[tuple[float, ...]], seed: int, cell: float | None) -> None:
     w = SegmentWorld(np.array(segs), cell_m=cell)
     rng = np.random.default_rng(seed)
@@ -39,15 +42,19 @@ def test_fast_cast_equals_reference(segs: list[tuple[float, ...]], seed: int, ce
 def test_two_half_steps_equal_one_step(v: float, w: float, dt: float, th: float) -> None:
     p0 = np.array([[0.1, -0.2, th]])
     one = integrate_unicycle(p0, np.array([v]), np.array([w]), dt)
-    two = integrate_unicycle(integrate_unicycle(p0, np.array([v]), np.array([w]), dt / 2), np.array([v]),
-                             np.array([w]), dt / 2)
+    two = integrate_unicycle(
+        integrate_unicycle(p0, np.array([v]), np.array([w]), dt / 2), np.array([v]), np.array([w]), dt / 2
+    )
     assert np.abs(one[0, :2] - two[0, :2]).max() < 1e-12
     assert abs(np.angle(np.exp(1j * (one[0, 2] - two[0, 2])))) < 1e-12
 
 
 @settings(max_examples=100, deadline=None)
-@given(req=st.tuples(st.floats(-1e3, 1e3), st.floats(-1e3, 1e3)), prev=st.tuples(st.floats(-1.2, 1.2),
-       st.floats(-5.2, 5.2)), dt=st.floats(0.01, 0.5))
+@given(
+    req=st.tuples(st.floats(-1e3, 1e3), st.floats(-1e3, 1e3)),
+    prev=st.tuples(st.floats(-1.2, 1.2), st.floats(-5.2, 5.2)),
+    dt=st.floats(0.01, 0.5),
+)
 def test_limited_command_respects_all_bounds(req: tuple[float, float], prev: tuple[float, float], dt: float) -> None:
     rp = RobotParams()
     v, w = limit_command(np.array([req[0]]), np.array([req[1]]), np.array([prev[0]]), np.array([prev[1]]), dt, rp)

@@ -24,10 +24,13 @@ try:
     import rclpy  # noqa: F401
 except ImportError as exc:
     if os.environ.get("CI", "").lower() in ("1", "true", "yes"):
-        raise ImportError(f"the ROS 2 tests need rclpy in CI; {sys.executable} has none (make test builds .venv-ros)"
-                          ) from exc
-    pytest.skip("rclpy not installed (needs Python 3.12 and the ROS 2 Jazzy wheels: make test builds .venv-ros)",
-                allow_module_level=True)
+        raise ImportError(
+            f"the ROS 2 tests need rclpy in CI; {sys.executable} has none (make test builds .venv-ros)"
+        ) from exc
+    pytest.skip(
+        "rclpy not installed (needs Python 3.12 and the ROS 2 Jazzy wheels: make test builds .venv-ros)",
+        allow_module_level=True,
+    )
 
 BIN = Path(sys.executable).parent
 _domains = itertools.count((os.getpid() * 7) % 60)
@@ -44,13 +47,24 @@ class Procs:
 
     def __init__(self, domain: int, tmp: Path) -> None:
         self.domain, self.tmp, self.procs = domain, tmp, []
-        self.env = {**os.environ, "ROS_DOMAIN_ID": str(domain), "ROS_AUTOMATIC_DISCOVERY_RANGE": "LOCALHOST",
-                    "PYTHONUNBUFFERED": "1", "RCUTILS_COLORIZED_OUTPUT": "0"}
+        self.env = {
+            **os.environ,
+            "ROS_DOMAIN_ID": str(domain),
+            "ROS_AUTOMATIC_DISCOVERY_RANGE": "LOCALHOST",
+            "PYTHONUNBUFFERED": "1",
+            "RCUTILS_COLORIZED_OUTPUT": "0",
+        }
 
     def start(self, name: str, *argv: str) -> subprocess.Popen:
         with open(self.tmp / f"{name}.log", "w") as out:  # the child keeps its own copy of the descriptor
-            p = subprocess.Popen([str(BIN / argv[0]), *argv[1:]], env=self.env, stdout=out, stderr=subprocess.STDOUT,
-                                 stdin=subprocess.DEVNULL, start_new_session=True)
+            p = subprocess.Popen(
+                [str(BIN / argv[0]), *argv[1:]],
+                env=self.env,
+                stdout=out,
+                stderr=subprocess.STDOUT,
+                stdin=subprocess.DEVNULL,
+                start_new_session=True,
+            )
         p.log_path = self.tmp / f"{name}.log"  # type: ignore[attr-defined]
         self.procs.append(p)
         return p
@@ -147,8 +161,13 @@ def node_params(tmp: Path, scenario: str, **extra: Any) -> Path:
     """The scenario's ``contourfollow-ros`` parameter file (from ``ros-sim --print-node-params``), with ``extra``."""
     import yaml
 
-    text = subprocess.run([str(BIN / "contourfollow"), "ros-sim", scenario, "--print-node-params"], check=True,
-                          capture_output=True, text=True, timeout=60).stdout
+    text = subprocess.run(
+        [str(BIN / "contourfollow"), "ros-sim", scenario, "--print-node-params"],
+        check=True,
+        capture_output=True,
+        text=True,
+        timeout=60,
+    ).stdout
     doc = yaml.safe_load(text)
     doc["contourfollow"]["ros__parameters"].update(extra)
     path = tmp / f"{scenario}-params.yaml"

@@ -10,15 +10,29 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-DESIGN_KEYS = ("scenario", "seed", "duration_s", "side", "collided", "collisions", "min_clearance_m",
-               "distance_error_m", "distance_error_all_m", "time_in_mode_s", "switches", "max_abs_omega_radps",
-               "saturated_steps", "path_length_m")
+DESIGN_KEYS = (
+    "scenario",
+    "seed",
+    "duration_s",
+    "side",
+    "collided",
+    "collisions",
+    "min_clearance_m",
+    "distance_error_m",
+    "distance_error_all_m",
+    "time_in_mode_s",
+    "switches",
+    "max_abs_omega_radps",
+    "saturated_steps",
+    "path_length_m",
+)
 STATS = ("mean", "rms", "p95", "max")
 
 
 def _cli(*args: str, cwd: Path) -> subprocess.CompletedProcess[str]:
-    return subprocess.run([sys.executable, "-m", "contourfollow.cli.main", *args], cwd=cwd, capture_output=True,
-                          text=True, timeout=120)
+    return subprocess.run(
+        [sys.executable, "-m", "contourfollow.cli.main", *args], cwd=cwd, capture_output=True, text=True, timeout=120
+    )
 
 
 @pytest.fixture(scope="module")
@@ -62,7 +76,8 @@ def test_same_seed_gives_a_byte_identical_trace(first_run: tuple[Path, subproces
 
 
 def test_bag_has_one_scan_per_trace_row_and_changes_nothing(
-        first_run: tuple[Path, subprocess.CompletedProcess[str]]) -> None:
+    first_run: tuple[Path, subprocess.CompletedProcess[str]],
+) -> None:
     from contourfollow.io.rosbag import read_bag
 
     cwd, _ = first_run
@@ -82,7 +97,8 @@ def test_bad_input_is_one_line_and_exit_2(tmp_path: Path) -> None:
     assert proc.returncode == 2
     assert proc.stderr.splitlines() == [
         "contourfollow: error: unknown scenario 'straigth-wall' (did you mean 'straight-wall'?); "
-        "see `contourfollow list`"]
+        "see `contourfollow list`"
+    ]
     assert proc.stdout == ""
 
 

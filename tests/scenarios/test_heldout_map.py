@@ -32,8 +32,10 @@ def intel(tmp_path_factory: pytest.TempPathFactory) -> tuple[object, object]:
     """The Intel map built from the log (scenario, environment), once per module."""
     base = shared_dir()
     if base is None or not (base / LOG).is_file():
-        pytest.skip(f"the Intel log {LOG} is not on this machine (it is not shipped with contourfollow); "
-                    f"set {SHARED_ENV} to the folder that holds {LOG}")
+        pytest.skip(
+            f"the Intel log {LOG} is not on this machine (it is not shipped with contourfollow); "
+            f"set {SHARED_ENV} to the folder that holds {LOG}"
+        )
     out = tmp_path_factory.mktemp("intel-map")
     assert main(["map-from-log", str(base / LOG), "--out", str(out), "--resolution", "0.05"]) == 0
     scenario = load(out / "intel.yaml")
@@ -91,7 +93,9 @@ def test_heldout_map_run_meets_the_real_map_acceptance(intel: tuple[object, obje
     out = _run(intel, seed)
     m = out.metrics
     fails = check_acceptance(out)
-    assert not fails, (f"intel seed {seed}: {fails} (settled p95 {m.distance_error_m.p95 * 1e3:.1f} mm, "
-                       f"path {m.path_length_m:.1f} m, "
-                       f"longest idle {longest_idle_s(out.result, out.scenario.acceptance.idle_distance_m):.0f} s, "
-                       f"{m.switches} switches, min clearance {m.min_clearance_m * 1e3:.0f} mm)")
+    assert not fails, (
+        f"intel seed {seed}: {fails} (settled p95 {m.distance_error_m.p95 * 1e3:.1f} mm, "
+        f"path {m.path_length_m:.1f} m, "
+        f"longest idle {longest_idle_s(out.result, out.scenario.acceptance.idle_distance_m):.0f} s, "
+        f"{m.switches} switches, min clearance {m.min_clearance_m * 1e3:.0f} mm)"
+    )

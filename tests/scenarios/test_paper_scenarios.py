@@ -8,8 +8,16 @@ import pytest
 from contourfollow.scenarios import builtin_names, load
 from contourfollow.scenarios.runner import check_acceptance, run
 
-PAPER = ["straight-wall", "smooth-wall", "near-circle", "box", "office", "door-trap", "corridor-obstacles",
-         "blocked-corridor"]
+PAPER = [
+    "straight-wall",
+    "smooth-wall",
+    "near-circle",
+    "box",
+    "office",
+    "door-trap",
+    "corridor-obstacles",
+    "blocked-corridor",
+]
 SEEDS = range(10)
 
 

@@ -61,8 +61,10 @@ def test_real_map_run_meets_its_acceptance(name: str, seed: int) -> None:
     out = _run(name, seed)
     m = out.metrics
     fails = check_acceptance(out)
-    assert not fails, (f"{name} seed {seed}: {fails} (settled p95 {m.distance_error_m.p95 * 1e3:.1f} mm, "
-                       f"path {m.path_length_m:.1f} m, {m.switches} switches)")
+    assert not fails, (
+        f"{name} seed {seed}: {fails} (settled p95 {m.distance_error_m.p95 * 1e3:.1f} mm, "
+        f"path {m.path_length_m:.1f} m, {m.switches} switches)"
+    )
 
 
 @pytest.mark.parametrize("name", MAPS)
@@ -85,8 +87,9 @@ def test_settled_threshold_is_50_mm_plus_one_cell(name: str, limit_m: float) -> 
     assert settled_p95_limit_m(out) == pytest.approx(limit_m)
 
 
-def test_sri_kwing_is_not_shipped_and_says_so_when_absent(tmp_path: Path, monkeypatch: pytest.MonkeyPatch,
-                                                          capsys: pytest.CaptureFixture[str]) -> None:
+def test_sri_kwing_is_not_shipped_and_says_so_when_absent(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str]
+) -> None:
     package = Path(load("willow").source).resolve().parents[1]
     assert not [p for p in package.rglob("*") if "kwing" in p.name.lower() and p.suffix != ".yaml"]
     monkeypatch.setenv(SHARED_ENV, str(tmp_path))
@@ -101,12 +104,16 @@ def test_sri_kwing_is_not_shipped_and_says_so_when_absent(tmp_path: Path, monkey
     assert not (tmp_path / "out").exists()
 
 
-def test_sri_kwing_is_read_from_the_shared_folder_named_by_the_variable(tmp_path: Path,
-                                                                        monkeypatch: pytest.MonkeyPatch) -> None:
+def test_sri_kwing_is_read_from_the_shared_folder_named_by_the_variable(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
     folder = tmp_path / "data" / "maps" / "sri-kwing"
     folder.mkdir(parents=True)
-    (folder / "SRI-AIC-kwing.yaml").write_text((Path(shipped_map("willow"))).read_text().replace(
-        "willow-2010-02-18-0.10.pgm", str(Path(shipped_map("willow")).parent / "willow-2010-02-18-0.10.pgm")))
+    (folder / "SRI-AIC-kwing.yaml").write_text(
+        (Path(shipped_map("willow")))
+        .read_text()
+        .replace("willow-2010-02-18-0.10.pgm", str(Path(shipped_map("willow")).parent / "willow-2010-02-18-0.10.pgm"))
+    )
     monkeypatch.setenv(SHARED_ENV, str(tmp_path))
     scenario = load("sri-kwing")
     assert scenario.unavailable is None and scenario.map_path == (folder / "SRI-AIC-kwing.yaml").resolve()

@@ -30,24 +30,62 @@ from contourfollow.types import Pose2D, Scan
 
 pytest.importorskip("rosbags", reason="bags need rosbags (contourfollow[ros])")
 
-COLUMNS = [("x_odom_m", "x_m"), ("y_odom_m", "y_m"), ("theta_odom_rad", "theta_rad"), ("v_cmd_mps", "v_cmd_mps"),
-           ("omega_cmd_radps", "omega_cmd_radps"), ("d_wall_est_m", "d_wall_est_m"),
-           ("theta_err_rad", "theta_err_rad"), ("d_err_m", "d_err_m"), ("theta_wall_rad", "theta_wall_rad")]
+COLUMNS = [
+    ("x_odom_m", "x_m"),
+    ("y_odom_m", "y_m"),
+    ("theta_odom_rad", "theta_rad"),
+    ("v_cmd_mps", "v_cmd_mps"),
+    ("omega_cmd_radps", "omega_cmd_radps"),
+    ("d_wall_est_m", "d_wall_est_m"),
+    ("theta_err_rad", "theta_err_rad"),
+    ("d_err_m", "d_err_m"),
+    ("theta_wall_rad", "theta_wall_rad"),
+]
 TOL = 2e-6  # both traces print %.6f: two roundings of 5e-7, plus float32 ranges (measured <= 8e-7 on omega)
-F32 = {"angle_min_rad": float(np.float32(-np.pi / 2)), "angle_increment_rad": float(np.float32(np.pi / 180)),
-       "range_min_m": float(np.float32(0.02))}
+F32 = {
+    "angle_min_rad": float(np.float32(-np.pi / 2)),
+    "angle_increment_rad": float(np.float32(np.pi / 180)),
+    "range_min_m": float(np.float32(0.02)),
+}
 
 
 def _run_and_replay(tmp_path: Path, scenario: str, suffix: str, seconds: int, seed: int = 4):
     sc = load(scenario) if not scenario.endswith(".yaml") else None
     p = runner.controller_params(sc) if sc is not None else None
     bag = tmp_path / f"run{suffix}"
-    assert cli.main(["run", scenario, "--seed", str(seed), "--duration", str(seconds), "--no-plot",
-                     "--out", str(tmp_path / "run"), "--bag", str(bag)]) == 0
+    assert (
+        cli.main(
+            [
+                "run",
+                scenario,
+                "--seed",
+                str(seed),
+                "--duration",
+                str(seconds),
+                "--no-plot",
+                "--out",
+                str(tmp_path / "run"),
+                "--bag",
+                str(bag),
+            ]
+        )
+        == 0
+    )
     if p is None:
         p = runner.controller_params(load(scenario))
-    argv = ["replay", str(bag), "--out", str(tmp_path / "replay"), "--no-plot", "--distance", str(p.d_des_m),
-            "--speed", str(p.v_mps), "--side", p.side]
+    argv = [
+        "replay",
+        str(bag),
+        "--out",
+        str(tmp_path / "replay"),
+        "--no-plot",
+        "--distance",
+        str(p.d_des_m),
+        "--speed",
+        str(p.v_mps),
+        "--side",
+        p.side,
+    ]
     assert cli.main(argv) == 0
     rec, _ = read_log(bag)
     assert replay_params(rec, "default", distance_m=p.d_des_m, speed_mps=p.v_mps, side=p.side) == p
@@ -58,9 +96,11 @@ def _run_and_replay(tmp_path: Path, scenario: str, suffix: str, seconds: int, se
 
 def _disagreement(live: np.ndarray, again: np.ndarray) -> dict[str, float]:
     assert live.size == again.size and np.all(again["used"] == 1)
-    out = {"t_s": float(np.max(np.abs(live["t_s"] - again["t_s"]))),
-           "mode": float(np.count_nonzero(live["mode"] != again["mode"])),
-           "side": float(np.count_nonzero(live["side_sign"] != again["side_sign"]))}
+    out = {
+        "t_s": float(np.max(np.abs(live["t_s"] - again["t_s"]))),
+        "mode": float(np.count_nonzero(live["mode"] != again["mode"])),
+        "side": float(np.count_nonzero(live["side_sign"] != again["side_sign"])),
+    }
     for a, b in COLUMNS:
         x, y = live[a], again[b]
         out[f"{a} nan"] = float(np.count_nonzero(np.isnan(x) != np.isnan(y)))
@@ -72,8 +112,9 @@ def _disagreement(live: np.ndarray, again: np.ndarray) -> dict[str, float]:
 
 
 def _assert_same(live: np.ndarray, again: np.ndarray) -> None:
-    bad = {k: v for k, v in _disagreement(live, again).items() if v > (0 if k in ("mode", "side") or "nan" in k
-                                                                        else TOL)}
+    bad = {
+        k: v for k, v in _disagreement(live, again).items() if v > (0 if k in ("mode", "side") or "nan" in k else TOL)
+    }
     assert not bad, f"replay differs from the live run: {bad}"
 
 
@@ -103,8 +144,14 @@ def _rounded_as_in_a_bag(step) -> tuple[Scan, Pose2D, float]:
     """What a bag keeps of one step: float32 LaserScan fields, heading through a quaternion, stamps in ns."""
     s, f32 = step.scan, (lambda v: float(np.float32(v)))
     t = rosmsg.ns_to_s(rosmsg.s_to_ns(step.t_s))
-    scan = Scan(np.asarray(s.ranges_m, np.float32).astype(float), f32(s.angle_min_rad), f32(s.angle_increment_rad),
-                f32(s.range_min_m), f32(s.range_max_m), t)
+    scan = Scan(
+        np.asarray(s.ranges_m, np.float32).astype(float),
+        f32(s.angle_min_rad),
+        f32(s.angle_increment_rad),
+        f32(s.range_min_m),
+        f32(s.range_max_m),
+        t,
+    )
     o = step.odom_pose
     yaw = rosmsg.yaw_from_quaternion(*rosmsg.quaternion_from_yaw(o.theta_rad))
     return scan, Pose2D(o.x_m, o.y_m, yaw), t
@@ -118,8 +165,16 @@ def box_default_layout(tmp_path_factory):
     out = runner.run(sc, 4, duration_s=60, controller=rec)
     bag = write_bag(tmp_path_factory.mktemp("box") / "box.mcap", _bag_steps(rec, out.result))
     recording, fmt = read_log(bag)
-    return p, rec, out.result, replay(recording, replay_params(recording, "default", distance_m=p.d_des_m,
-                                                               speed_mps=p.v_mps, side=p.side), fmt=fmt)
+    return (
+        p,
+        rec,
+        out.result,
+        replay(
+            recording,
+            replay_params(recording, "default", distance_m=p.d_des_m, speed_mps=p.v_mps, side=p.side),
+            fmt=fmt,
+        ),
+    )
 
 
 def test_replay_is_the_controller_on_the_rounded_data_bit_for_bit(box_default_layout) -> None:

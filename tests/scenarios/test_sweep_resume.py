@@ -62,8 +62,18 @@ def test_interrupted_sweep_resumes_with_every_run_recorded_once(tmp_path: Path, 
     assert len(expected) == 4 * 40
     out = tmp_path / "out"
     db = out / "results.sqlite"
-    cmd = [sys.executable, "-m", "contourfollow.cli.main", "sweep", str(yaml_path), "--out", str(out), "--workers", "2",
-           "--no-plot"]
+    cmd = [
+        sys.executable,
+        "-m",
+        "contourfollow.cli.main",
+        "sweep",
+        str(yaml_path),
+        "--out",
+        str(out),
+        "--workers",
+        "2",
+        "--no-plot",
+    ]
     proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, start_new_session=True)
     try:
         deadline = time.monotonic() + 120.0
@@ -101,23 +111,39 @@ def test_sweep_on_a_dask_local_cluster(tmp_path: Path, capsys: pytest.CaptureFix
     yaml_path = tmp_path / "tiny.yaml"
     yaml_path.write_text(CAMPAIGN.replace("seeds: 40", "seeds: 2"))
     out = tmp_path / "dask"
-    with distributed.LocalCluster(n_workers=1, threads_per_worker=2, processes=False, host="127.0.0.1", protocol="tcp",
-                                  dashboard_address=None) as cluster:
-        code = main(["sweep", str(yaml_path), "--out", str(out), "--scheduler", cluster.scheduler_address,
-                     "--report", str(tmp_path / "R.md")])
+    with distributed.LocalCluster(
+        n_workers=1, threads_per_worker=2, processes=False, host="127.0.0.1", protocol="tcp", dashboard_address=None
+    ) as cluster:
+        code = main(
+            [
+                "sweep",
+                str(yaml_path),
+                "--out",
+                str(out),
+                "--scheduler",
+                cluster.scheduler_address,
+                "--report",
+                str(tmp_path / "R.md"),
+            ]
+        )
     assert code == 0
     keys = _keys(out / "results.sqlite")
     assert len(keys) == len(set(keys)) == 4 * 2
     text = capsys.readouterr().out
     assert "contourfollow sweep: tiny (8 runs)" in text and "dropout" in text
     assert sorted(p.name for p in out.glob("sweep-*.png")) == [
-        "sweep-broke_rate.png", "sweep-collision_rate.png", "sweep-completion_rate.png", "sweep-p95_median_mm.png"]
+        "sweep-broke_rate.png",
+        "sweep-collision_rate.png",
+        "sweep-completion_rate.png",
+        "sweep-p95_median_mm.png",
+    ]
     report = (tmp_path / "R.md").read_text()
     assert "## Where each fault starts to break" in report and "| dropout | 0.3 | 2 |" in report
 
 
-def test_sweep_bad_input_is_one_line_exit_2(tmp_path: Path, capsys: pytest.CaptureFixture[str],
-                                            monkeypatch: pytest.MonkeyPatch) -> None:
+def test_sweep_bad_input_is_one_line_exit_2(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str], monkeypatch: pytest.MonkeyPatch
+) -> None:
     from contourfollow.evaluation.sweep import execute
 
     monkeypatch.setattr(execute, "CONNECT_TIMEOUT_S", 1.0)
@@ -131,6 +157,5 @@ def test_sweep_bad_input_is_one_line_exit_2(tmp_path: Path, capsys: pytest.Captu
     p.write_text("scenarios: [box]\nseeds: 1\n")
     assert main(["sweep", str(p), "--workers", "0"]) == 2
     assert "--workers must be >= 1" in capsys.readouterr().err
-    assert main(["sweep", str(p), "--scheduler", "tcp://127.0.0.1:9", "--out", str(tmp_path / "o2"),
-                 "--no-plot"]) == 2
+    assert main(["sweep", str(p), "--scheduler", "tcp://127.0.0.1:9", "--out", str(tmp_path / "o2"), "--no-plot"]) == 2
     assert "cannot connect to the Dask scheduler" in capsys.readouterr().err

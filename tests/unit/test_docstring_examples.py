@@ -18,8 +18,7 @@ def test_every_docstring_example_gives_what_it_shows() -> None:
             assert "rclpy" in str(err) or "ir_sim" in str(err) or "irsim" in str(err), (info.name, err)
             continue
         modules += 1
-        result = doctest.testmod(module, optionflags=doctest.ELLIPSIS | doctest.NORMALIZE_WHITESPACE,
-                                 report=False)
+        result = doctest.testmod(module, optionflags=doctest.ELLIPSIS | doctest.NORMALIZE_WHITESPACE, report=False)
         attempted += result.attempted
         if result.failed:
             failures.append(f"{info.name}: {result.failed} of {result.attempted}")

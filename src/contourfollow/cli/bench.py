@@ -24,8 +24,10 @@ def print_tables(report: dict[str, Any], stream: IO[str] | None = None) -> None:
     """The report's tables on ``stream`` (stdout): rich when installed, else plain columns."""
     stream = sys.stdout if stream is None else stream
     m = report["machine"]
-    head = (f"{m['cpu']}, {m['cpu_count']} cores, load {m['load_average_1_5_15']}, Python {m['python']}, "
-            f"numba threads {m['numba_threads_available']}, {m['date']}")
+    head = (
+        f"{m['cpu']}, {m['cpu_count']} cores, load {m['load_average_1_5_15']}, Python {m['python']}, "
+        f"numba threads {m['numba_threads_available']}, {m['date']}"
+    )
     try:
         from rich.console import Console
         from rich.markup import escape
@@ -37,8 +39,7 @@ def print_tables(report: dict[str, Any], stream: IO[str] | None = None) -> None:
             for r in rows:
                 stream.write("  " + " | ".join(r) + "\n")
         return
-    console = Console(file=stream, width=None if getattr(stream, "isatty", lambda: False)() else 120,
-                      highlight=False)
+    console = Console(file=stream, width=None if getattr(stream, "isatty", lambda: False)() else 120, highlight=False)
     console.print(head)
     for title, header, rows in tables(report):
         t = Table(title=title, title_justify="left")
@@ -64,6 +65,7 @@ def cmd_bench(args: argparse.Namespace) -> int:
     stages = ("ray casting", "one robot", "batch", "controller step", "scaling", "IR-SIM")
     command = "contourfollow bench" + (f" --json {args.json}" if args.json else "") + (" --quick" if args.quick else "")
     with cli_output.Progress("bench", delay_s=0.0) as progress:
+
         def stage(name: str, report: dict[str, Any]) -> None:
             report["command"] = command
             progress((stages.index(name) + 1) / len(stages))

@@ -37,22 +37,44 @@ DEFAULT_SPEEDS = "paper,0.5,1.0"  # "paper": each scenario's own speed
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
-    p.add_argument("--controllers", metavar="NAMES",
-                   help=f"comma-separated (default all: {', '.join(controller_names())})")
-    p.add_argument("--scenarios", metavar="NAMES",
-                   help="comma-separated scenario names, shipped maps (willow, aces) or YAML paths "
-                        "(default: every registered scenario and the shipped maps)")
-    p.add_argument("--seeds", type=int, default=DEFAULT_SEEDS, metavar="N",
-                   help=f"seeds 0..N-1 per scenario and speed (default {DEFAULT_SEEDS})")
-    p.add_argument("--speeds", default=DEFAULT_SPEEDS, metavar="LIST",
-                   help="comma-separated: 'paper' (each scenario's own speed) or m/s (default paper,0.5,1.0)")
-    p.add_argument("--duration", type=float, metavar="S",
-                   help="simulated seconds at the scenario's own speed (default the scenario's; scaled by v0/v)")
+    p.add_argument(
+        "--controllers", metavar="NAMES", help=f"comma-separated (default all: {', '.join(controller_names())})"
+    )
+    p.add_argument(
+        "--scenarios",
+        metavar="NAMES",
+        help="comma-separated scenario names, shipped maps (willow, aces) or YAML paths "
+        "(default: every registered scenario and the shipped maps)",
+    )
+    p.add_argument(
+        "--seeds",
+        type=int,
+        default=DEFAULT_SEEDS,
+        metavar="N",
+        help=f"seeds 0..N-1 per scenario and speed (default {DEFAULT_SEEDS})",
+    )
+    p.add_argument(
+        "--speeds",
+        default=DEFAULT_SPEEDS,
+        metavar="LIST",
+        help="comma-separated: 'paper' (each scenario's own speed) or m/s (default paper,0.5,1.0)",
+    )
+    p.add_argument(
+        "--duration",
+        type=float,
+        metavar="S",
+        help="simulated seconds at the scenario's own speed (default the scenario's; scaled by v0/v)",
+    )
     p.add_argument("--out", metavar="DIR", help=f"folder of results.jsonl (default {DEFAULT_OUT})")
     p.add_argument("--report", metavar="FILE", help="the Markdown report (default DIR/COMPARISON.md)")
     p.add_argument("--figures", metavar="DIR", help="folder of the figures (default docs/figures beside the report)")
-    p.add_argument("--jobs", type=int, default=min(2, os.cpu_count() or 1), metavar="N",
-                   help="worker processes (default 2, or 1 on one core)")
+    p.add_argument(
+        "--jobs",
+        type=int,
+        default=min(2, os.cpu_count() or 1),
+        metavar="N",
+        help="worker processes (default 2, or 1 on one core)",
+    )
     p.add_argument("--no-plot", action="store_true", help="no figures")
 
 
@@ -65,12 +87,22 @@ def _names(text: str | None, default: list[str]) -> list[str]:
     return items
 
 
-def _command(args: argparse.Namespace, refs: list[runs.ScenarioRef], controllers: list[str], speeds: list[str],
-             report_path: Path) -> str:
+def _command(
+    args: argparse.Namespace, refs: list[runs.ScenarioRef], controllers: list[str], speeds: list[str], report_path: Path
+) -> str:
     """The complete command that reproduces the report (every choice that changes a number spelled out)."""
-    parts = ["contourfollow", "compare", "--controllers", ",".join(controllers),
-             "--scenarios", ",".join(r.token for r in refs), "--seeds", str(args.seeds),
-             "--speeds", ",".join(speeds)]
+    parts = [
+        "contourfollow",
+        "compare",
+        "--controllers",
+        ",".join(controllers),
+        "--scenarios",
+        ",".join(r.token for r in refs),
+        "--seeds",
+        str(args.seeds),
+        "--speeds",
+        ",".join(speeds),
+    ]
     if args.duration is not None:
         parts += ["--duration", f"{args.duration:g}"]
     parts += ["--report", str(report_path)]
@@ -134,8 +166,10 @@ def _json_default(value: Any) -> Any:
 
 def _clean(rec: dict[str, Any]) -> dict[str, Any]:
     """NaN -> None, so that the JSON lines are strict JSON."""
-    return {k: (None if isinstance(v, float) and not math.isfinite(v) else
-                _clean(v) if isinstance(v, dict) else v) for k, v in rec.items()}
+    return {
+        k: (None if isinstance(v, float) and not math.isfinite(v) else _clean(v) if isinstance(v, dict) else v)
+        for k, v in rec.items()
+    }
 
 
 def handler(args: argparse.Namespace) -> int:
@@ -145,8 +179,9 @@ def handler(args: argparse.Namespace) -> int:
     controllers = _names(args.controllers, controller_names())
     for c in controllers:
         spec(c)
-    refs = [runs.resolve_scenario(t) for t in _names(args.scenarios, [])] if args.scenarios else \
-        runs.default_scenarios()
+    refs = (
+        [runs.resolve_scenario(t) for t in _names(args.scenarios, [])] if args.scenarios else runs.default_scenarios()
+    )
     names = [r.name for r in refs]
     if len(set(names)) != len(names):
         raise InputError(f"two scenarios have the same name in --scenarios: {', '.join(names)}")
@@ -171,18 +206,31 @@ def handler(args: argparse.Namespace) -> int:
         except OSError as exc:
             raise InputError(f"cannot create directory {folder}: {exc.strerror or exc}") from None
 
-    tasks = [runs.Task(r, sp, seed, tuple(controllers), args.duration, keep_path=seed == 0)
-             for r in refs for sp in speeds for seed in range(args.seeds)]
+    tasks = [
+        runs.Task(r, sp, seed, tuple(controllers), args.duration, keep_path=seed == 0)
+        for r in refs
+        for sp in speeds
+        for seed in range(args.seeds)
+    ]
     tasks.sort(key=lambda t: -t.cost())  # long tasks first: the processes finish together
     t0 = time.monotonic()
     date = datetime.now(UTC).strftime("%Y-%m-%d %H:%M UTC")
-    with open(out_dir / "results.jsonl", "w") as sink, cli_output.Progress(
-            f"compare: {len(tasks)} tasks x {len(controllers)} controllers") as progress:
+    with (
+        open(out_dir / "results.jsonl", "w") as sink,
+        cli_output.Progress(f"compare: {len(tasks)} tasks x {len(controllers)} controllers") as progress,
+    ):
         records = _run_all(tasks, args.jobs, sink, progress)
 
-    info = report.RunInfo(command=_command(args, refs, controllers, speeds, report_path), date_utc=date,
-                          wall_time_s=time.monotonic() - t0, jobs=args.jobs, seeds=args.seeds,
-                          scenarios=tuple(refs), speeds=tuple(speeds), controllers=tuple(controllers))
+    info = report.RunInfo(
+        command=_command(args, refs, controllers, speeds, report_path),
+        date_utc=date,
+        wall_time_s=time.monotonic() - t0,
+        jobs=args.jobs,
+        seeds=args.seeds,
+        scenarios=tuple(refs),
+        speeds=tuple(speeds),
+        controllers=tuple(controllers),
+    )
     figures = report.write_figures(records, info, figures_dir) if plot else []
     with cli_output.atomic_path(report_path) as tmp:
         tmp.write_text(report.markdown(records, info, report_path, figures) + "\n")

@@ -107,8 +107,17 @@ def _bag_steps(recorder: RecordingController, result: object) -> list[object]:
     r = result
     n = min(len(recorder.steps), r.n_steps)  # type: ignore[attr-defined]
     v, w = r.v_applied_mps, r.omega_applied_radps  # type: ignore[attr-defined]
-    return [BagStep(stamp_s=s.t_s, scan=s.scan, odom_pose=s.odom_pose, odom_twist=Command(float(v[i]), float(w[i])),
-                    cmd=s.cmd, status_json=s.status_json) for i, s in enumerate(recorder.steps[:n])]
+    return [
+        BagStep(
+            stamp_s=s.t_s,
+            scan=s.scan,
+            odom_pose=s.odom_pose,
+            odom_twist=Command(float(v[i]), float(w[i])),
+            cmd=s.cmd,
+            status_json=s.status_json,
+        )
+        for i, s in enumerate(recorder.steps[:n])
+    ]
 
 
 # --- run / demo ---------------------------------------------------------------------------------------------------
@@ -149,8 +158,12 @@ def _run_and_write(scenario_arg: str, args: argparse.Namespace, default_out: Pat
             scenario = dataclasses.replace(scenario, start=None)
         else:
             start = parse_start(start_text, "--start")
-    overrides = {"preset_name": getattr(args, "preset", None), "speed_mps": getattr(args, "speed", None),
-                 "distance_m": getattr(args, "distance", None), "side": getattr(args, "side", None)}
+    overrides = {
+        "preset_name": getattr(args, "preset", None),
+        "speed_mps": getattr(args, "speed", None),
+        "distance_m": getattr(args, "distance", None),
+        "side": getattr(args, "side", None),
+    }
     params = param_overrides(getattr(args, "param", None))
     if params:
         from contourfollow.controller.params import from_dict
@@ -174,16 +187,29 @@ def _run_and_write(scenario_arg: str, args: argparse.Namespace, default_out: Pat
 
         recorder = RecordingController(ContourFollower(runner.controller_params(scenario, **overrides)))
     with cli_output.Progress(f"{scenario.name} seed {args.seed}") as progress:
-        out = runner.run(scenario, args.seed, duration_s=getattr(args, "duration", None), start=start,
-                         progress=progress, controller=recorder, faults=faults, **overrides)
+        out = runner.run(
+            scenario,
+            args.seed,
+            duration_s=getattr(args, "duration", None),
+            start=start,
+            progress=progress,
+            controller=recorder,
+            faults=faults,
+            **overrides,
+        )
     for note in getattr(out.env, "warnings", ()):
         sys.stderr.write(f"{PROG}: warning: {note}\n")
     out = _with_acceptance(out, getattr(args, "duration", None))
     if params:  # what was changed, beside the results it gave
         out = _with_extra(out, "params", params)
     outputs = _write_outputs(out, out_dir, plot=plot, animate=animate, bag=bag, recorder=recorder)
-    rows = cli_output.summary_rows(out.metrics, omega_max_radps=out.params.limits.omega_max_radps,
-                                   n_steps=out.result.n_steps, outputs=outputs, d_des_m=out.params.d_des_m)
+    rows = cli_output.summary_rows(
+        out.metrics,
+        omega_max_radps=out.params.limits.omega_max_radps,
+        n_steps=out.result.n_steps,
+        outputs=outputs,
+        d_des_m=out.params.d_des_m,
+    )
     if "faults" in out.metrics.extra:
         rows.insert(5, ("faults", FaultSet.parse(out.metrics.extra["faults"]).label()))
     cli_output.print_table(f"contourfollow run: {scenario.name}", rows)
@@ -201,8 +227,9 @@ def param_overrides(items: Sequence[str] | None) -> dict[str, Any]:
         key, sep, raw = str(text).partition("=")
         path = [part.strip() for part in key.split(".")]
         if not sep or not all(path) or not raw.strip():
-            raise InputError(f"--param must be NAME=VALUE or GROUP.NAME=VALUE (e.g. supervisor.retarget_rad=0.35); "
-                             f"got {text!r}")
+            raise InputError(
+                f"--param must be NAME=VALUE or GROUP.NAME=VALUE (e.g. supervisor.retarget_rad=0.35); got {text!r}"
+            )
         try:
             value = yaml.safe_load(raw)
         except yaml.YAMLError:
@@ -233,8 +260,9 @@ def _with_extra(out: Any, key: str, value: Any) -> Any:
     return dataclasses.replace(out, metrics=dataclasses.replace(out.metrics, extra={**out.metrics.extra, key: value}))
 
 
-def _write_outputs(out: RunOutput, out_dir: Path, *, plot: bool, animate: bool, bag: Path | None,
-                   recorder: RecordingController | None) -> list[tuple[str, Path]]:
+def _write_outputs(
+    out: RunOutput, out_dir: Path, *, plot: bool, animate: bool, bag: Path | None, recorder: RecordingController | None
+) -> list[tuple[str, Path]]:
     written: list[tuple[str, Path]] = []
     path = out_dir / "metrics.json"
     with cli_output.atomic_path(path) as tmp:
@@ -246,6 +274,7 @@ def _write_outputs(out: RunOutput, out_dir: Path, *, plot: bool, animate: bool, 
     written.append(("trace", path))
     if plot or animate:
         from contourfollow.evaluation import plotting
+
         if plot:
             path = out_dir / "plot.png"
             with cli_output.atomic_path(path) as tmp:
@@ -308,8 +337,9 @@ def cmd_check_gains(args: argparse.Namespace) -> int:
         raise InputError(f"--distance must be > 0; got {distance}")
     report = analyse(p.wall, omega, speed)
     w = p.wall
-    lines = cli_output.bound_lines(args.preset, report, w.K_theta_radps, w.k_theta_per_rad, w.k1_per_m2, w.d_s_m,
-                                   distance)
+    lines = cli_output.bound_lines(
+        args.preset, report, w.K_theta_radps, w.k_theta_per_rad, w.k1_per_m2, w.d_s_m, distance
+    )
     sys.stdout.write("\n".join(lines) + "\n")
     return 0
 
@@ -334,13 +364,21 @@ def _add_run(p: argparse.ArgumentParser) -> None:
     p.add_argument("--distance", type=float, metavar="M", help="desired distance to the contour in m")
     p.add_argument("--animate", action="store_true", help="also write animation.gif")
     p.add_argument("--bag", metavar="FILE", help="also write the run as a ROS bag (.mcap, .db3 or .bag)")
-    p.add_argument("--fault", action="append", metavar="NAME=LEVEL",
-                   help="add a simulated fault, repeatable: dropout=0.1, latency=0.1, frozen.restamp=true, glass "
-                        "(defaults); names: noise, dropout, spikes, mixed_pixels, frozen, blackout, latency, "
-                        "odom_scale, slip, lag, rate_limit, glass, moving_obstacle")
-    p.add_argument("--param", action="append", metavar="GROUP.NAME=VALUE",
-                   help="override a controller parameter, repeatable, as in a parameter file: "
-                        "supervisor.retarget_rad=0.35, loss.nearer_m=0.13, v_mps=0.25")
+    p.add_argument(
+        "--fault",
+        action="append",
+        metavar="NAME=LEVEL",
+        help="add a simulated fault, repeatable: dropout=0.1, latency=0.1, frozen.restamp=true, glass "
+        "(defaults); names: noise, dropout, spikes, mixed_pixels, frozen, blackout, latency, "
+        "odom_scale, slip, lag, rate_limit, glass, moving_obstacle",
+    )
+    p.add_argument(
+        "--param",
+        action="append",
+        metavar="GROUP.NAME=VALUE",
+        help="override a controller parameter, repeatable, as in a parameter file: "
+        "supervisor.retarget_rad=0.35, loss.nearer_m=0.13, v_mps=0.25",
+    )
 
 
 def _add_demo(p: argparse.ArgumentParser) -> None:
@@ -355,8 +393,12 @@ def _add_check_gains(p: argparse.ArgumentParser) -> None:
     p.add_argument("--preset", default="default", metavar="NAME", help="parameter preset (default 'default')")
     p.add_argument("--omega-max", type=float, metavar="RADPS", help="turn-rate limit (default: the preset's)")
     p.add_argument("--speed", type=float, metavar="MPS", help="forward speed (default: the preset's v_mps)")
-    p.add_argument("--distance", type=float, metavar="M",
-                   help="desired distance, for the smallest round object followed (default: the preset's d_des_m)")
+    p.add_argument(
+        "--distance",
+        type=float,
+        metavar="M",
+        help="desired distance, for the smallest round object followed (default: the preset's d_des_m)",
+    )
 
 
 Handler = Callable[[argparse.Namespace], int]
@@ -367,16 +409,31 @@ COMMANDS: dict[str, tuple[str, Callable[[argparse.ArgumentParser], None], Handle
     "run": ("run a scenario, scenario YAML or ROS map YAML", _add_run, cmd_run),
     "check-gains": ("check a preset's gains against the saturation bounds", _add_check_gains, cmd_check_gains),
     "replay": ("replay a CARMEN log or ROS bag through the controller", cli_replay.add_arguments, cli_replay.handler),
-    "sweep": ("run a campaign of scenarios x seeds x faults x variants; results in SQLite", sweep_cli.add_arguments,
-              sweep_cli.run),
-    "bench": ("measure ray casting, the closed loop and the controller step", cli_bench.add_arguments,
-              cli_bench.cmd_bench),
-    "compare": ("run every controller on every scenario and speed; a table and COMPARISON.md",
-                cli_compare.add_arguments, cli_compare.handler),
-    "map-from-log": ("build a ROS map_server map from a log with corrected poses", cli_mapping.add_arguments,
-                     cli_mapping.handler),
-    "ros-sim": ("the simulator as a ROS 2 robot: /scan, /odom, /tf out, /cmd_vel in", cli_ros_sim.add_arguments,
-                cli_ros_sim.handler),
+    "sweep": (
+        "run a campaign of scenarios x seeds x faults x variants; results in SQLite",
+        sweep_cli.add_arguments,
+        sweep_cli.run,
+    ),
+    "bench": (
+        "measure ray casting, the closed loop and the controller step",
+        cli_bench.add_arguments,
+        cli_bench.cmd_bench,
+    ),
+    "compare": (
+        "run every controller on every scenario and speed; a table and COMPARISON.md",
+        cli_compare.add_arguments,
+        cli_compare.handler,
+    ),
+    "map-from-log": (
+        "build a ROS map_server map from a log with corrected poses",
+        cli_mapping.add_arguments,
+        cli_mapping.handler,
+    ),
+    "ros-sim": (
+        "the simulator as a ROS 2 robot: /scan, /odom, /tf out, /cmd_vel in",
+        cli_ros_sim.add_arguments,
+        cli_ros_sim.handler,
+    ),
 }
 
 

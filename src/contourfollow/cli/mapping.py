@@ -28,12 +28,27 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("log", metavar="LOG", help="CARMEN log (.log, .log.gz) or ROS bag whose poses are corrected (SLAM)")
     p.add_argument("--out", metavar="DIR", required=True, help="output directory for <name>.yaml and <name>.pgm")
     p.add_argument("--name", metavar="NAME", help="map file name (default: the log's name without '-corrected')")
-    p.add_argument("--resolution", type=float, default=d.resolution_m, metavar="M",
-                   help=f"cell side in m (default {d.resolution_m:g})")
-    p.add_argument("--max-range", type=float, default=d.max_range_m, metavar="M",
-                   help=f"returns farther than this mark free space only, m (default {d.max_range_m:g})")
-    p.add_argument("--no-return", type=float, default=d.no_return_m, metavar="M",
-                   help=f"free space a beam without return clears, m (default {d.no_return_m:g}; 0: none)")
+    p.add_argument(
+        "--resolution",
+        type=float,
+        default=d.resolution_m,
+        metavar="M",
+        help=f"cell side in m (default {d.resolution_m:g})",
+    )
+    p.add_argument(
+        "--max-range",
+        type=float,
+        default=d.max_range_m,
+        metavar="M",
+        help=f"returns farther than this mark free space only, m (default {d.max_range_m:g})",
+    )
+    p.add_argument(
+        "--no-return",
+        type=float,
+        default=d.no_return_m,
+        metavar="M",
+        help=f"free space a beam without return clears, m (default {d.no_return_m:g}; 0: none)",
+    )
     p.add_argument("--laser", choices=("front", "rear"), default="front", help="laser of a CARMEN log (default front)")
 
 
@@ -53,8 +68,9 @@ def map_name(log: Path, name: str | None) -> str:
     return name
 
 
-def summary_rows(grid: object, log: Path, warnings: tuple[str, ...], outputs: list[tuple[str, Path]],
-                 max_range_m: float) -> list[tuple[str, str]]:
+def summary_rows(
+    grid: object, log: Path, warnings: tuple[str, ...], outputs: list[tuple[str, Path]], max_range_m: float
+) -> list[tuple[str, str]]:
     """(label, value) rows of the summary table."""
     h, w = grid.shape  # type: ignore[attr-defined]
     res = grid.resolution_m  # type: ignore[attr-defined]
@@ -101,6 +117,7 @@ def handler(args: argparse.Namespace) -> int:
     with cli_output.atomic_path(meta) as tmp:
         tmp.write_text(map_yaml(grid, image.name))
     outputs = [("map", meta), ("image", image)]
-    cli_output.print_table(f"contourfollow map-from-log: {name}",
-                           summary_rows(grid, log, recording.warnings, outputs, params.max_range_m))
+    cli_output.print_table(
+        f"contourfollow map-from-log: {name}", summary_rows(grid, log, recording.warnings, outputs, params.max_range_m)
+    )
     return 0

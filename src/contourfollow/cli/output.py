@@ -34,8 +34,9 @@ class Progress:
     Use as a context manager so that the bar is always closed.
     """
 
-    def __init__(self, description: str, *, delay_s: float = 1.0, stream: IO[str] | None = None,
-                 enabled: bool | None = None) -> None:
+    def __init__(
+        self, description: str, *, delay_s: float = 1.0, stream: IO[str] | None = None, enabled: bool | None = None
+    ) -> None:
         self.description = description
         self.delay_s = delay_s
         self.stream = sys.stderr if stream is None else stream
@@ -72,9 +73,14 @@ class Progress:
             from rich.progress import BarColumn, TextColumn, TimeRemainingColumn
             from rich.progress import Progress as RichProgress
 
-            self._bar = RichProgress(TextColumn("{task.description}"), BarColumn(),
-                                     TextColumn("{task.percentage:>5.1f} %"), TimeRemainingColumn(),
-                                     console=Console(file=self.stream), transient=True)
+            self._bar = RichProgress(
+                TextColumn("{task.description}"),
+                BarColumn(),
+                TextColumn("{task.percentage:>5.1f} %"),
+                TimeRemainingColumn(),
+                console=Console(file=self.stream),
+                transient=True,
+            )
             self._bar.start()
             self._task = self._bar.add_task(self.description, total=100.0)
         else:
@@ -101,8 +107,9 @@ def _num(value: float, fmt: str, unit: str) -> str:
     return f"{value:{fmt}} {unit}" if math.isfinite(value) else "n/a"
 
 
-def summary_rows(m: Metrics, *, omega_max_radps: float, n_steps: int, outputs: Sequence[tuple[str, Path]],
-                 d_des_m: float) -> list[tuple[str, str]]:
+def summary_rows(
+    m: Metrics, *, omega_max_radps: float, n_steps: int, outputs: Sequence[tuple[str, Path]], d_des_m: float
+) -> list[tuple[str, str]]:
     """(label, value) rows of the run summary."""
     t = m.time_in_mode_s
     rows = [
@@ -161,8 +168,15 @@ def print_table(title: str, rows: Sequence[tuple[str, str]], stream: IO[str] | N
     stream.flush()
 
 
-def bound_lines(preset_name: str, r: BoundReport, K_theta_radps: float, k_theta_per_rad: float, k1_per_m2: float,
-                d_s_m: float, d_des_m: float) -> list[str]:
+def bound_lines(
+    preset_name: str,
+    r: BoundReport,
+    K_theta_radps: float,
+    k_theta_per_rad: float,
+    k1_per_m2: float,
+    d_s_m: float,
+    d_des_m: float,
+) -> list[str]:
     """Plain ``label: value`` lines of a gain check (grep-friendly, also read by scripts).
 
     The minimum wall radius is the radius of the robot's path; round a convex object followed at ``d_des_m`` the
@@ -173,8 +187,11 @@ def bound_lines(preset_name: str, r: BoundReport, K_theta_radps: float, k_theta_
         radius, smallest = "inf (no curvature admitted)", "none (no curvature admitted)"
     else:
         radius = f"{r.min_wall_radius_m:.3f} m"
-        smallest = "any radius" if r.min_wall_radius_m <= d_des_m else \
-            f"radius {r.min_wall_radius_m - d_des_m:.3f} m (round a smaller one the robot passes wide)"
+        smallest = (
+            "any radius"
+            if r.min_wall_radius_m <= d_des_m
+            else f"radius {r.min_wall_radius_m - d_des_m:.3f} m (round a smaller one the robot passes wide)"
+        )
     return [
         f"preset: {preset_name}",
         f"gains: K = {K_theta_radps:.4g} rad/s, k = {k_theta_per_rad:.4g} /rad, k1 = {k1_per_m2:.4g} /m^2, "
@@ -193,8 +210,9 @@ def bound_lines(preset_name: str, r: BoundReport, K_theta_radps: float, k_theta_
     ]
 
 
-def print_columns(title: str, headers: Sequence[str], rows: Sequence[Sequence[str]],
-                  stream: IO[str] | None = None) -> None:
+def print_columns(
+    title: str, headers: Sequence[str], rows: Sequence[Sequence[str]], stream: IO[str] | None = None
+) -> None:
     """A table with a header row on ``stream`` (stdout): rich when installed, else aligned plain text."""
     stream = sys.stdout if stream is None else stream
     if _have_rich():

@@ -25,12 +25,19 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--out", metavar="DIR", help="output directory (default contourfollow-out/replay-<log name>)")
     p.add_argument("--preset", default="default", metavar="NAME", help="controller preset (default 'default')")
     p.add_argument("--side", choices=("right", "left", "auto"), help="followed side (default: the preset's, auto)")
-    p.add_argument("--distance", metavar="M|auto",
-                   help="desired wall distance in m, or 'auto': the median perpendicular range in the log")
+    p.add_argument(
+        "--distance",
+        metavar="M|auto",
+        help="desired wall distance in m, or 'auto': the median perpendicular range in the log",
+    )
     p.add_argument("--speed", metavar="MPS|auto", help="forward speed in m/s, or 'auto': the median recorded speed")
     p.add_argument("--scan-topic", default="/scan", metavar="TOPIC", help="LaserScan topic of a bag (default /scan)")
-    p.add_argument("--odom-topic", default="/odom", metavar="TOPIC",
-                   help="Odometry topic of a bag (default /odom; without it, odom->base_link on /tf)")
+    p.add_argument(
+        "--odom-topic",
+        default="/odom",
+        metavar="TOPIC",
+        help="Odometry topic of a bag (default /odom; without it, odom->base_link on /tf)",
+    )
     p.add_argument("--laser", choices=("front", "rear"), default="front", help="laser of a CARMEN log (default front)")
     p.add_argument("--max-scans", type=int, metavar="N", help="replay only the first N scans")
     p.add_argument("--no-plot", action="store_true", help="do not write plot.png")
@@ -66,25 +73,36 @@ def summary_rows(m: dict, outputs: list[tuple[str, Path]]) -> list[tuple[str, st
     beams = ", ".join(f"{k} x{v}" for k, v in m["beam_counts"].items())
     rows = [
         ("log", f"{m['log']} ({m['format']})"),
-        ("scans used / skipped", f"{m['scans_used']} / {m['scans_skipped']} (no pose near them: "
-                                 f"{m['skipped_no_pose']}){' (truncated)' if m['truncated'] else ''}"),
+        (
+            "scans used / skipped",
+            f"{m['scans_used']} / {m['scans_skipped']} (no pose near them: "
+            f"{m['skipped_no_pose']}){' (truncated)' if m['truncated'] else ''}",
+        ),
         ("beams per scan", beams),
         ("duration", f"{m['duration_s']:.1f} s"),
         ("side, d_des, v", f"{m['side']}, {m['d_des_m']:.3f} m, {m['v_mps']:.3f} m/s ({m['preset']})"),
     ]
     for mode, seconds in m["time_in_mode_s"].items():
         if seconds > 0 or mode != "stopped":
-            rows.append((f"time {mode.replace('_', ' ')}", f"{seconds:.1f} s ({100 * m['mode_fraction'][mode]:.1f} %, "
-                                                          f"{m['scans_in_mode'][mode]} scans)"))
+            rows.append(
+                (
+                    f"time {mode.replace('_', ' ')}",
+                    f"{seconds:.1f} s ({100 * m['mode_fraction'][mode]:.1f} %, {m['scans_in_mode'][mode]} scans)",
+                )
+            )
     rows += [
         ("switches", str(m["switches"])),
-        ("wall found / lost in scans",
-         f"{100 * m['wall_found_fraction']:.1f} % / {100 * m['wall_lost_fraction']:.1f} %"),
+        (
+            "wall found / lost in scans",
+            f"{100 * m['wall_found_fraction']:.1f} % / {100 * m['wall_lost_fraction']:.1f} %",
+        ),
         ("max |omega| command", f"{m['max_abs_omega_radps']:.3f} rad/s ({m['saturated_steps']} saturated)"),
         ("recorded path", f"{m['path_length_m']:.1f} m"),
         ("straight stretches", f"{fb['stretches']} ({fb['scans']} scans)"),
-        ("wall angle spread raw beam / scan mean",
-         f"{_deg(fb['raw_beam_std_deg'])} / {_deg(fb['raw_scan_mean_std_deg'])}"),
+        (
+            "wall angle spread raw beam / scan mean",
+            f"{_deg(fb['raw_beam_std_deg'])} / {_deg(fb['raw_scan_mean_std_deg'])}",
+        ),
         ("wall angle spread line fit / fused", f"{_deg(fb['line_fit_std_deg'])} / {_deg(fb['fused_std_deg'])}"),
     ]
     if m["reader_warnings"]:

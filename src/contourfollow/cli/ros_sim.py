@@ -20,26 +20,51 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     """Arguments of ``contourfollow ros-sim``."""
     p.add_argument("scenario", metavar="SCENARIO|FILE", help="scenario name, scenario YAML or ROS map YAML")
     p.add_argument("--seed", type=int, default=0, help="noise and automatic-start seed (default 0)")
-    p.add_argument("--duration", type=float, default=0.0, metavar="S",
-                   help="simulated seconds to run (default 0: until Ctrl-C)")
-    p.add_argument("--sim-time", action="store_true",
-                   help="publish /clock and stamp with the simulated time (nodes need use_sim_time:=true)")
-    p.add_argument("--rate", type=float, default=1.0, metavar="X",
-                   help="simulated seconds per wall second, with --sim-time (default 1)")
-    p.add_argument("--lockstep", action="store_true",
-                   help="with --sim-time: the clock waits for the command answering each scan (up to 0.5 s)")
+    p.add_argument(
+        "--duration", type=float, default=0.0, metavar="S", help="simulated seconds to run (default 0: until Ctrl-C)"
+    )
+    p.add_argument(
+        "--sim-time",
+        action="store_true",
+        help="publish /clock and stamp with the simulated time (nodes need use_sim_time:=true)",
+    )
+    p.add_argument(
+        "--rate",
+        type=float,
+        default=1.0,
+        metavar="X",
+        help="simulated seconds per wall second, with --sim-time (default 1)",
+    )
+    p.add_argument(
+        "--lockstep",
+        action="store_true",
+        help="with --sim-time: the clock waits for the command answering each scan (up to 0.5 s)",
+    )
     p.add_argument("--cmd-vel-stamped", action="store_true", help="take geometry_msgs/TwistStamped on /cmd_vel")
     p.add_argument("--record", metavar="FILE.npz", help="write the run (and FILE.json: metrics, acceptance)")
     p.add_argument("--bag", metavar="FILE.mcap", help="write /scan, /odom, /tf, /cmd_vel and the status as a bag")
     p.add_argument("--scan-stop-at", type=float, default=-1.0, metavar="S", help="stop publishing /scan at S")
     p.add_argument("--odom-stop-at", type=float, default=-1.0, metavar="S", help="stop publishing /odom at S")
-    p.add_argument("--odom-jump-at", type=float, default=-1.0, metavar="S",
-                   help="shift the odometry by --odom-jump-m along x from S on")
+    p.add_argument(
+        "--odom-jump-at",
+        type=float,
+        default=-1.0,
+        metavar="S",
+        help="shift the odometry by --odom-jump-m along x from S on",
+    )
     p.add_argument("--odom-jump-m", type=float, default=1.0, metavar="M", help="size of that jump (default 1 m)")
-    p.add_argument("--wait", type=float, default=30.0, metavar="S",
-                   help="wall seconds to wait for a controller before starting anyway (default 30)")
-    p.add_argument("--print-node-params", action="store_true",
-                   help="print the scenario's contourfollow-ros parameters (a ROS 2 parameter file) and exit")
+    p.add_argument(
+        "--wait",
+        type=float,
+        default=30.0,
+        metavar="S",
+        help="wall seconds to wait for a controller before starting anyway (default 30)",
+    )
+    p.add_argument(
+        "--print-node-params",
+        action="store_true",
+        help="print the scenario's contourfollow-ros parameters (a ROS 2 parameter file) and exit",
+    )
 
 
 def handler(args: argparse.Namespace) -> int:
@@ -49,11 +74,19 @@ def handler(args: argparse.Namespace) -> int:
     from contourfollow.scenarios import load
 
     scenario = load(args.scenario)
-    settings = bridge.BridgeSettings(duration_s=args.duration, seed=args.seed, sim_time=args.sim_time,
-                                     rate=args.rate, cmd_vel_stamped=args.cmd_vel_stamped,
-                                     scan_stop_at_s=args.scan_stop_at, odom_stop_at_s=args.odom_stop_at,
-                                     odom_jump_at_s=args.odom_jump_at, odom_jump_m=args.odom_jump_m,
-                                     wait_s=args.wait, lockstep=args.lockstep)
+    settings = bridge.BridgeSettings(
+        duration_s=args.duration,
+        seed=args.seed,
+        sim_time=args.sim_time,
+        rate=args.rate,
+        cmd_vel_stamped=args.cmd_vel_stamped,
+        scan_stop_at_s=args.scan_stop_at,
+        odom_stop_at_s=args.odom_stop_at,
+        odom_jump_at_s=args.odom_jump_at,
+        odom_jump_m=args.odom_jump_m,
+        wait_s=args.wait,
+        lockstep=args.lockstep,
+    )
     core = bridge.BridgeCore(scenario, settings)
     if args.print_node_params:
         import yaml
@@ -69,8 +102,10 @@ def handler(args: argparse.Namespace) -> int:
     try:
         import rclpy
     except ImportError:
-        raise InputError(f"ros-sim needs rclpy: source /opt/ros/jazzy/setup.bash, or on Python 3.12 "
-                         f"pip install {ROS_PACKAGES}") from None
-    bridge.run_bridge(rclpy, core, record=record, bag=bag, args=["contourfollow-sim"],
-                      say=lambda text: print(text, flush=True))
+        raise InputError(
+            f"ros-sim needs rclpy: source /opt/ros/jazzy/setup.bash, or on Python 3.12 pip install {ROS_PACKAGES}"
+        ) from None
+    bridge.run_bridge(
+        rclpy, core, record=record, bag=bag, args=["contourfollow-sim"], say=lambda text: print(text, flush=True)
+    )
     return 0

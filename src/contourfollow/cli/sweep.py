@@ -28,8 +28,12 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--scheduler", metavar="ADDRESS", help="run on the Dask distributed scheduler at ADDRESS")
     p.add_argument("--resume", action="store_true", help="keep the runs already recorded in DIR and run the rest")
     p.add_argument("--seeds", type=int, metavar="N", help="only the first N seeds of the campaign")
-    p.add_argument("--ladder-seeds", type=int, metavar="M",
-                   help="only the first M of those seeds for the ladder levels (defaults and baseline keep all)")
+    p.add_argument(
+        "--ladder-seeds",
+        type=int,
+        metavar="M",
+        help="only the first M of those seeds for the ladder levels (defaults and baseline keep all)",
+    )
     p.add_argument("--max-duration", type=float, metavar="S", help="cap every run at S simulated seconds")
     p.add_argument("--report", metavar="FILE.md", help="also write the Markdown report (e.g. ROBUSTNESS.md)")
     p.add_argument("--no-plot", action="store_true", help="do not write the plots")
@@ -56,8 +60,9 @@ def run(args: argparse.Namespace) -> int:
     from contourfollow.evaluation.sweep.store import Store
 
     camp = campaign_mod.load(args.campaign)
-    specs = campaign_mod.expand(camp, seeds=args.seeds, ladder_seeds=args.ladder_seeds,
-                                max_duration_s=args.max_duration)
+    specs = campaign_mod.expand(
+        camp, seeds=args.seeds, ladder_seeds=args.ladder_seeds, max_duration_s=args.max_duration
+    )
     workers = (os.cpu_count() or 1) if args.workers is None else args.workers
     if workers < 1:
         raise InputError(f"--workers must be >= 1; got {workers}")
@@ -70,15 +75,20 @@ def run(args: argparse.Namespace) -> int:
     with Store(out / "results.sqlite") as store:
         done = store.done_keys() & set(keys)
         if done and not args.resume:
-            raise InputError(f"{out} already holds {len(done)} runs of this campaign; pass --resume to run the "
-                             f"rest, or choose another --out")
+            raise InputError(
+                f"{out} already holds {len(done)} runs of this campaign; pass --resume to run the "
+                f"rest, or choose another --out"
+            )
         todo = [s for s in specs if s.key not in done]
-        sys.stderr.write(f"sweep {camp.name}: {len(specs)} runs, {len(done)} already recorded, {len(todo)} to run "
-                         f"on {'the Dask cluster at ' + args.scheduler if args.scheduler else f'{workers} process(es)'}"
-                         "\n")
+        sys.stderr.write(
+            f"sweep {camp.name}: {len(specs)} runs, {len(done)} already recorded, {len(todo)} to run "
+            f"on {'the Dask cluster at ' + args.scheduler if args.scheduler else f'{workers} process(es)'}"
+            "\n"
+        )
         finished = [0]
 
         with cli_output.Progress(f"sweep {camp.name}", delay_s=0.0) as progress:
+
             def on_row(row: dict) -> None:
                 store.add(row)
                 finished[0] += 1
@@ -91,26 +101,38 @@ def run(args: argparse.Namespace) -> int:
     for p in plots:
         sys.stdout.write(f"plot: {p}\n")
     if args.report:
-        notes = [f"campaign: `{args.campaign}` ({camp.description})" if camp.description else
-                 f"campaign: `{args.campaign}`"]
+        notes = [
+            f"campaign: `{args.campaign}` ({camp.description})" if camp.description else f"campaign: `{args.campaign}`"
+        ]
         if args.ladder_seeds is not None:
-            notes.append(f"**reduced campaign**: `--ladder-seeds {args.ladder_seeds}`: the ladder levels ran with "
-                         f"the first {args.ladder_seeds} seed(s) only; the baseline and the default levels with all")
+            notes.append(
+                f"**reduced campaign**: `--ladder-seeds {args.ladder_seeds}`: the ladder levels ran with "
+                f"the first {args.ladder_seeds} seed(s) only; the baseline and the default levels with all"
+            )
         if args.seeds is not None and args.seeds < len(camp.seeds):
             notes.append(f"**reduced campaign**: `--seeds {args.seeds}` (the file asks for {len(camp.seeds)} seeds)")
         if len(specs) < (full := len(campaign_mod.expand(camp, max_duration_s=args.max_duration))):
             per = sum(float(r.get("wall_s") or 0.0) for r in rows) / max(1, len(rows))
-            notes.append(f"the whole campaign is {full} runs, about {full * per / 3600:.1f} CPU hours at the "
-                         f"{per:.1f} s per run measured here; this report covers {len(rows)} of them")
+            notes.append(
+                f"the whole campaign is {full} runs, about {full * per / 3600:.1f} CPU hours at the "
+                f"{per:.1f} s per run measured here; this report covers {len(rows)} of them"
+            )
         if args.max_duration is not None:
-            notes.append(f"**reduced campaign**: `--max-duration {args.max_duration:g}` caps every run at "
-                         f"{args.max_duration:g} simulated seconds (scenario durations are longer)")
+            notes.append(
+                f"**reduced campaign**: `--max-duration {args.max_duration:g}` caps every run at "
+                f"{args.max_duration:g} simulated seconds (scenario durations are longer)"
+            )
         path = Path(args.report)
-        rel = [os.path.relpath(p, path.parent.resolve()) if Path(p).is_absolute() else
-               os.path.relpath(Path(p).resolve(), path.parent.resolve()) for p in plots]
+        rel = [
+            os.path.relpath(p, path.parent.resolve())
+            if Path(p).is_absolute()
+            else os.path.relpath(Path(p).resolve(), path.parent.resolve())
+            for p in plots
+        ]
         title = f"Campaign {camp.name}: {camp.description}" if camp.description else f"Campaign {camp.name}"
-        text = report.markdown(rows, title=title, command=_command_line(args), notes=notes, plots=rel,
-                               variants=list(camp.variants))
+        text = report.markdown(
+            rows, title=title, command=_command_line(args), notes=notes, plots=rel, variants=list(camp.variants)
+        )
         with cli_output.atomic_path(path) as tmp:
             tmp.write_text(text)
         sys.stdout.write(f"report: {path}\n")

@@ -89,8 +89,7 @@ def predict_only(pf: np.ndarray, sf: np.ndarray, si: np.ndarray, nk: int) -> Non
 
 
 @njit(cache=True)
-def update(pf: np.ndarray, pi: np.ndarray, sf: np.ndarray, si: np.ndarray, z: np.ndarray, nk: int,
-           dt: float) -> None:
+def update(pf: np.ndarray, pi: np.ndarray, sf: np.ndarray, si: np.ndarray, z: np.ndarray, nk: int, dt: float) -> None:
     """One filter cycle (priors with process noise and rate prediction, gate, local filters,
     master fusion, theta_wall' low pass); gate lock-out restarts after max_rejected_steps empty cycles."""
     if not si[T_KF_INIT]:

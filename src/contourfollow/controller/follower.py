@@ -38,8 +38,7 @@ def check_params(params: object) -> FollowerParams:
 
 def check_time(t_s: object) -> float:
     """``t_s`` as a float when it is a finite real number of seconds; InputError otherwise."""
-    if isinstance(t_s, bool) or not isinstance(t_s, (int, float, np.integer, np.floating)) or \
-            not math.isfinite(t_s):
+    if isinstance(t_s, bool) or not isinstance(t_s, (int, float, np.integer, np.floating)) or not math.isfinite(t_s):
         raise InputError(f"t_s must be a finite number of seconds; got {t_s!r}")
     return float(t_s)
 
@@ -59,7 +58,7 @@ class _Bank:
         """Widen the state rows so that scans of ``n_beams`` fit (the rows keep their content)."""
         if n_beams > self.capacity:
             sf = np.full((self.sf.shape[0], L.S_LAST_RANGES + max(n_beams, 2 * self.capacity)), np.nan)
-            sf[:, :self.sf.shape[1]] = self.sf
+            sf[:, : self.sf.shape[1]] = self.sf
             self.sf = sf
 
 
@@ -156,9 +155,27 @@ class ContourFollower:
         layout = (scan.n_beams, scan.angle_min_rad, scan.angle_increment_rad)
         if self._directions is None or self._directions[0] != layout:  # a scanner keeps its layout: compute once
             self._directions = layout, perception.beam_directions(*layout, self.params.laser_mount.theta_rad)
-        k.step(bank.pf[j], bank.pi[j], bank.sf[j], bank.si[j], scan.ranges_m, scan.angle_min_rad,
-               scan.angle_increment_rad, scan.range_min_m, scan.range_max_m, scan.stamp_s, float(odom_pose.x_m),
-               float(odom_pose.y_m), float(odom_pose.theta_rad), float(t_s), of, oi, ob, True, self._directions[1])
+        k.step(
+            bank.pf[j],
+            bank.pi[j],
+            bank.sf[j],
+            bank.si[j],
+            scan.ranges_m,
+            scan.angle_min_rad,
+            scan.angle_increment_rad,
+            scan.range_min_m,
+            scan.range_max_m,
+            scan.stamp_s,
+            float(odom_pose.x_m),
+            float(odom_pose.y_m),
+            float(odom_pose.theta_rad),
+            float(t_s),
+            of,
+            oi,
+            ob,
+            True,
+            self._directions[1],
+        )
         return self._unpack(of, oi, ob)
 
     def _unpack(self, of: np.ndarray, oi: np.ndarray, ob: np.ndarray) -> tuple[Command, Status]:
@@ -167,30 +184,45 @@ class ContourFollower:
         side = Side.RIGHT if oi[L.R_SIDE] == L.RIGHT else Side.LEFT
         reason = L.reason_text(oi[L.R_REASON], oi[L.R_REASON_ARG], self.params)
         if mode is Mode.STOPPED:
-            return Command(0.0, 0.0), Status(Mode.STOPPED, side, None, None, reason, float(of[L.O_LAST_SWITCH]),
-                                             False)
+            return Command(0.0, 0.0), Status(Mode.STOPPED, side, None, None, reason, float(of[L.O_LAST_SWITCH]), False)
         est = None
         if oi[L.R_HAS_EST]:
-            est = WallEstimate(float(of[L.O_THETA_WALL]), float(of[L.O_RATE]), float(of[L.O_D_WALL]),
-                               float(of[L.O_THETA_ERR]), float(of[L.O_D_ERR]), float(of[L.O_VARIANCE]))
+            est = WallEstimate(
+                float(of[L.O_THETA_WALL]),
+                float(of[L.O_RATE]),
+                float(of[L.O_D_WALL]),
+                float(of[L.O_THETA_ERR]),
+                float(of[L.O_D_ERR]),
+                float(of[L.O_VARIANCE]),
+            )
         nl = self.params.kalman.last_beam_deg + 1
         obs = WallObservation(
-            side=side, d000_m=float(of[L.O_D000]),
+            side=side,
+            d000_m=float(of[L.O_D000]),
             points_xy_m=np.column_stack((ob[L.B_PX, :nl], ob[L.B_PY, :nl])),
-            chord_m=ob[L.B_CHORD, :nl].copy(), beam_angles_rad=ob[L.B_ANGLE, :nl].copy(),
-            loss_statistic=float(of[L.O_LOSS_STAT]), wall_lost=bool(oi[L.R_WALL_LOST]),
-            wall_found=bool(oi[L.R_WALL_FOUND]), guard_hit=bool(oi[L.R_GUARD_HIT]),
-            impact_angle_rad=float(of[L.O_IMPACT_ANGLE]), impact_range_m=float(of[L.O_IMPACT_RANGE]))
+            chord_m=ob[L.B_CHORD, :nl].copy(),
+            beam_angles_rad=ob[L.B_ANGLE, :nl].copy(),
+            loss_statistic=float(of[L.O_LOSS_STAT]),
+            wall_lost=bool(oi[L.R_WALL_LOST]),
+            wall_found=bool(oi[L.R_WALL_FOUND]),
+            guard_hit=bool(oi[L.R_GUARD_HIT]),
+            impact_angle_rad=float(of[L.O_IMPACT_ANGLE]),
+            impact_range_m=float(of[L.O_IMPACT_RANGE]),
+        )
         cmd = Command(float(of[L.O_V]), float(of[L.O_OMEGA]))
-        return cmd, Status(mode, side, est, obs, reason, float(of[L.O_LAST_SWITCH]), bool(oi[L.R_SATURATED]),
-                           float(of[L.O_LYAP]))
+        return cmd, Status(
+            mode, side, est, obs, reason, float(of[L.O_LAST_SWITCH]), bool(oi[L.R_SATURATED]), float(of[L.O_LYAP])
+        )
 
     @classmethod
     def array_batch(cls, controllers: Sequence[Any]) -> FollowerBatch | None:
         """Join ``controllers`` (all ContourFollower, each once) into one :class:`FollowerBatch`; ``None``
         when they cannot be joined. Each controller keeps its state and goes on working through ``step()``."""
-        if not controllers or not all(type(c) is cls for c in controllers) or \
-                len({id(c) for c in controllers}) != len(controllers):
+        if (
+            not controllers
+            or not all(type(c) is cls for c in controllers)
+            or len({id(c) for c in controllers}) != len(controllers)
+        ):
             return None
         return FollowerBatch(controllers)
 
@@ -215,9 +247,13 @@ class FollowerBatch:
         width = max(b.sf.shape[1] for b, _ in banks)
         sf = np.full((len(banks), width), np.nan)
         for q, (b, r) in enumerate(banks):
-            sf[q, :b.sf.shape[1]] = b.sf[r]
-        self._bank = _Bank(np.stack([b.pf[r] for b, r in banks]), np.stack([b.pi[r] for b, r in banks]), sf,
-                           np.stack([b.si[r] for b, r in banks]))
+            sf[q, : b.sf.shape[1]] = b.sf[r]
+        self._bank = _Bank(
+            np.stack([b.pf[r] for b, r in banks]),
+            np.stack([b.pi[r] for b, r in banks]),
+            sf,
+            np.stack([b.si[r] for b, r in banks]),
+        )
         for q, c in enumerate(controllers):
             c._bank, c._row = self._bank, q
         self.controllers = list(controllers)
@@ -228,9 +264,20 @@ class FollowerBatch:
     def __len__(self) -> int:
         return len(self.controllers)
 
-    def step_arrays(self, ranges_m: np.ndarray, odom_poses: np.ndarray, t_s: float, *, angle_min_rad: float,
-                    angle_increment_rad: float, range_min_m: float, range_max_m: float, stamp_s: float = 0.0,
-                    robots: np.ndarray | None = None, parallel: bool = False) -> BatchStep:
+    def step_arrays(
+        self,
+        ranges_m: np.ndarray,
+        odom_poses: np.ndarray,
+        t_s: float,
+        *,
+        angle_min_rad: float,
+        angle_increment_rad: float,
+        range_min_m: float,
+        range_max_m: float,
+        stamp_s: float = 0.0,
+        robots: np.ndarray | None = None,
+        parallel: bool = False,
+    ) -> BatchStep:
         """One control step of robots ``robots`` (default all), as ``controllers[j].step`` would do.
 
         Parameters
@@ -249,8 +296,10 @@ class FollowerBatch:
         odom = np.ascontiguousarray(odom_poses, dtype=np.float64)
         m = rows.size
         if ranges.ndim != 2 or ranges.shape[0] != m or odom.shape != (m, 3):
-            raise InputError(f"step_arrays needs ranges (m, B) and odom_poses (m, 3) for m = {m} robots; got "
-                             f"{ranges.shape} and {odom.shape}")
+            raise InputError(
+                f"step_arrays needs ranges (m, B) and odom_poses (m, 3) for m = {m} robots; got "
+                f"{ranges.shape} and {odom.shape}"
+            )
         check_time(t_s)
         if m and not (0 <= rows.min() and rows.max() < len(self)):  # the kernel does not check indices
             raise InputError(f"robots of step_arrays must be in [0, {len(self)}); got {rows.min()}..{rows.max()}")
@@ -261,9 +310,19 @@ class FollowerBatch:
         b, of, oi = self._bank, self._of[:m], self._oi[:m]
         kernel = kernels.step_rows_parallel if parallel else kernels.step_rows
         kernel(b.pf, b.pi, b.sf, b.si, rows, ranges, odom, *meta, float(stamp_s), float(t_s), of, oi)
-        return BatchStep(of[:, L.O_V], of[:, L.O_OMEGA], oi[:, L.R_MODE], oi[:, L.R_SIDE], oi[:, L.R_SATURATED] != 0,
-                         of[:, L.O_D_WALL], of[:, L.O_THETA_ERR], of[:, L.O_D_ERR], of[:, L.O_THETA_WALL],
-                         oi[:, L.R_REASON], oi[:, L.R_REASON_ARG])
+        return BatchStep(
+            of[:, L.O_V],
+            of[:, L.O_OMEGA],
+            oi[:, L.R_MODE],
+            oi[:, L.R_SIDE],
+            oi[:, L.R_SATURATED] != 0,
+            of[:, L.O_D_WALL],
+            of[:, L.O_THETA_ERR],
+            of[:, L.O_D_ERR],
+            of[:, L.O_THETA_WALL],
+            oi[:, L.R_REASON],
+            oi[:, L.R_REASON_ARG],
+        )
 
     def reason(self, robot: int, code: int, arg: int) -> str:
         """The switch-reason text of a (code, argument) pair for robot ``robot`` (as its Status would say)."""

@@ -16,10 +16,21 @@ import hashlib
 from pathlib import Path
 
 KERNEL_MODULES = (
-    "contourfollow.controller.geometry", "contourfollow.controller.perception", "contourfollow.controller.estimation",
-    "contourfollow.controller.supervisor", "contourfollow.controller.laws", "contourfollow.controller.response",
-    "contourfollow.controller.step", "contourfollow.controller.state", "contourfollow.types",
-    "contourfollow.sim._gridjit", "contourfollow.sim._numba_kernels", "contourfollow.sim._loopjit",
+    "contourfollow.controller.geometry",
+    "contourfollow.controller.perception",
+    "contourfollow.controller.estimation",
+    "contourfollow.controller.supervisor",
+    "contourfollow.controller.laws",
+    "contourfollow.controller.response",
+    "contourfollow.controller.step",
+    "contourfollow.controller.state",
+    "contourfollow.types",
+    "contourfollow.sim._gridjit",
+    "contourfollow.sim._numba_kernels",
+    "contourfollow.sim._kctrl",
+    "contourfollow.sim._kstep",
+    "contourfollow.sim._kfaults",
+    "contourfollow.sim._kloop",
 )
 _STAMP = "contourfollow-kernels.stamp"
 

@@ -28,8 +28,9 @@ def sinc(x: float) -> float:
 
 
 @njit(cache=True)
-def wall_following(theta_err: float, d_err: float, rate: float, v: float, sign: int, big_k: float, k: float,
-                   k1: float, d_s: float) -> tuple[float, float]:
+def wall_following(
+    theta_err: float, d_err: float, rate: float, v: float, sign: int, big_k: float, k: float, k1: float, d_s: float
+) -> tuple[float, float]:
     """The wall-following law (eqs. 29/44b, sign corrected): omega = theta_wall' + K tanh(k theta~)
     + sign k_d(d~) d~ v sinc(theta~), at speed v; returns ``(v, omega)``."""
     omega = rate + big_k * math.tanh(k * theta_err) + sign * k_d(d_err, k1, d_s) * d_err * v * sinc(theta_err)

@@ -47,8 +47,7 @@ def _typed(owner: object) -> None:
             continue
         if not ok:
             kind = _KINDS.get(base, f"a {base}")
-            raise InputError(f"{f.name} of {type(owner).__name__} must be {kind}; "
-                             f"got {v!r}")
+            raise InputError(f"{f.name} of {type(owner).__name__} must be {kind}; got {v!r}")
 
 
 def _positive(owner: object, *names: str) -> None:
@@ -253,10 +252,12 @@ class SupervisorParams:
 
     def __post_init__(self) -> None:
         _typed(self)
-        _non_negative(self, "min_dwell_s", "guard_exit_margin_m", "min_reorient_s", "min_turn_rad", "small_orbit_m",
-                      "stuck_s")
-        _positive(self, "reacquire_tol_m", "reacquire_angle_rad", "retarget_rad", "retarget_crisp_rad",
-                  "plain_zone_after_rad")
+        _non_negative(
+            self, "min_dwell_s", "guard_exit_margin_m", "min_reorient_s", "min_turn_rad", "small_orbit_m", "stuck_s"
+        )
+        _positive(
+            self, "reacquire_tol_m", "reacquire_angle_rad", "retarget_rad", "retarget_crisp_rad", "plain_zone_after_rad"
+        )
         _check(self, "crisp_response", 0.0 < self.crisp_response <= 1.0, "in (0, 1]")
 
 

@@ -65,20 +65,25 @@ def _near(ranges: np.ndarray, a: int, b: int, inc: float, directions: np.ndarray
 
 
 @njit(cache=True)
-def supported(ranges: np.ndarray, k: int, range_min: float, range_max: float, inc: float,
-              directions: np.ndarray) -> bool:
+def supported(
+    ranges: np.ndarray, k: int, range_min: float, range_max: float, inc: float, directions: np.ndarray
+) -> bool:
     """The support of :func:`close_gaps` for beam ``k``: a valid return with a valid neighbouring beam near it."""
     if not is_valid(ranges[k], range_min, range_max):
         return False
     if k > 0 and is_valid(ranges[k - 1], range_min, range_max) and _near(ranges, k - 1, k, inc, directions):
         return True
-    return k + 1 < ranges.size and is_valid(ranges[k + 1], range_min, range_max) and \
-        _near(ranges, k, k + 1, inc, directions)
+    return (
+        k + 1 < ranges.size
+        and is_valid(ranges[k + 1], range_min, range_max)
+        and _near(ranges, k, k + 1, inc, directions)
+    )
 
 
 @njit(cache=True)
-def close_gaps(ranges: np.ndarray, range_min: float, range_max: float, inc: float, directions: np.ndarray,
-               width: float) -> np.ndarray:
+def close_gaps(
+    ranges: np.ndarray, range_min: float, range_max: float, inc: float, directions: np.ndarray, width: float
+) -> np.ndarray:
     """``ranges`` with every gap narrower than ``width`` between two returns filled by
     the chord between them (``directions``: the scan's beam_directions table)."""
     nb = ranges.size
@@ -132,9 +137,17 @@ def close_gaps(ranges: np.ndarray, range_min: float, range_max: float, inc: floa
 
 
 @njit(cache=True)
-def scan_points(ranges: np.ndarray, angle_min: float, inc: float, range_min: float, range_max: float,
-                mount_x: float, mount_y: float, mount_th: float, directions: np.ndarray
-                ) -> tuple[int, np.ndarray, np.ndarray, np.ndarray]:
+def scan_points(
+    ranges: np.ndarray,
+    angle_min: float,
+    inc: float,
+    range_min: float,
+    range_max: float,
+    mount_x: float,
+    mount_y: float,
+    mount_th: float,
+    directions: np.ndarray,
+) -> tuple[int, np.ndarray, np.ndarray, np.ndarray]:
     """``(n, xy, bearing, beam)`` of the valid returns, sorted (stably) by bearing.
 
     ``directions`` is the layout's :func:`beam_directions` table, or an empty array (computed here). With the
@@ -189,8 +202,17 @@ def searchsorted_left(b: np.ndarray, n: int, x: float) -> int:
 
 
 @njit(cache=True)
-def sample_range(n: int, xy: np.ndarray, b: np.ndarray, beam: np.ndarray, inc: float, n_beams: int,
-                 phi: float, cos_phi: float, sin_phi: float) -> float:
+def sample_range(
+    n: int,
+    xy: np.ndarray,
+    b: np.ndarray,
+    beam: np.ndarray,
+    inc: float,
+    n_beams: int,
+    phi: float,
+    cos_phi: float,
+    sin_phi: float,
+) -> float:
     """The range at one ray angle ``phi`` (robot frame): where the ray from the robot centre crosses
     the chord between the neighbouring end-points (exact on a return; NaN when there is no usable chord);
     ``cos_phi, sin_phi``: the cosine and sine of ``phi``."""
@@ -210,7 +232,8 @@ def sample_range(n: int, xy: np.ndarray, b: np.ndarray, beam: np.ndarray, inc: f
         return rb
     last = n_beams - 1
     extrap = (phi < b[0] and b[0] - phi <= _MAX_EXTRAP_RAD and (beam[0] == 0 or beam[0] == last)) or (
-        phi > b[n - 1] and phi - b[n - 1] <= _MAX_EXTRAP_RAD and (beam[n - 1] == 0 or beam[n - 1] == last))
+        phi > b[n - 1] and phi - b[n - 1] <= _MAX_EXTRAP_RAD and (beam[n - 1] == 0 or beam[n - 1] == last)
+    )
     inside = (b[i] < phi and phi < b[j]) or extrap
     dx, dy = pbx - pax, pby - pay
     adjacent = abs(beam[j] - beam[i]) == 1
@@ -294,8 +317,7 @@ def loss_statistic(r: np.ndarray, px: np.ndarray, py: np.ndarray, window: int) -
 
 
 @njit(cache=True)
-def guard_zone(n: int, xy: np.ndarray, d_front: float, d_lat: float, min_points: int
-               ) -> tuple[bool, float, float]:
+def guard_zone(n: int, xy: np.ndarray, d_front: float, d_lat: float, min_points: int) -> tuple[bool, float, float]:
     """(hit, bearing, range) of the nearest end-point in ``0 < x <= d_front, |y| <= d_lat``,
     hit when at least ``min_points`` lie there."""
     best = math.inf
@@ -328,8 +350,9 @@ def _point_supported(n: int, xy: np.ndarray, beam: np.ndarray, inc: float, q: in
 
 
 @njit(cache=True)
-def nearest_side_point(n: int, xy: np.ndarray, beam: np.ndarray, inc: float, n_beams: int, sign: int,
-                       max_range: float, edge_rad: float) -> tuple[float, float]:
+def nearest_side_point(
+    n: int, xy: np.ndarray, beam: np.ndarray, inc: float, n_beams: int, sign: int, max_range: float, edge_rad: float
+) -> tuple[float, float]:
     """(range, bearing) of the nearest supported end-point with ``sign * y < 0``
     within ``max_range``; NaNs when there is none or when its beam lies within ``edge_rad`` of an end of the scan."""
     best = math.inf
@@ -373,8 +396,18 @@ def free_along_arc(n: int, xy: np.ndarray, v: float, omega: float, half_width: f
 
 
 @njit(cache=True)
-def sample_side(n: int, xy: np.ndarray, b: np.ndarray, beam: np.ndarray, inc: float, n_beams: int, side: int,
-                r: np.ndarray, px: np.ndarray, py: np.ndarray) -> None:
+def sample_side(
+    n: int,
+    xy: np.ndarray,
+    b: np.ndarray,
+    beam: np.ndarray,
+    inc: float,
+    n_beams: int,
+    side: int,
+    r: np.ndarray,
+    px: np.ndarray,
+    py: np.ndarray,
+) -> None:
     """The sampled ranges ``r`` of one side (``r.size`` beams from 0) and their robot-frame end-points ``px, py``
     (NaN where missing)."""
     row = 0 if side == 1 else 1
@@ -386,11 +419,31 @@ def sample_side(n: int, xy: np.ndarray, b: np.ndarray, beam: np.ndarray, inc: fl
 
 
 @njit(cache=True)
-def observe(n: int, xy: np.ndarray, b: np.ndarray, beam: np.ndarray, inc: float, n_beams: int, heading: float,
-            side: int, d_des: float, d_front: float, d_lat: float, min_points: int, last_beam: int, lost_window: int,
-            min_valid: int, th_high: float, th_low: float, max_factor: float,
-            r: np.ndarray, px: np.ndarray, py: np.ndarray, chord: np.ndarray, angles: np.ndarray
-            ) -> tuple[float, float, bool, bool, bool, float, float]:
+def observe(
+    n: int,
+    xy: np.ndarray,
+    b: np.ndarray,
+    beam: np.ndarray,
+    inc: float,
+    n_beams: int,
+    heading: float,
+    side: int,
+    d_des: float,
+    d_front: float,
+    d_lat: float,
+    min_points: int,
+    last_beam: int,
+    lost_window: int,
+    min_valid: int,
+    th_high: float,
+    th_low: float,
+    max_factor: float,
+    r: np.ndarray,
+    px: np.ndarray,
+    py: np.ndarray,
+    chord: np.ndarray,
+    angles: np.ndarray,
+) -> tuple[float, float, bool, bool, bool, float, float]:
     """Fills the per-beam arrays (ranges, end-points, chords, wall angles) and returns
     ``(d000, loss_statistic, wall_lost, wall_found, guard_hit, impact_angle, impact_range)``."""
     sample_side(n, xy, b, beam, inc, n_beams, side, r, px, py)
@@ -414,6 +467,7 @@ def observe(n: int, xy: np.ndarray, b: np.ndarray, beam: np.ndarray, inc: float,
 # ------------------------------------------------------------------------------------------------------------------
 # The same functions on the package's types, for code outside the controller's step (baselines, replay, tests).
 
+
 @dataclass(frozen=True)
 class ScanPoints:
     """Valid returns of one scan as end-points in the robot frame, sorted by bearing from the robot centre."""
@@ -428,9 +482,17 @@ class ScanPoints:
 def points_of(scan: Scan, mount: Pose2D) -> ScanPoints:
     """The valid returns of ``scan`` as end-points in the robot frame (laser at ``mount``), sorted by bearing
     (:func:`scan_points`)."""
-    n, xy, bearing, beam = scan_points(scan.ranges_m, scan.angle_min_rad, scan.angle_increment_rad,
-                                       scan.range_min_m, scan.range_max_m, float(mount.x_m), float(mount.y_m),
-                                       float(mount.theta_rad), np.empty((3, 0)))
+    n, xy, bearing, beam = scan_points(
+        scan.ranges_m,
+        scan.angle_min_rad,
+        scan.angle_increment_rad,
+        scan.range_min_m,
+        scan.range_max_m,
+        float(mount.x_m),
+        float(mount.y_m),
+        float(mount.theta_rad),
+        np.empty((3, 0)),
+    )
     return ScanPoints(xy, bearing, beam, abs(scan.angle_increment_rad), scan.n_beams)
 
 
@@ -468,9 +530,22 @@ def sample_ranges_of(points: ScanPoints, alpha_rad: np.ndarray) -> np.ndarray:
     :func:`sample_range`)."""
     phi = np.asarray(alpha_rad, dtype=float) - _HALF_PI
     n = points.bearing_rad.size
-    return np.array([sample_range(n, points.xy_m, points.bearing_rad, points.beam_index, points.increment_rad,
-                                  points.n_beams, f, math.cos(f), math.sin(f)) for f in phi.ravel()]
-                    ).reshape(phi.shape)
+    return np.array(
+        [
+            sample_range(
+                n,
+                points.xy_m,
+                points.bearing_rad,
+                points.beam_index,
+                points.increment_rad,
+                points.n_beams,
+                f,
+                math.cos(f),
+                math.sin(f),
+            )
+            for f in phi.ravel()
+        ]
+    ).reshape(phi.shape)
 
 
 def side_alphas_rad(side: Side, last_beam_deg: int) -> np.ndarray:
@@ -479,22 +554,56 @@ def side_alphas_rad(side: Side, last_beam_deg: int) -> np.ndarray:
     return (deg if side is Side.RIGHT else 180.0 - deg) * _DEG
 
 
-def observe_of(points: ScanPoints, heading_rad: float, side: Side, params: FollowerParams, d_front_m: float,
-               lat_margin_m: float = 0.0) -> WallObservation:
+def observe_of(
+    points: ScanPoints,
+    heading_rad: float,
+    side: Side,
+    params: FollowerParams,
+    d_front_m: float,
+    lat_margin_m: float = 0.0,
+) -> WallObservation:
     """Everything one scan says about the wall on ``side`` (:func:`observe`; heading from odometry, for
     world-frame angles), the guard zone grown by ``lat_margin_m``."""
     nl = params.kalman.last_beam_deg + 1
     r, px, py, chord, angles = (np.empty(nl) for _ in range(5))
     d0, stat, lost, found, hit, impact, impact_r = observe(
-        points.bearing_rad.size, points.xy_m, points.bearing_rad, points.beam_index, points.increment_rad,
-        points.n_beams, float(heading_rad), side.sign, params.d_des_m, d_front_m + lat_margin_m,
-        params.guard.d_lat_m + lat_margin_m, params.guard.min_points, params.kalman.last_beam_deg,
-        params.loss.lost_window_deg, params.loss.min_valid_beams, params.loss.threshold_high,
-        params.loss.threshold_low, params.loss.max_distance_factor, r, px, py, chord, angles)
-    return WallObservation(side=side, d000_m=float(d0), points_xy_m=np.column_stack((px, py)), chord_m=chord,
-                           beam_angles_rad=angles, loss_statistic=float(stat), wall_lost=bool(lost),
-                           wall_found=bool(found), guard_hit=bool(hit), impact_angle_rad=float(impact),
-                           impact_range_m=float(impact_r))
+        points.bearing_rad.size,
+        points.xy_m,
+        points.bearing_rad,
+        points.beam_index,
+        points.increment_rad,
+        points.n_beams,
+        float(heading_rad),
+        side.sign,
+        params.d_des_m,
+        d_front_m + lat_margin_m,
+        params.guard.d_lat_m + lat_margin_m,
+        params.guard.min_points,
+        params.kalman.last_beam_deg,
+        params.loss.lost_window_deg,
+        params.loss.min_valid_beams,
+        params.loss.threshold_high,
+        params.loss.threshold_low,
+        params.loss.max_distance_factor,
+        r,
+        px,
+        py,
+        chord,
+        angles,
+    )
+    return WallObservation(
+        side=side,
+        d000_m=float(d0),
+        points_xy_m=np.column_stack((px, py)),
+        chord_m=chord,
+        beam_angles_rad=angles,
+        loss_statistic=float(stat),
+        wall_lost=bool(lost),
+        wall_found=bool(found),
+        guard_hit=bool(hit),
+        impact_angle_rad=float(impact),
+        impact_range_m=float(impact_r),
+    )
 
 
 def front_distance(d_wall_m: float, guard: GuardZoneParams) -> float:

@@ -75,8 +75,12 @@ def design_gains(
     >>> r.saturation_free, round(r.damping_ratio, 3), round(r.admissible_wall_rate_radps, 3)
     (True, 0.9, 0.4)
     """
-    for name, value in (("v_max", v_max_mps), ("omega_max", omega_max_radps), ("damping_ratio", damping_ratio),
-                        ("settling_length_m", settling_length_m)):
+    for name, value in (
+        ("v_max", v_max_mps),
+        ("omega_max", omega_max_radps),
+        ("damping_ratio", damping_ratio),
+        ("settling_length_m", settling_length_m),
+    ):
         if not (value > 0 and math.isfinite(value)):
             raise InputError(f"{name} of design_gains must be > 0; got {value}")
     if not (0 < heading_share and 0 < distance_share and heading_share + distance_share <= 1.0):

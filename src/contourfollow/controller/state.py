@@ -30,43 +30,168 @@ NK_MAX = 45
 NL_MAX = 46
 
 # ---------------------------------------------------------------------------------------------- float parameters
-(P_D_DES, P_V, P_DT, P_SCAN_TIMEOUT, P_MOUNT_X, P_MOUNT_Y, P_MOUNT_TH,
- P_WALL_K, P_WALL_KTH, P_WALL_K1, P_WALL_DS, P_TURN_K, P_TURN_KTH,
- P_KF_MU, P_KF_Q, P_KF_R_FLOOR, P_KF_R_INIT, P_KF_P_INIT, P_KF_GATE, P_KF_TAU,
- P_GUARD_LAT, P_GUARD_FRONT_MIN, P_GUARD_FRONT_MAX,
- P_LOSS_HIGH, P_LOSS_LOW, P_LOSS_JUMP, P_LOSS_MAX_FACTOR,
- P_SUP_DWELL, P_SUP_TOL, P_SUP_ANGLE, P_SUP_MARGIN, P_SUP_MIN_REORIENT, P_SUP_MIN_TURN, P_SUP_SMALL_ORBIT,
- P_V_MAX, P_OMEGA_MAX, P_RADIUS, P_RATE_BOUND, P_D_FRONT, P_V_CIRCLE, P_ACCEL, P_SUP_STUCK, P_LOSS_DRIFT,
- P_LOSS_NEARER, P_SUP_RETARGET, P_SUP_RETARGET_CRISP, P_SUP_CRISP, P_SUP_PLAIN_AFTER, N_PF) = range(49)
+(
+    P_D_DES,
+    P_V,
+    P_DT,
+    P_SCAN_TIMEOUT,
+    P_MOUNT_X,
+    P_MOUNT_Y,
+    P_MOUNT_TH,
+    P_WALL_K,
+    P_WALL_KTH,
+    P_WALL_K1,
+    P_WALL_DS,
+    P_TURN_K,
+    P_TURN_KTH,
+    P_KF_MU,
+    P_KF_Q,
+    P_KF_R_FLOOR,
+    P_KF_R_INIT,
+    P_KF_P_INIT,
+    P_KF_GATE,
+    P_KF_TAU,
+    P_GUARD_LAT,
+    P_GUARD_FRONT_MIN,
+    P_GUARD_FRONT_MAX,
+    P_LOSS_HIGH,
+    P_LOSS_LOW,
+    P_LOSS_JUMP,
+    P_LOSS_MAX_FACTOR,
+    P_SUP_DWELL,
+    P_SUP_TOL,
+    P_SUP_ANGLE,
+    P_SUP_MARGIN,
+    P_SUP_MIN_REORIENT,
+    P_SUP_MIN_TURN,
+    P_SUP_SMALL_ORBIT,
+    P_V_MAX,
+    P_OMEGA_MAX,
+    P_RADIUS,
+    P_RATE_BOUND,
+    P_D_FRONT,
+    P_V_CIRCLE,
+    P_ACCEL,
+    P_SUP_STUCK,
+    P_LOSS_DRIFT,
+    P_LOSS_NEARER,
+    P_SUP_RETARGET,
+    P_SUP_RETARGET_CRISP,
+    P_SUP_CRISP,
+    P_SUP_PLAIN_AFTER,
+    N_PF,
+) = range(49)
 
 # -------------------------------------------------------------------------------------------- integer parameters
-(Q_FIRST_BEAM, Q_LAST_BEAM, Q_LOST_WINDOW, Q_MIN_VALID, Q_MAX_REJECTED, Q_FROZEN_COUNT, Q_SIDE,
- Q_LINE_ESTIMATOR, Q_CURVATURE, Q_PREDICT_RATE, Q_GUARD_MIN_POINTS, Q_GOVERN, Q_CLOSE_GAPS, Q_SMALL_ORBIT,
- Q_CONTOUR_CIRCLE, N_PI) = range(16)
+(
+    Q_FIRST_BEAM,
+    Q_LAST_BEAM,
+    Q_LOST_WINDOW,
+    Q_MIN_VALID,
+    Q_MAX_REJECTED,
+    Q_FROZEN_COUNT,
+    Q_SIDE,
+    Q_LINE_ESTIMATOR,
+    Q_CURVATURE,
+    Q_PREDICT_RATE,
+    Q_GUARD_MIN_POINTS,
+    Q_GOVERN,
+    Q_CLOSE_GAPS,
+    Q_SMALL_ORBIT,
+    Q_CONTOUR_CIRCLE,
+    N_PI,
+) = range(16)
 
 # ------------------------------------------------------------------------------------------------- float state
-(S_SUP_ENTERED, S_SUP_D_ERR_LOST, S_SUP_TARGET, S_SUP_THETA0, S_SUP_LEFT_X, S_SUP_LEFT_Y,
- S_KF_THETA, S_KF_P, S_KF_RATE,
- S_LAST_D_ERR, S_LAST_D000, S_LAST_VALID_S, S_REPEATS_STAMP, S_REPEAT_HEADING, S_T_PREV, S_LAST_D_WALL,
- S_ORBIT_X, S_ORBIT_Y, S_ORBIT_HEADING, S_ORBIT_TURNED, S_PROGRESS_X, S_PROGRESS_Y, S_PROGRESS_T,
- S_SUP_TURNED, S_SUP_HEADING, S_RESP_T, S_RESP_HEADING, S_RESP_RATE, S_RESP_COMMAND, S_RESP_SXY, S_RESP_SXX,
- S_KF_MEAN) = range(32)
+(
+    S_SUP_ENTERED,
+    S_SUP_D_ERR_LOST,
+    S_SUP_TARGET,
+    S_SUP_THETA0,
+    S_SUP_LEFT_X,
+    S_SUP_LEFT_Y,
+    S_KF_THETA,
+    S_KF_P,
+    S_KF_RATE,
+    S_LAST_D_ERR,
+    S_LAST_D000,
+    S_LAST_VALID_S,
+    S_REPEATS_STAMP,
+    S_REPEAT_HEADING,
+    S_T_PREV,
+    S_LAST_D_WALL,
+    S_ORBIT_X,
+    S_ORBIT_Y,
+    S_ORBIT_HEADING,
+    S_ORBIT_TURNED,
+    S_PROGRESS_X,
+    S_PROGRESS_Y,
+    S_PROGRESS_T,
+    S_SUP_TURNED,
+    S_SUP_HEADING,
+    S_RESP_T,
+    S_RESP_HEADING,
+    S_RESP_RATE,
+    S_RESP_COMMAND,
+    S_RESP_SXY,
+    S_RESP_SXX,
+    S_KF_MEAN,
+) = range(32)
 S_KF_R = S_KF_MEAN + NK_MAX
 S_KF_LOCAL = S_KF_R + NK_MAX
 S_KF_LOCAL_P = S_KF_LOCAL + NK_MAX
 S_LAST_RANGES = S_KF_LOCAL_P + NK_MAX  # the last scan's ranges, up to the row's capacity
 
 # ----------------------------------------------------------------------------------------------- integer state
-(T_SIDE, T_SUP_SET, T_SUP_MODE, T_SUP_REASON, T_SUP_REASON_ARG, T_SUP_SEARCHING, T_KF_INIT, T_KF_REJECTED,
- T_HAS_LAST, T_LAST_N, T_REPEATS, T_STAMP_REPEATS, N_SI) = range(13)
+(
+    T_SIDE,
+    T_SUP_SET,
+    T_SUP_MODE,
+    T_SUP_REASON,
+    T_SUP_REASON_ARG,
+    T_SUP_SEARCHING,
+    T_KF_INIT,
+    T_KF_REJECTED,
+    T_HAS_LAST,
+    T_LAST_N,
+    T_REPEATS,
+    T_STAMP_REPEATS,
+    N_SI,
+) = range(13)
 
 # ----------------------------------------------------------------------------------------------- float outputs
-(O_V, O_OMEGA, O_THETA_WALL, O_RATE, O_D_WALL, O_THETA_ERR, O_D_ERR, O_VARIANCE, O_LYAP, O_LAST_SWITCH,
- O_D000, O_LOSS_STAT, O_IMPACT_ANGLE, O_IMPACT_RANGE, N_OF) = range(15)
+(
+    O_V,
+    O_OMEGA,
+    O_THETA_WALL,
+    O_RATE,
+    O_D_WALL,
+    O_THETA_ERR,
+    O_D_ERR,
+    O_VARIANCE,
+    O_LYAP,
+    O_LAST_SWITCH,
+    O_D000,
+    O_LOSS_STAT,
+    O_IMPACT_ANGLE,
+    O_IMPACT_RANGE,
+    N_OF,
+) = range(15)
 
 # --------------------------------------------------------------------------------------------- integer outputs
-(R_MODE, R_SIDE, R_SATURATED, R_HAS_EST, R_HAS_OBS, R_REASON, R_REASON_ARG, R_WALL_LOST, R_WALL_FOUND,
- R_GUARD_HIT, N_OI) = range(11)
+(
+    R_MODE,
+    R_SIDE,
+    R_SATURATED,
+    R_HAS_EST,
+    R_HAS_OBS,
+    R_REASON,
+    R_REASON_ARG,
+    R_WALL_LOST,
+    R_WALL_FOUND,
+    R_GUARD_HIT,
+    N_OI,
+) = range(11)
 
 # rows of the observation buffer (NL_MAX columns each)
 B_PX, B_PY, B_CHORD, B_ANGLE, N_OB = range(5)
@@ -76,8 +201,22 @@ WF, REORIENT, CIRCLE, STOPPED = int(Mode.WALL_FOLLOWING), int(Mode.REORIENTATION
 RIGHT, LEFT = 1, -1
 
 # ----------------------------------------------------------------------------------------------- switch reasons
-(W_NONE, W_START_WALL, W_START_NO_WALL, W_GUARD_CLEAR, W_GUARD_INVADED, W_WALL_LOST, W_WALL_FOUND,
- W_WALL_FOUND_AGAIN, W_ODOMETRY, W_NO_SCAN, W_FROZEN_STAMP, W_FROZEN_TURNING, W_SMALL_OBJECT, W_STUCK) = range(14)
+(
+    W_NONE,
+    W_START_WALL,
+    W_START_NO_WALL,
+    W_GUARD_CLEAR,
+    W_GUARD_INVADED,
+    W_WALL_LOST,
+    W_WALL_FOUND,
+    W_WALL_FOUND_AGAIN,
+    W_ODOMETRY,
+    W_NO_SCAN,
+    W_FROZEN_STAMP,
+    W_FROZEN_TURNING,
+    W_SMALL_OBJECT,
+    W_STUCK,
+) = range(14)
 
 _REASONS = {
     W_NONE: "",
@@ -99,47 +238,89 @@ _REASONS = {
 
 def reason_text(code: int, arg: int, params: FollowerParams) -> str:
     """The switch reason (``Status.switch_reason``) of a (code, argument) pair written by the step."""
-    return _reason_text(int(code), int(arg), params.scan_timeout_s, params.supervisor.small_orbit_m,
-                        params.supervisor.stuck_s)
+    return _reason_text(
+        int(code), int(arg), params.scan_timeout_s, params.supervisor.small_orbit_m, params.supervisor.stuck_s
+    )
 
 
 @functools.lru_cache(maxsize=1024)  # a batch asks for the same few texts thousands of times
 def _reason_text(code: int, arg: int, timeout_s: float, orbit_m: float, stuck_s: float) -> str:
-    return _REASONS[code].format(mode=Mode(arg).name.lower() if code == W_GUARD_INVADED else "", timeout=timeout_s,
-                                 count=arg, orbit=orbit_m, stuck=stuck_s, side="right" if arg == RIGHT else "left")
+    return _REASONS[code].format(
+        mode=Mode(arg).name.lower() if code == W_GUARD_INVADED else "",
+        timeout=timeout_s,
+        count=arg,
+        orbit=orbit_m,
+        stuck=stuck_s,
+        side="right" if arg == RIGHT else "left",
+    )
 
 
 # -------------------------------------------------------------------------------------------------- packing
 # every leaf of FollowerParams and where it goes; tests check that no field is left out
 _FLOAT_FIELDS: dict[str, int] = {
-    "d_des_m": P_D_DES, "v_mps": P_V, "dt_s": P_DT, "scan_timeout_s": P_SCAN_TIMEOUT,
-    "laser_mount.x_m": P_MOUNT_X, "laser_mount.y_m": P_MOUNT_Y, "laser_mount.theta_rad": P_MOUNT_TH,
-    "wall.K_theta_radps": P_WALL_K, "wall.k_theta_per_rad": P_WALL_KTH, "wall.k1_per_m2": P_WALL_K1,
-    "wall.d_s_m": P_WALL_DS, "turn.K_theta_radps": P_TURN_K, "turn.k_theta_per_rad": P_TURN_KTH,
-    "kalman.mu": P_KF_MU, "kalman.q_rad2": P_KF_Q, "kalman.r_floor_rad2": P_KF_R_FLOOR,
-    "kalman.r_init_rad2": P_KF_R_INIT, "kalman.p_init_rad2": P_KF_P_INIT, "kalman.gate_rad": P_KF_GATE,
-    "kalman.rate_tau_s": P_KF_TAU, "guard.d_lat_m": P_GUARD_LAT, "guard.d_front_min_m": P_GUARD_FRONT_MIN,
-    "guard.d_front_max_m": P_GUARD_FRONT_MAX, "loss.threshold_high": P_LOSS_HIGH, "loss.threshold_low": P_LOSS_LOW,
-    "loss.jump_m": P_LOSS_JUMP, "loss.nearer_m": P_LOSS_NEARER, "loss.max_distance_factor": P_LOSS_MAX_FACTOR,
+    "d_des_m": P_D_DES,
+    "v_mps": P_V,
+    "dt_s": P_DT,
+    "scan_timeout_s": P_SCAN_TIMEOUT,
+    "laser_mount.x_m": P_MOUNT_X,
+    "laser_mount.y_m": P_MOUNT_Y,
+    "laser_mount.theta_rad": P_MOUNT_TH,
+    "wall.K_theta_radps": P_WALL_K,
+    "wall.k_theta_per_rad": P_WALL_KTH,
+    "wall.k1_per_m2": P_WALL_K1,
+    "wall.d_s_m": P_WALL_DS,
+    "turn.K_theta_radps": P_TURN_K,
+    "turn.k_theta_per_rad": P_TURN_KTH,
+    "kalman.mu": P_KF_MU,
+    "kalman.q_rad2": P_KF_Q,
+    "kalman.r_floor_rad2": P_KF_R_FLOOR,
+    "kalman.r_init_rad2": P_KF_R_INIT,
+    "kalman.p_init_rad2": P_KF_P_INIT,
+    "kalman.gate_rad": P_KF_GATE,
+    "kalman.rate_tau_s": P_KF_TAU,
+    "guard.d_lat_m": P_GUARD_LAT,
+    "guard.d_front_min_m": P_GUARD_FRONT_MIN,
+    "guard.d_front_max_m": P_GUARD_FRONT_MAX,
+    "loss.threshold_high": P_LOSS_HIGH,
+    "loss.threshold_low": P_LOSS_LOW,
+    "loss.jump_m": P_LOSS_JUMP,
+    "loss.nearer_m": P_LOSS_NEARER,
+    "loss.max_distance_factor": P_LOSS_MAX_FACTOR,
     "loss.drift_factor": P_LOSS_DRIFT,
-    "supervisor.min_dwell_s": P_SUP_DWELL, "supervisor.reacquire_tol_m": P_SUP_TOL,
-    "supervisor.reacquire_angle_rad": P_SUP_ANGLE, "supervisor.guard_exit_margin_m": P_SUP_MARGIN,
-    "supervisor.min_reorient_s": P_SUP_MIN_REORIENT, "supervisor.min_turn_rad": P_SUP_MIN_TURN,
-    "supervisor.small_orbit_m": P_SUP_SMALL_ORBIT, "supervisor.stuck_s": P_SUP_STUCK,
-    "supervisor.retarget_rad": P_SUP_RETARGET, "supervisor.retarget_crisp_rad": P_SUP_RETARGET_CRISP,
-    "supervisor.crisp_response": P_SUP_CRISP, "supervisor.plain_zone_after_rad": P_SUP_PLAIN_AFTER,
-    "limits.v_max_mps": P_V_MAX, "limits.omega_max_radps": P_OMEGA_MAX,
+    "supervisor.min_dwell_s": P_SUP_DWELL,
+    "supervisor.reacquire_tol_m": P_SUP_TOL,
+    "supervisor.reacquire_angle_rad": P_SUP_ANGLE,
+    "supervisor.guard_exit_margin_m": P_SUP_MARGIN,
+    "supervisor.min_reorient_s": P_SUP_MIN_REORIENT,
+    "supervisor.min_turn_rad": P_SUP_MIN_TURN,
+    "supervisor.small_orbit_m": P_SUP_SMALL_ORBIT,
+    "supervisor.stuck_s": P_SUP_STUCK,
+    "supervisor.retarget_rad": P_SUP_RETARGET,
+    "supervisor.retarget_crisp_rad": P_SUP_RETARGET_CRISP,
+    "supervisor.crisp_response": P_SUP_CRISP,
+    "supervisor.plain_zone_after_rad": P_SUP_PLAIN_AFTER,
+    "limits.v_max_mps": P_V_MAX,
+    "limits.omega_max_radps": P_OMEGA_MAX,
 }
 _INT_FIELDS: dict[str, int] = {
-    "kalman.first_beam_deg": Q_FIRST_BEAM, "kalman.last_beam_deg": Q_LAST_BEAM,
-    "loss.lost_window_deg": Q_LOST_WINDOW, "loss.min_valid_beams": Q_MIN_VALID,
-    "kalman.max_rejected_steps": Q_MAX_REJECTED, "frozen_scan_count": Q_FROZEN_COUNT,
-    "kalman.predict_rate": Q_PREDICT_RATE, "curvature_correction": Q_CURVATURE,
+    "kalman.first_beam_deg": Q_FIRST_BEAM,
+    "kalman.last_beam_deg": Q_LAST_BEAM,
+    "loss.lost_window_deg": Q_LOST_WINDOW,
+    "loss.min_valid_beams": Q_MIN_VALID,
+    "kalman.max_rejected_steps": Q_MAX_REJECTED,
+    "frozen_scan_count": Q_FROZEN_COUNT,
+    "kalman.predict_rate": Q_PREDICT_RATE,
+    "curvature_correction": Q_CURVATURE,
     "guard.min_points": Q_GUARD_MIN_POINTS,
 }
 # leaves encoded by hand below
-_ENCODED = ("side", "distance_estimator", "circle_radius_m", "limits.accel_max_mps2",
-            *(f"rules.{f.name}" for f in dataclasses.fields(EngineeringRules)))
+_ENCODED = (
+    "side",
+    "distance_estimator",
+    "circle_radius_m",
+    "limits.accel_max_mps2",
+    *(f"rules.{f.name}" for f in dataclasses.fields(EngineeringRules)),
+)
 #: a frozen-scan count no scanner reaches: the watchdog switched off
 _NEVER = 2**62
 

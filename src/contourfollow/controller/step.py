@@ -51,8 +51,20 @@ E_THETA, E_RATE, E_D_WALL, E_THETA_ERR, E_D_ERR, E_VAR = range(6)
 
 
 @njit(cache=True)
-def watchdog(pf: np.ndarray, pi: np.ndarray, sf: np.ndarray, si: np.ndarray, ranges: np.ndarray, range_min: float,
-             range_max: float, stamp: float, ox: float, oy: float, oth: float, t: float) -> tuple[int, int]:
+def watchdog(
+    pf: np.ndarray,
+    pi: np.ndarray,
+    sf: np.ndarray,
+    si: np.ndarray,
+    ranges: np.ndarray,
+    range_min: float,
+    range_max: float,
+    stamp: float,
+    ox: float,
+    oy: float,
+    oth: float,
+    t: float,
+) -> tuple[int, int]:
     """``(reason, argument)`` to stop (bad odometry, stale or frozen scans) or (0, 0)."""
     if not (math.isfinite(ox) and math.isfinite(oy) and math.isfinite(oth)):
         return W_ODOMETRY, 0
@@ -84,7 +96,7 @@ def watchdog(pf: np.ndarray, pi: np.ndarray, sf: np.ndarray, si: np.ndarray, ran
     if not same:
         sf[S_REPEAT_HEADING] = oth
     sf[S_REPEATS_STAMP] = stamp
-    sf[S_LAST_RANGES:S_LAST_RANGES + nb] = ranges
+    sf[S_LAST_RANGES : S_LAST_RANGES + nb] = ranges
     si[T_LAST_N] = nb
     si[T_HAS_LAST] = 1
     if si[T_STAMP_REPEATS] + 1 >= pi[Q_FROZEN_COUNT]:
@@ -97,8 +109,9 @@ def watchdog(pf: np.ndarray, pi: np.ndarray, sf: np.ndarray, si: np.ndarray, ran
 
 
 @njit(cache=True)
-def stopped_status(sf: np.ndarray, si: np.ndarray, reason: int, arg: int, t: float, of: np.ndarray,
-                   oi: np.ndarray) -> None:
+def stopped_status(
+    sf: np.ndarray, si: np.ndarray, reason: int, arg: int, t: float, of: np.ndarray, oi: np.ndarray
+) -> None:
     """The current behaviour ends (supervisor and filter forgotten)."""
     si[T_SUP_SET] = 0
     si[T_KF_INIT] = 0
@@ -116,8 +129,17 @@ def stopped_status(sf: np.ndarray, si: np.ndarray, reason: int, arg: int, t: flo
 
 
 @njit(cache=True)
-def choose_side(pf: np.ndarray, pi: np.ndarray, n: int, xy: np.ndarray, b: np.ndarray, beam: np.ndarray, inc: float,
-                n_beams: int, heading: float) -> int:
+def choose_side(
+    pf: np.ndarray,
+    pi: np.ndarray,
+    n: int,
+    xy: np.ndarray,
+    b: np.ndarray,
+    beam: np.ndarray,
+    inc: float,
+    n_beams: int,
+    heading: float,
+) -> int:
     """The forced side, or the nearer visible wall (right when neither is)."""
     forced: int = pi[Q_SIDE]
     if forced != 0:
@@ -127,10 +149,30 @@ def choose_side(pf: np.ndarray, pi: np.ndarray, n: int, xy: np.ndarray, b: np.nd
     d = np.empty(2)
     for q, s in enumerate((RIGHT, LEFT)):
         d0, _, lost, _, _, _, _ = observe(
-            n, xy, b, beam, inc, n_beams, heading, s, pf[P_D_DES], pf[P_D_DES], pf[P_GUARD_LAT],
-            pi[Q_GUARD_MIN_POINTS], pi[Q_LAST_BEAM],
-            pi[Q_LOST_WINDOW], pi[Q_MIN_VALID], pf[P_LOSS_HIGH], pf[P_LOSS_LOW], pf[P_LOSS_MAX_FACTOR],
-            r, px, py, chord, ang)
+            n,
+            xy,
+            b,
+            beam,
+            inc,
+            n_beams,
+            heading,
+            s,
+            pf[P_D_DES],
+            pf[P_D_DES],
+            pf[P_GUARD_LAT],
+            pi[Q_GUARD_MIN_POINTS],
+            pi[Q_LAST_BEAM],
+            pi[Q_LOST_WINDOW],
+            pi[Q_MIN_VALID],
+            pf[P_LOSS_HIGH],
+            pf[P_LOSS_LOW],
+            pf[P_LOSS_MAX_FACTOR],
+            r,
+            px,
+            py,
+            chord,
+            ang,
+        )
         d[q] = d0 if (math.isfinite(d0) and not lost) else math.inf
     return LEFT if d[1] < d[0] else RIGHT
 
@@ -146,8 +188,9 @@ def wall_curvature(pf: np.ndarray, pi: np.ndarray, sf: np.ndarray, si: np.ndarra
 
 
 @njit(cache=True)
-def wall_angles(pf: np.ndarray, pi: np.ndarray, sf: np.ndarray, si: np.ndarray, angles: np.ndarray, chord: np.ndarray,
-                z: np.ndarray) -> None:
+def wall_angles(
+    pf: np.ndarray, pi: np.ndarray, sf: np.ndarray, si: np.ndarray, angles: np.ndarray, chord: np.ndarray, z: np.ndarray
+) -> None:
     """Per-beam wall angles for the filter, curvature-corrected when enabled."""
     first = pi[Q_FIRST_BEAM]
     kappa = wall_curvature(pf, pi, sf, si)
@@ -159,8 +202,17 @@ def wall_angles(pf: np.ndarray, pi: np.ndarray, sf: np.ndarray, si: np.ndarray, 
 
 
 @njit(cache=True)
-def line_distance(pf: np.ndarray, pi: np.ndarray, sf: np.ndarray, si: np.ndarray, px: np.ndarray, py: np.ndarray,
-                  angles: np.ndarray, theta_wall: float, theta_err: float) -> float:
+def line_distance(
+    pf: np.ndarray,
+    pi: np.ndarray,
+    sf: np.ndarray,
+    si: np.ndarray,
+    px: np.ndarray,
+    py: np.ndarray,
+    angles: np.ndarray,
+    theta_wall: float,
+    theta_err: float,
+) -> float:
     """Distance to the line along theta_wall through the centroid of the
     end-points that agree with it (beams 0..lost_window always), corrected for curvature."""
     nl = px.size
@@ -186,8 +238,18 @@ def line_distance(pf: np.ndarray, pi: np.ndarray, sf: np.ndarray, si: np.ndarray
 
 
 @njit(cache=True)
-def estimate_from_state(pf: np.ndarray, pi: np.ndarray, sf: np.ndarray, si: np.ndarray, px: np.ndarray, py: np.ndarray,
-                        angles: np.ndarray, d000: float, heading: float, est: np.ndarray) -> bool:
+def estimate_from_state(
+    pf: np.ndarray,
+    pi: np.ndarray,
+    sf: np.ndarray,
+    si: np.ndarray,
+    px: np.ndarray,
+    py: np.ndarray,
+    angles: np.ndarray,
+    d000: float,
+    heading: float,
+    est: np.ndarray,
+) -> bool:
     """The estimate from the filter's state, into ``est``; False when the filter has none yet."""
     if not si[T_KF_INIT]:
         return False
@@ -208,8 +270,20 @@ def estimate_from_state(pf: np.ndarray, pi: np.ndarray, sf: np.ndarray, si: np.n
 
 
 @njit(cache=True)
-def estimate(pf: np.ndarray, pi: np.ndarray, sf: np.ndarray, si: np.ndarray, z: np.ndarray, px: np.ndarray,
-             py: np.ndarray, angles: np.ndarray, d000: float, heading: float, t: float, est: np.ndarray) -> bool:
+def estimate(
+    pf: np.ndarray,
+    pi: np.ndarray,
+    sf: np.ndarray,
+    si: np.ndarray,
+    z: np.ndarray,
+    px: np.ndarray,
+    py: np.ndarray,
+    angles: np.ndarray,
+    d000: float,
+    heading: float,
+    t: float,
+    est: np.ndarray,
+) -> bool:
     """One filter cycle (update, or predict only when no beam has an angle)."""
     t_prev = sf[S_T_PREV]
     dt = pf[P_DT] if not math.isfinite(t_prev) or t <= t_prev else t - t_prev
@@ -221,9 +295,22 @@ def estimate(pf: np.ndarray, pi: np.ndarray, sf: np.ndarray, si: np.ndarray, z: 
 
 
 @njit(cache=True)
-def law(pf: np.ndarray, pi: np.ndarray, sf: np.ndarray, si: np.ndarray, has_est: bool, est: np.ndarray, heading: float,
-        t: float, sign: int, n: int, xy: np.ndarray, beam: np.ndarray, inc: float, n_beams: int
-        ) -> tuple[float, float]:
+def law(
+    pf: np.ndarray,
+    pi: np.ndarray,
+    sf: np.ndarray,
+    si: np.ndarray,
+    has_est: bool,
+    est: np.ndarray,
+    heading: float,
+    t: float,
+    sign: int,
+    n: int,
+    xy: np.ndarray,
+    beam: np.ndarray,
+    inc: float,
+    n_beams: int,
+) -> tuple[float, float]:
     """The command of the current behaviour, ``(v, omega)`` before clipping."""
     mode = si[T_SUP_MODE]
     if mode == REORIENT:
@@ -236,21 +323,33 @@ def law(pf: np.ndarray, pi: np.ndarray, sf: np.ndarray, si: np.ndarray, has_est:
             # the wall law about the tangent at the nearest point of the contour (rules.contour_circle)
             rho = beta = math.nan
             if pi[Q_CONTOUR_CIRCLE]:
-                rho, beta = nearest_side_point(n, xy, beam, inc, n_beams, sign, pf[P_LOSS_MAX_FACTOR] * pf[P_D_DES],
-                                               FOV_EDGE_RAD)
+                rho, beta = nearest_side_point(
+                    n, xy, beam, inc, n_beams, sign, pf[P_LOSS_MAX_FACTOR] * pf[P_D_DES], FOV_EDGE_RAD
+                )
             if math.isfinite(rho):
                 theta_err = wrap_angle(beta + sign * _HALF_PI)
-                return wall_following(theta_err, radius - rho, orbit_rate(theta_err, rho, v, sign), v, sign,
-                                      pf[P_WALL_K], pf[P_WALL_KTH], pf[P_WALL_K1], pf[P_WALL_DS])
+                return wall_following(
+                    theta_err,
+                    radius - rho,
+                    orbit_rate(theta_err, rho, v, sign),
+                    v,
+                    sign,
+                    pf[P_WALL_K],
+                    pf[P_WALL_KTH],
+                    pf[P_WALL_K1],
+                    pf[P_WALL_DS],
+                )
         ref = circle_reference(sf[S_SUP_THETA0], sf[S_SUP_ENTERED], t, v, radius, sign)
-        return v, circle_rate(v, radius, sign) + heading_regulator(wrap_angle(ref - heading), pf[P_TURN_K],
-                                                                   pf[P_TURN_KTH])
+        return v, circle_rate(v, radius, sign) + heading_regulator(
+            wrap_angle(ref - heading), pf[P_TURN_K], pf[P_TURN_KTH]
+        )
     if not has_est:
         return v, 0.0
     if not math.isfinite(est[E_D_ERR]):  # following, no wall in this scan: hold the last estimate's heading
         return v, heading_regulator(est[E_THETA_ERR], pf[P_TURN_K], pf[P_TURN_KTH])
-    return wall_following(est[E_THETA_ERR], est[E_D_ERR], est[E_RATE], v, sign, pf[P_WALL_K], pf[P_WALL_KTH],
-                          pf[P_WALL_K1], pf[P_WALL_DS])
+    return wall_following(
+        est[E_THETA_ERR], est[E_D_ERR], est[E_RATE], v, sign, pf[P_WALL_K], pf[P_WALL_KTH], pf[P_WALL_K1], pf[P_WALL_DS]
+    )
 
 
 @njit(cache=True)
@@ -264,9 +363,27 @@ def clip(pf: np.ndarray, v: float, omega: float) -> tuple[float, float, bool]:
 
 
 @njit(cache=True)
-def step(pf: np.ndarray, pi: np.ndarray, sf: np.ndarray, si: np.ndarray, ranges: np.ndarray, angle_min: float,
-         inc: float, range_min: float, range_max: float, stamp: float, ox: float, oy: float, oth: float, t: float,
-         of: np.ndarray, oi: np.ndarray, ob: np.ndarray, want_obs: bool, directions: np.ndarray) -> None:
+def step(
+    pf: np.ndarray,
+    pi: np.ndarray,
+    sf: np.ndarray,
+    si: np.ndarray,
+    ranges: np.ndarray,
+    angle_min: float,
+    inc: float,
+    range_min: float,
+    range_max: float,
+    stamp: float,
+    ox: float,
+    oy: float,
+    oth: float,
+    t: float,
+    of: np.ndarray,
+    oi: np.ndarray,
+    ob: np.ndarray,
+    want_obs: bool,
+    directions: np.ndarray,
+) -> None:
     """Perception -> estimation -> supervisor -> law for one robot (``directions``: the
     scan layout's beam_directions table, or an empty (3, 0) array)."""
     _kresponse.measure(sf, oth, t)
@@ -280,8 +397,9 @@ def step(pf: np.ndarray, pi: np.ndarray, sf: np.ndarray, si: np.ndarray, ranges:
         directions = beam_directions(n_beams, angle_min, inc, pf[P_MOUNT_TH])
     if pi[Q_CLOSE_GAPS]:
         ranges = close_gaps(ranges, range_min, range_max, inc_abs, directions, 2.0 * pf[P_GUARD_LAT])
-    n, xy, b, beam = scan_points(ranges, angle_min, inc, range_min, range_max, pf[P_MOUNT_X], pf[P_MOUNT_Y],
-                                 pf[P_MOUNT_TH], directions)
+    n, xy, b, beam = scan_points(
+        ranges, angle_min, inc, range_min, range_max, pf[P_MOUNT_X], pf[P_MOUNT_Y], pf[P_MOUNT_TH], directions
+    )
     heading = oth
     if si[T_SIDE] == 0:
         si[T_SIDE] = choose_side(pf, pi, n, xy, b, beam, inc_abs, n_beams, heading)
@@ -298,10 +416,30 @@ def step(pf: np.ndarray, pi: np.ndarray, sf: np.ndarray, si: np.ndarray, ranges:
     nl = pi[Q_LAST_BEAM] + 1
     r, px, py, chord, angles = np.empty(nl), np.empty(nl), np.empty(nl), np.empty(nl), np.empty(nl)
     d0, stat, lost, found, hit, impact, impact_r = observe(
-        n, xy, b, beam, inc_abs, n_beams, heading, sign, pf[P_D_DES], d_front, pf[P_GUARD_LAT],
-        pi[Q_GUARD_MIN_POINTS], pi[Q_LAST_BEAM],
-        pi[Q_LOST_WINDOW], pi[Q_MIN_VALID], pf[P_LOSS_HIGH], pf[P_LOSS_LOW], pf[P_LOSS_MAX_FACTOR],
-        r, px, py, chord, angles)
+        n,
+        xy,
+        b,
+        beam,
+        inc_abs,
+        n_beams,
+        heading,
+        sign,
+        pf[P_D_DES],
+        d_front,
+        pf[P_GUARD_LAT],
+        pi[Q_GUARD_MIN_POINTS],
+        pi[Q_LAST_BEAM],
+        pi[Q_LOST_WINDOW],
+        pi[Q_MIN_VALID],
+        pf[P_LOSS_HIGH],
+        pf[P_LOSS_LOW],
+        pf[P_LOSS_MAX_FACTOR],
+        r,
+        px,
+        py,
+        chord,
+        angles,
+    )
     grown = hit
     if mode_now == REORIENT:
         margin = pf[P_SUP_MARGIN]
@@ -328,8 +466,13 @@ def step(pf: np.ndarray, pi: np.ndarray, sf: np.ndarray, si: np.ndarray, ranges:
     has_est = estimate(pf, pi, sf, si, z, px, py, angles, d0, heading, t, est)
     d_wall = est[E_D_WALL] if has_est else math.nan
     last_d_wall = sf[S_LAST_D_WALL]
-    if mode_now == WF and math.isfinite(last_d_wall) and math.isfinite(d_wall) and not lost and \
-            (abs(d_wall - last_d_wall) > pf[P_LOSS_JUMP] or last_d_wall <= pf[P_LOSS_DRIFT] * pf[P_D_DES] < d_wall):
+    if (
+        mode_now == WF
+        and math.isfinite(last_d_wall)
+        and math.isfinite(d_wall)
+        and not lost
+        and (abs(d_wall - last_d_wall) > pf[P_LOSS_JUMP] or last_d_wall <= pf[P_LOSS_DRIFT] * pf[P_D_DES] < d_wall)
+    ):
         lost, found = True, False  # the fused distance jumped or drifted out
     if mode_now == WF and math.isfinite(d_wall) and not lost:  # a side point nearer than the wall line
         rho = nearest_side_point(n, xy, beam, inc_abs, n_beams, sign, pf[P_LOSS_MAX_FACTOR] * pf[P_D_DES], 0.0)[0]
@@ -343,9 +486,26 @@ def step(pf: np.ndarray, pi: np.ndarray, sf: np.ndarray, si: np.ndarray, ranges:
         track_orbit(sf, ox, oy, heading, radius)
     small = pi[Q_SMALL_ORBIT] != 0 and orbit_closed(sf, radius)
     raw = wrap_angle(circular_mean(z, z.size) - heading) if count_finite(z, z.size) > 0 else math.nan
-    switched = transition(pf, sf, si, t, heading, hit, grown, impact, lost, found,
-                          est[E_D_ERR] if has_est else math.nan, raw, sign, sf[S_LAST_D_ERR], ox, oy, small,
-                          _kresponse.fraction(sf) >= pf[P_SUP_CRISP])
+    switched = transition(
+        pf,
+        sf,
+        si,
+        t,
+        heading,
+        hit,
+        grown,
+        impact,
+        lost,
+        found,
+        est[E_D_ERR] if has_est else math.nan,
+        raw,
+        sign,
+        sf[S_LAST_D_ERR],
+        ox,
+        oy,
+        small,
+        _kresponse.fraction(sf) >= pf[P_SUP_CRISP],
+    )
     if switched and si[T_SUP_MODE] == WF:
         for k in range(z.size):  # a new wall: the angles without the curvature correction
             z[k] = angles[pi[Q_FIRST_BEAM] + k]
@@ -387,26 +547,92 @@ def shared_directions(pf: np.ndarray, rows: np.ndarray, n_beams: int, angle_min:
 
 
 @njit(cache=True)
-def step_rows(pf: np.ndarray, pi: np.ndarray, sf: np.ndarray, si: np.ndarray, rows: np.ndarray, ranges: np.ndarray,
-              odom: np.ndarray, angle_min: float, inc: float, range_min: float, range_max: float, stamp: float,
-              t: float, of: np.ndarray, oi: np.ndarray) -> None:
+def step_rows(
+    pf: np.ndarray,
+    pi: np.ndarray,
+    sf: np.ndarray,
+    si: np.ndarray,
+    rows: np.ndarray,
+    ranges: np.ndarray,
+    odom: np.ndarray,
+    angle_min: float,
+    inc: float,
+    range_min: float,
+    range_max: float,
+    stamp: float,
+    t: float,
+    of: np.ndarray,
+    oi: np.ndarray,
+) -> None:
     """Step bank rows ``rows[q]`` with scan ``ranges[q]`` and odometry ``odom[q]``, outputs in row q."""
     ob = np.empty((N_OB, 1))
     directions = shared_directions(pf, rows, ranges.shape[1], angle_min, inc)
     for q in range(rows.size):
         j = rows[q]
-        step(pf[j], pi[j], sf[j], si[j], ranges[q], angle_min, inc, range_min, range_max, stamp,
-             odom[q, 0], odom[q, 1], odom[q, 2], t, of[q], oi[q], ob, False, directions)
+        step(
+            pf[j],
+            pi[j],
+            sf[j],
+            si[j],
+            ranges[q],
+            angle_min,
+            inc,
+            range_min,
+            range_max,
+            stamp,
+            odom[q, 0],
+            odom[q, 1],
+            odom[q, 2],
+            t,
+            of[q],
+            oi[q],
+            ob,
+            False,
+            directions,
+        )
 
 
 @njit(cache=True, parallel=True)
-def step_rows_parallel(pf: np.ndarray, pi: np.ndarray, sf: np.ndarray, si: np.ndarray, rows: np.ndarray,
-                       ranges: np.ndarray, odom: np.ndarray, angle_min: float, inc: float, range_min: float,
-                       range_max: float, stamp: float, t: float, of: np.ndarray, oi: np.ndarray) -> None:
+def step_rows_parallel(
+    pf: np.ndarray,
+    pi: np.ndarray,
+    sf: np.ndarray,
+    si: np.ndarray,
+    rows: np.ndarray,
+    ranges: np.ndarray,
+    odom: np.ndarray,
+    angle_min: float,
+    inc: float,
+    range_min: float,
+    range_max: float,
+    stamp: float,
+    t: float,
+    of: np.ndarray,
+    oi: np.ndarray,
+) -> None:
     """:func:`step_rows` spread over numba's threads (robots are independent)."""
     ob = np.empty((N_OB, 1))
     directions = shared_directions(pf, rows, ranges.shape[1], angle_min, inc)
     for q in prange(rows.size):
         j = rows[q]
-        step(pf[j], pi[j], sf[j], si[j], ranges[q], angle_min, inc, range_min, range_max, stamp,
-             odom[q, 0], odom[q, 1], odom[q, 2], t, of[q], oi[q], ob, False, directions)
+        step(
+            pf[j],
+            pi[j],
+            sf[j],
+            si[j],
+            ranges[q],
+            angle_min,
+            inc,
+            range_min,
+            range_max,
+            stamp,
+            odom[q, 0],
+            odom[q, 1],
+            odom[q, 2],
+            t,
+            of[q],
+            oi[q],
+            ob,
+            False,
+            directions,
+        )

@@ -78,8 +78,18 @@ _NAN = math.nan
 
 
 @njit(cache=True)
-def set_state(sf: np.ndarray, si: np.ndarray, mode: int, entered_s: float, reason: int, reason_arg: int,
-              d_err_lost: float, target: float, theta0: float, searching: bool) -> None:
+def set_state(
+    sf: np.ndarray,
+    si: np.ndarray,
+    mode: int,
+    entered_s: float,
+    reason: int,
+    reason_arg: int,
+    d_err_lost: float,
+    target: float,
+    theta0: float,
+    searching: bool,
+) -> None:
     """Enter behaviour ``mode`` at ``entered_s`` for reason (``reason``, ``reason_arg``); the fields not
     given take their defaults."""
     si[T_SUP_SET] = 1
@@ -149,10 +159,26 @@ def reorientation_target(impact: float, sign: int, heading: float, min_turn: flo
 
 
 @njit(cache=True)
-def transition(pf: np.ndarray, sf: np.ndarray, si: np.ndarray, t_s: float, heading: float, guard_hit: bool,
-               guard_hit_grown: bool, impact: float, wall_lost: bool, wall_found: bool, d_err: float,
-               theta_err_raw: float, sign: int, last_d_err: float, x: float, y: float, small_object: bool,
-               crisp: bool) -> bool:
+def transition(
+    pf: np.ndarray,
+    sf: np.ndarray,
+    si: np.ndarray,
+    t_s: float,
+    heading: float,
+    guard_hit: bool,
+    guard_hit_grown: bool,
+    impact: float,
+    wall_lost: bool,
+    wall_found: bool,
+    d_err: float,
+    theta_err_raw: float,
+    sign: int,
+    last_d_err: float,
+    x: float,
+    y: float,
+    small_object: bool,
+    crisp: bool,
+) -> bool:
     """One step of the switching logic in place; returns whether the mode changed."""
     mode = si[T_SUP_MODE]
     dwell = t_s - sf[S_SUP_ENTERED]

@@ -47,8 +47,9 @@ class ErrorStats:
         v = v[np.isfinite(v)]
         if v.size == 0:
             return cls(math.nan, math.nan, math.nan, math.nan, 0)
-        return cls(float(v.mean()), float(np.sqrt(np.mean(v**2))), float(np.percentile(v, 95)), float(v.max()),
-                   int(v.size))
+        return cls(
+            float(v.mean()), float(np.sqrt(np.mean(v**2))), float(np.percentile(v, 95)), float(v.max()), int(v.size)
+        )
 
 
 @dataclass(frozen=True)
@@ -127,8 +128,15 @@ def winding_laps(xy: np.ndarray, centre_xy: tuple[float, float]) -> float:
     return float((ang[-1] - ang[0]) / (2 * math.pi))
 
 
-def compute(result: RunResult, *, scenario: str, seed: int, d_des_m: float,
-            lap_centre_xy: tuple[float, float] | None = None, rule: SettleRule = SettleRule()) -> Metrics:
+def compute(
+    result: RunResult,
+    *,
+    scenario: str,
+    seed: int,
+    d_des_m: float,
+    lap_centre_xy: tuple[float, float] | None = None,
+    rule: SettleRule = SettleRule(),
+) -> Metrics:
     """Metrics of one run.
 
     Parameters
@@ -145,8 +153,12 @@ def compute(result: RunResult, *, scenario: str, seed: int, d_des_m: float,
     err = np.abs(result.true_distance_m - d_des_m)
     settled = settled_mask(result, d_des_m, rule)
     dt = result.dt_s
-    names = {Mode.WALL_FOLLOWING: "wall_following", Mode.REORIENTATION: "reorientation", Mode.CIRCLE: "circle",
-             Mode.STOPPED: "stopped"}
+    names = {
+        Mode.WALL_FOLLOWING: "wall_following",
+        Mode.REORIENTATION: "reorientation",
+        Mode.CIRCLE: "circle",
+        Mode.STOPPED: "stopped",
+    }
     time_in_mode = {names[m]: float(np.count_nonzero(result.mode == int(m)) * dt) for m in names}
     xy = result.pose_true[:, :2]
     path = float(np.sum(np.hypot(*np.diff(xy, axis=0).T))) if xy.shape[0] > 1 else 0.0

@@ -80,8 +80,16 @@ def _draw_map(ax: Any, env: Any) -> None:
         res = float(env.resolution_m)
         ox, oy = (float(v) for v in env.origin_xy)
         h, w = occ.shape
-        ax.imshow(occ, origin="lower", cmap="Greys", vmin=0, vmax=1.6, interpolation="nearest",
-                  extent=(ox, ox + w * res, oy, oy + h * res), zorder=1)
+        ax.imshow(
+            occ,
+            origin="lower",
+            cmap="Greys",
+            vmin=0,
+            vmax=1.6,
+            interpolation="nearest",
+            extent=(ox, ox + w * res, oy, oy + h * res),
+            zorder=1,
+        )
 
 
 def _draw_path(ax: Any, out: RunOutput) -> None:
@@ -98,8 +106,13 @@ def _draw_path(ax: Any, out: RunOutput) -> None:
     handles.append(Line2D([], [], color="grey", marker=".", ls="", ms=3, label="laser contour"))
     s = out.start
     ax.plot([s.x_m], [s.y_m], marker="o", color="black", ms=7, zorder=5, ls="")
-    ax.annotate("", xy=(s.x_m + 0.6 * math.cos(s.theta_rad), s.y_m + 0.6 * math.sin(s.theta_rad)),
-                xytext=(s.x_m, s.y_m), arrowprops={"arrowstyle": "->", "color": "black", "lw": 1.5}, zorder=5)
+    ax.annotate(
+        "",
+        xy=(s.x_m + 0.6 * math.cos(s.theta_rad), s.y_m + 0.6 * math.sin(s.theta_rad)),
+        xytext=(s.x_m, s.y_m),
+        arrowprops={"arrowstyle": "->", "color": "black", "lw": 1.5},
+        zorder=5,
+    )
     handles.append(Line2D([], [], color="black", marker="o", ls="", label="start"))
     if r.collided and xy.shape[0]:
         ax.plot([xy[-1, 0]], [xy[-1, 1]], marker="x", color="red", ms=10, mew=2.5, zorder=6, ls="")
@@ -142,13 +155,13 @@ def _time_plots(axes: list[Any], out: RunOutput) -> None:
     ax.plot(t, np.degrees(r.theta_err_rad), color="tab:purple", lw=1.0)
     ax.axhline(0.0, color="black", lw=0.6, ls=":")
     ax.set_ylabel("theta~ (deg)")
-    omega_panel(axes[2], t, r.omega_cmd_radps, p.limits.omega_max_radps, "omega (rad/s)", lw=1.0,
-                label="omega command")
+    omega_panel(axes[2], t, r.omega_cmd_radps, p.limits.omega_max_radps, "omega (rad/s)", lw=1.0, label="omega command")
     mode_panel(axes, t, r.mode, "t (s)")
 
 
-def omega_panel(ax: Any, t: np.ndarray, omega_radps: np.ndarray, omega_max_radps: float, ylabel: str,
-                **style: Any) -> None:
+def omega_panel(
+    ax: Any, t: np.ndarray, omega_radps: np.ndarray, omega_max_radps: float, ylabel: str, **style: Any
+) -> None:
     """The turn-rate command (green, ``style``: line keywords) between dashed red lines at +-omega_max."""
     ax.plot(t, omega_radps, color="tab:green", **style)
     for sign in (1.0, -1.0):
@@ -212,8 +225,11 @@ def plot_run(out: RunOutput, path: str | Path, dpi: int = 110) -> Path:
     _map_axes(ax_map, out)
     _draw_path(ax_map, out)
     m = out.metrics
-    ax_map.set_title(f"{out.scenario.name}, seed {m.seed}: {m.duration_s:g} s, {m.side} side, "
-                     f"{'collided' if m.collided else 'no collision'}", fontsize=10)
+    ax_map.set_title(
+        f"{out.scenario.name}, seed {m.seed}: {m.duration_s:g} s, {m.side} side, "
+        f"{'collided' if m.collided else 'no collision'}",
+        fontsize=10,
+    )
     _time_plots(axes, out)
     return save_figure(fig, path, dpi)
 
@@ -224,8 +240,9 @@ def _palette_of(rgb: np.ndarray) -> Any:
     from PIL import Image
 
     blends = np.linspace(0.0, 1.0, 8)
-    swatch = np.array([[(1.0 - a) * np.ones(3) + a * np.array(to_rgb(c)) for a in blends]
-                       for c in MODE_COLOURS.values()])
+    swatch = np.array(
+        [[(1.0 - a) * np.ones(3) + a * np.array(to_rgb(c)) for a in blends] for c in MODE_COLOURS.values()]
+    )
     tile = np.repeat(np.repeat((swatch * 255).round().astype(np.uint8), 16, axis=0), 16, axis=1)
     strip = np.full((tile.shape[0], rgb.shape[1], 3), 255, np.uint8)
     strip[:, : min(tile.shape[1], rgb.shape[1])] = tile[:, : rgb.shape[1]]
@@ -288,8 +305,13 @@ def animate_run(out: RunOutput, path_gif: str | Path, fps: int = 10, max_frames:
     return path
 
 
-def plot_metric_vs_level(series: dict[str, dict[str, tuple[list[float], list[float]]]], label: str,
-                         baseline: float, path: str | Path, dpi: int = 90) -> Path:
+def plot_metric_vs_level(
+    series: dict[str, dict[str, tuple[list[float], list[float]]]],
+    label: str,
+    baseline: float,
+    path: str | Path,
+    dpi: int = 90,
+) -> Path:
     """One sweep metric against each fault's level: a panel per fault, a line per scenario (``all`` in black).
 
     ``series[fault][scenario] = (levels, values)``; ``baseline`` (the value with no fault) is a dashed line.
@@ -306,8 +328,9 @@ def plot_metric_vs_level(series: dict[str, dict[str, tuple[list[float], list[flo
     for i, fault in enumerate(faults):
         ax = fig.add_subplot(rows, cols, i + 1)
         for scen, (x, y) in series[fault].items():
-            style = {"color": "black", "linewidth": 2.0, "zorder": 3} if scen == "all" else {"linewidth": 1.0,
-                                                                                               "alpha": 0.8}
+            style = (
+                {"color": "black", "linewidth": 2.0, "zorder": 3} if scen == "all" else {"linewidth": 1.0, "alpha": 0.8}
+            )
             ax.plot(x, y, marker="o", markersize=3, label=scen, **style)
         if math.isfinite(baseline):
             ax.axhline(baseline, color="grey", linestyle="--", linewidth=1.0, label="no fault")
@@ -321,8 +344,13 @@ def plot_metric_vs_level(series: dict[str, dict[str, tuple[list[float], list[flo
     return save_figure(fig, path, dpi)
 
 
-def plot_path_overlay(env: Any, panels: list[tuple[str, dict[str, tuple[np.ndarray, bool]]]], path: str | Path,
-                      title: str = "", dpi: int = 90) -> Path:
+def plot_path_overlay(
+    env: Any,
+    panels: list[tuple[str, dict[str, tuple[np.ndarray, bool]]]],
+    path: str | Path,
+    title: str = "",
+    dpi: int = 90,
+) -> Path:
     """Write a figure of one world with several runs' paths overlaid, one panel per entry of ``panels``.
 
     Parameters
@@ -378,8 +406,10 @@ def plot_path_overlay(env: Any, panels: list[tuple[str, dict[str, tuple[np.ndarr
         if not wide or k == n - 1:
             ax.set_xlabel("x (m)")
     handles = [Line2D([], [], color=colours[label], lw=2, label=label) for label in labels]
-    handles += [Line2D([], [], color="black", marker="o", ls="", ms=4, label="start"),
-                Line2D([], [], color="red", marker="x", ls="", mew=2.2, label="collision")]
+    handles += [
+        Line2D([], [], color="black", marker="o", ls="", ms=4, label="start"),
+        Line2D([], [], color="red", marker="x", ls="", mew=2.2, label="collision"),
+    ]
     fig.legend(handles=handles, loc="outside lower center", ncol=min(len(handles), 6), fontsize=8)
     if title:
         fig.suptitle(title, fontsize=11)

@@ -33,8 +33,7 @@ def _map(ax: Any, res: ReplayResult) -> None:
     pts = res.endpoints_xy
     if pts.shape[0]:
         step = max(1, math.ceil(pts.shape[0] / MAX_POINTS))
-        ax.scatter(pts[::step, 0], pts[::step, 1], s=0.6, c="0.35", alpha=0.6, linewidths=0, zorder=2,
-                   rasterized=True)
+        ax.scatter(pts[::step, 0], pts[::step, 1], s=0.6, c="0.35", alpha=0.6, linewidths=0, zorder=2, rasterized=True)
     idx = np.flatnonzero(res.used)
     xy = res.pose[idx, :2]
     if idx.size >= 2:
@@ -72,10 +71,18 @@ def _time_plots(axes: list[Any], res: ReplayResult) -> None:
     ax.set_ylabel("distance (m)")
     ax.legend(loc="upper right", fontsize=7)
     ax = axes[1]
-    ax.plot(t, np.degrees(res.raw_angle_mean_rad()[used]), color="0.6", ls="", marker=".", ms=3,
-            label="raw (mean of the filter's beams)")
-    ax.plot(t, np.degrees(res.theta_wall_rad[used]), color="tab:purple", ls="", marker=".", ms=2.5,
-            label="fused theta_wall")
+    ax.plot(
+        t,
+        np.degrees(res.raw_angle_mean_rad()[used]),
+        color="0.6",
+        ls="",
+        marker=".",
+        ms=3,
+        label="raw (mean of the filter's beams)",
+    )
+    ax.plot(
+        t, np.degrees(res.theta_wall_rad[used]), color="tab:purple", ls="", marker=".", ms=2.5, label="fused theta_wall"
+    )
     ax.set_ylim(-185.0, 185.0)
     ax.set_yticks([-180, -90, 0, 90, 180])
     ax.set_ylabel("wall angle (deg)")
@@ -95,7 +102,10 @@ def plot_replay(res: ReplayResult, path: str | Path, dpi: int = 110) -> Path:
     fig, ax_map, axes = map_and_time_figure()
     _map(ax_map, res)
     side = {1: "right", -1: "left"}.get(int(res.side_sign[res.used][0]) if res.used.any() else 0, "no")
-    ax_map.set_title(f"replay of {res.name}: {int(res.used.sum())} of {res.n_scans} scans, {side} side, "
-                     f"d_des {res.params.d_des_m:.2f} m (open loop: the robot moves as recorded)", fontsize=10)
+    ax_map.set_title(
+        f"replay of {res.name}: {int(res.used.sum())} of {res.n_scans} scans, {side} side, "
+        f"d_des {res.params.d_des_m:.2f} m (open loop: the robot moves as recorded)",
+        fontsize=10,
+    )
     _time_plots(axes, res)
     return save_figure(fig, path, dpi)

@@ -45,9 +45,35 @@ from contourfollow.io.recording import Recording, poses_at, sort_by_stamp
 from contourfollow.types import Pose2D, Scan
 
 _KNOWN_KINDS = frozenset(
-    {"PARAM", "ODOM", "FLASER", "RLASER", "ROBOTLASER1", "ROBOTLASER2", "RAWLASER1", "RAWLASER2", "RAWLASER3",
-     "RAWLASER4", "SYNC", "TRUEPOS", "NEFF", "SONAR", "BUMPER", "GPSNMEA", "GPSGGA", "GPSRMC", "BASEVELOCITY",
-     "VECTORMOVE", "ROBOTVELOCITY", "FOLLOWTRAJECTORY", "ARMSTATE", "IMU", "MARKER", "SCANMARK", "POSITIONLASER"}
+    {
+        "PARAM",
+        "ODOM",
+        "FLASER",
+        "RLASER",
+        "ROBOTLASER1",
+        "ROBOTLASER2",
+        "RAWLASER1",
+        "RAWLASER2",
+        "RAWLASER3",
+        "RAWLASER4",
+        "SYNC",
+        "TRUEPOS",
+        "NEFF",
+        "SONAR",
+        "BUMPER",
+        "GPSNMEA",
+        "GPSGGA",
+        "GPSRMC",
+        "BASEVELOCITY",
+        "VECTORMOVE",
+        "ROBOTVELOCITY",
+        "FOLLOWTRAJECTORY",
+        "ARMSTATE",
+        "IMU",
+        "MARKER",
+        "SCANMARK",
+        "POSITIONLASER",
+    }
 )
 _LASERS = {
     "front": ("ROBOTLASER1", "FLASER", "RAWLASER1"),
@@ -115,21 +141,21 @@ def _floats(tokens: list[str]) -> np.ndarray:
 
 def _parse_flaser(toks: list[str]) -> _LaserLine:
     n = int(toks[1])
-    rest = toks[2 + n:]
+    rest = toks[2 + n :]
     if n < 0 or len(rest) < 7:
         raise ValueError("too few fields")
     p = [float(v) for v in rest[:7]]
-    return _LaserLine(p[6], _floats(toks[2:2 + n]), (p[0], p[1], p[2]), None, None)
+    return _LaserLine(p[6], _floats(toks[2 : 2 + n]), (p[0], p[1], p[2]), None, None)
 
 
 def _parse_laser_header(toks: list[str]) -> tuple[tuple[float, float, float, float], np.ndarray, list[str]]:
     start, fov, res, max_r = (float(v) for v in toks[2:6])
     n = int(toks[8])
-    ranges = _floats(toks[9:9 + n])
+    ranges = _floats(toks[9 : 9 + n])
     m = int(toks[9 + n])
     if n < 0 or m < 0:
         raise ValueError("negative count")
-    return (start, fov, res, max_r), ranges, toks[10 + n + m:]
+    return (start, fov, res, max_r), ranges, toks[10 + n + m :]
 
 
 def _parse_robotlaser(toks: list[str]) -> _LaserLine:
@@ -147,8 +173,14 @@ def _parse_rawlaser(toks: list[str]) -> _LaserLine:
     return _LaserLine(float(rest[0]), ranges, None, None, geometry)
 
 
-_PARSERS = {"FLASER": _parse_flaser, "RLASER": _parse_flaser, "ROBOTLASER1": _parse_robotlaser,
-            "ROBOTLASER2": _parse_robotlaser, "RAWLASER1": _parse_rawlaser, "RAWLASER2": _parse_rawlaser}
+_PARSERS = {
+    "FLASER": _parse_flaser,
+    "RLASER": _parse_flaser,
+    "ROBOTLASER1": _parse_robotlaser,
+    "ROBOTLASER2": _parse_robotlaser,
+    "RAWLASER1": _parse_rawlaser,
+    "RAWLASER2": _parse_rawlaser,
+}
 
 
 def _param_float(params: dict[str, str], name: str) -> float | None:
@@ -331,6 +363,11 @@ def read_carmen(
         if still:
             warnings.append(f"{still} scans have no pose (no ODOM within {odom_tolerance_s:g} s)")
     return Recording.build(
-        scans, poses, source=path, warnings=warnings, laser_mount=mount,
-        odom_stamps_s=odom_arr[:, 0], odom_poses=odom_arr[:, 1:],
+        scans,
+        poses,
+        source=path,
+        warnings=warnings,
+        laser_mount=mount,
+        odom_stamps_s=odom_arr[:, 0],
+        odom_poses=odom_arr[:, 1:],
     )

@@ -93,8 +93,9 @@ def log_format(path: str | Path) -> str:
         wanted = "a CARMEN log (text or gzip)" if "text" in expected else KINDS[next(iter(expected))]
         raise InputError(f"{path} is named like {wanted} but holds {KINDS[kind]}")
     if kind == "binary":
-        raise InputError(f"{path} holds {KINDS[kind]}; expected a CARMEN log (.log, .log.gz) or a ROS bag "
-                         "(.bag, .db3, .mcap)")
+        raise InputError(
+            f"{path} holds {KINDS[kind]}; expected a CARMEN log (.log, .log.gz) or a ROS bag (.bag, .db3, .mcap)"
+        )
     return "carmen" if kind in ("text", "gzip") else kind
 
 

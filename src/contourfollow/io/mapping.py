@@ -84,8 +84,12 @@ class MappingParams:
         _positive(self, "resolution_m", "max_range_m")
         _check(self, "resolution_m", self.resolution_m <= 10.0, "in (0, 10]")
         _check(self, "occupied_ratio", 0.0 < self.occupied_ratio <= 1.0, "in (0, 1]")
-        _check(self, "free_ratio", 0.0 <= self.free_ratio <= self.occupied_ratio,
-               f"in [0, occupied_ratio = {self.occupied_ratio}]")
+        _check(
+            self,
+            "free_ratio",
+            0.0 <= self.free_ratio <= self.occupied_ratio,
+            f"in [0, occupied_ratio = {self.occupied_ratio}]",
+        )
         _check(self, "min_visits", self.min_visits >= 1, ">= 1")
         _check(self, "no_return_m", math.isfinite(self.no_return_m) and self.no_return_m >= 0.0, ">= 0")
         _check(self, "margin_m", math.isfinite(self.margin_m) and self.margin_m >= 0.0, ">= 0")
@@ -124,8 +128,10 @@ class GridMap:
 
     def counts(self) -> dict[str, int]:
         """Number of free, occupied and unknown cells."""
-        return {name: int(np.count_nonzero(self.labels == code))
-                for name, code in (("free", FREE), ("occupied", OCCUPIED), ("unknown", UNKNOWN))}
+        return {
+            name: int(np.count_nonzero(self.labels == code))
+            for name, code in (("free", FREE), ("occupied", OCCUPIED), ("unknown", UNKNOWN))
+        }
 
 
 def ray_cells(start: np.ndarray, end: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -246,8 +252,9 @@ def map_from_scans(
     if poses.shape != (len(scans), 3):
         raise InputError(f"poses must have shape ({len(scans)}, 3); got {poses.shape}")
     good = np.all(np.isfinite(poses), axis=1)
-    beams = [_beams(s, compose(Pose2D(*p), laser_mount), params)
-             for s, p, ok in zip(scans, poses, good, strict=False) if ok]
+    beams = [
+        _beams(s, compose(Pose2D(*p), laser_mount), params) for s, p, ok in zip(scans, poses, good, strict=False) if ok
+    ]
     beams = [b for b in beams if b[1].shape[0]]
     if not beams:
         raise InputError(f"none of the {len(scans)} scans has a finite pose and a usable beam")
@@ -256,8 +263,10 @@ def map_from_scans(
     lo = np.round(np.floor((pts.min(axis=0) - params.margin_m) / res) * res, 9)  # a multiple of res, printed short
     w, h = (int(v) for v in np.ceil((pts.max(axis=0) + params.margin_m - lo) / res) + 1)
     if w * h > _MAX_CELLS:
-        raise InputError(f"the map would be {w} x {h} cells (more than {_MAX_CELLS:.0e}); "
-                         f"raise resolution_m (got {res}) or lower max_range_m (got {params.max_range_m})")
+        raise InputError(
+            f"the map would be {w} x {h} cells (more than {_MAX_CELLS:.0e}); "
+            f"raise resolution_m (got {res}) or lower max_range_m (got {params.max_range_m})"
+        )
     hits: np.ndarray = np.zeros(h * w, dtype=np.int64)
     misses: np.ndarray = np.zeros(h * w, dtype=np.int64)
     batch: list[tuple[np.ndarray, np.ndarray, np.ndarray]] = []
@@ -271,12 +280,25 @@ def map_from_scans(
             if progress is not None:
                 progress((i + 1) / len(beams))
     hits, misses = hits.reshape(h, w), misses.reshape(h, w)
-    return GridMap(hits, misses, classify(hits, misses, params), res, (float(lo[0]), float(lo[1])),
-                   len(beams), int(np.count_nonzero(~good)))
+    return GridMap(
+        hits,
+        misses,
+        classify(hits, misses, params),
+        res,
+        (float(lo[0]), float(lo[1])),
+        len(beams),
+        int(np.count_nonzero(~good)),
+    )
 
 
-def _accumulate(batch: list[tuple[np.ndarray, np.ndarray, np.ndarray]], lo: np.ndarray, res: float, w: int,
-                hits: np.ndarray, misses: np.ndarray) -> None:
+def _accumulate(
+    batch: list[tuple[np.ndarray, np.ndarray, np.ndarray]],
+    lo: np.ndarray,
+    res: float,
+    w: int,
+    hits: np.ndarray,
+    misses: np.ndarray,
+) -> None:
     """Add the hits and misses of a batch of scans to the flat count arrays (in place)."""
     ends = np.concatenate([b[1] for b in batch])
     starts = np.concatenate([np.broadcast_to(b[0], b[1].shape) for b in batch])
@@ -301,8 +323,9 @@ def classify(hits: np.ndarray, misses: np.ndarray, params: MappingParams) -> np.
     return labels
 
 
-def map_from_recording(recording: Recording, params: MappingParams | None = None,
-                       progress: Callable[[float], None] | None = None) -> GridMap:
+def map_from_recording(
+    recording: Recording, params: MappingParams | None = None, progress: Callable[[float], None] | None = None
+) -> GridMap:
     """:func:`map_from_scans` of a :class:`contourfollow.io.recording.Recording` (its scans, poses and mount)."""
     return map_from_scans(recording.scans, recording.poses, recording.laser_mount, params, progress)
 
@@ -320,5 +343,7 @@ def map_pgm(grid: GridMap) -> bytes:
 def map_yaml(grid: GridMap, image_name: str) -> str:
     """The map_server YAML that goes with :func:`map_pgm` written as ``image_name`` (beside the YAML)."""
     ox, oy = grid.origin_xy
-    return (f"image: {image_name}\nresolution: {grid.resolution_m!r}\norigin: [{ox!r}, {oy!r}, 0.0]\n"
-            "negate: 0\noccupied_thresh: 0.65\nfree_thresh: 0.196\nmode: trinary\n")
+    return (
+        f"image: {image_name}\nresolution: {grid.resolution_m!r}\norigin: [{ox!r}, {oy!r}, 0.0]\n"
+        "negate: 0\noccupied_thresh: 0.65\nfree_thresh: 0.196\nmode: trinary\n"
+    )

@@ -132,8 +132,17 @@ def _latched_qos() -> Any:
     from rosbags.interfaces import Qos, QosDurability, QosHistory, QosLiveliness, QosReliability, QosTime
 
     forever = QosTime(2147483647, 4294967295)
-    return Qos(QosHistory.KEEP_LAST, 1, QosReliability.RELIABLE, QosDurability.TRANSIENT_LOCAL, forever, forever,
-               QosLiveliness.AUTOMATIC, forever, False)
+    return Qos(
+        QosHistory.KEEP_LAST,
+        1,
+        QosReliability.RELIABLE,
+        QosDurability.TRANSIENT_LOCAL,
+        forever,
+        forever,
+        QosLiveliness.AUTOMATIC,
+        forever,
+        False,
+    )
 
 
 def _write_steps(sink: _Sink, steps: Iterable[BagStep], laser_mount: Pose2D, topics: BagTopics) -> int:
@@ -161,11 +170,18 @@ def _write_steps(sink: _Sink, steps: Iterable[BagStep], laser_mount: Pose2D, top
             sink.write(conns["tf_static"], t_ns, rosmsg.tf_message([mount], ts))
         odom_tf = rosmsg.pose_to_transform(t, step.odom_pose, topics.odom_frame, topics.base_frame, ts)
         sink.write(conns["tf"], t_ns, rosmsg.tf_message([odom_tf], ts))
-        odom = rosmsg.pose_to_odometry(t, step.odom_pose, step.odom_twist, ts, topics.odom_frame, topics.base_frame,
-                                       seq=count - 1)
+        odom = rosmsg.pose_to_odometry(
+            t, step.odom_pose, step.odom_twist, ts, topics.odom_frame, topics.base_frame, seq=count - 1
+        )
         sink.write(conns["odom"], t_ns, odom)
-        scan = Scan(step.scan.ranges_m, step.scan.angle_min_rad, step.scan.angle_increment_rad,
-                    step.scan.range_min_m, step.scan.range_max_m, t)
+        scan = Scan(
+            step.scan.ranges_m,
+            step.scan.angle_min_rad,
+            step.scan.angle_increment_rad,
+            step.scan.range_min_m,
+            step.scan.range_max_m,
+            t,
+        )
         sink.write(conns["scan"], t_ns, rosmsg.scan_to_msg(scan, ts, topics.laser_frame, seq=count - 1))
         sink.write(conns["cmd"], t_ns, rosmsg.command_to_twist(step.cmd, ts))
         sink.write(conns["status"], t_ns, rosmsg.string_msg(step.status_json, ts))
@@ -302,8 +318,17 @@ def read_bag(
     ros1 = bag.suffix == ".bag"
     try:
         with AnyReader([bag], default_typestore=_typestore(ros1)) as reader:
-            return _read(reader, source, scan_topic, odom_topic, tf_topic, odom_frame, base_frame,
-                         pose_tolerance_s, max_interp_gap_s)
+            return _read(
+                reader,
+                source,
+                scan_topic,
+                odom_topic,
+                tf_topic,
+                odom_frame,
+                base_frame,
+                pose_tolerance_s,
+                max_interp_gap_s,
+            )
     except InputError:
         raise
     except Exception as err:  # rosbags raises several unrelated types for bad files
@@ -311,8 +336,15 @@ def read_bag(
 
 
 def _read(
-    reader: Any, source: Path, scan_topic: str, odom_topic: str | None, tf_topic: str, odom_frame: str,
-    base_frame: str, pose_tolerance_s: float, max_interp_gap_s: float,
+    reader: Any,
+    source: Path,
+    scan_topic: str,
+    odom_topic: str | None,
+    tf_topic: str,
+    odom_frame: str,
+    base_frame: str,
+    pose_tolerance_s: float,
+    max_interp_gap_s: float,
 ) -> Recording:
     topics = {c.topic: c.msgtype for c in reader.connections}
     if topics.get(scan_topic) != rosmsg.LASER_SCAN:
@@ -323,8 +355,11 @@ def _read(
     if odom_topic is not None and not use_odom:
         warnings.append(f"no Odometry topic {odom_topic!r}; poses from {odom_frame}->{base_frame} on {tf_topic!r}")
     wanted = {scan_topic, odom_topic if use_odom else tf_topic, "/tf_static", tf_topic}
-    conns = [c for c in reader.connections if c.topic in wanted and topics[c.topic] in
-             (rosmsg.LASER_SCAN, rosmsg.ODOMETRY, rosmsg.TF_MESSAGE)]
+    conns = [
+        c
+        for c in reader.connections
+        if c.topic in wanted and topics[c.topic] in (rosmsg.LASER_SCAN, rosmsg.ODOMETRY, rosmsg.TF_MESSAGE)
+    ]
     scans: list[Scan] = []
     scan_frame = ""
     zero_stamps = 0
@@ -367,8 +402,9 @@ def _read(
     stamps = np.array([s.stamp_s for s in scans])
     order_scans = np.argsort(stamps, kind="stable")
     poses = np.empty((len(scans), 3))
-    poses[order_scans] = poses_at(stamps[order_scans], t_arr, p_arr, tolerance_s=pose_tolerance_s,
-                                  max_interp_gap_s=max_interp_gap_s)
+    poses[order_scans] = poses_at(
+        stamps[order_scans], t_arr, p_arr, tolerance_s=pose_tolerance_s, max_interp_gap_s=max_interp_gap_s
+    )
     mount = IDENTITY
     if scan_frame and scan_frame != base_frame:
         if scan_frame in mounts:
@@ -378,6 +414,6 @@ def _read(
     missing = int(np.count_nonzero(~np.all(np.isfinite(poses), axis=1)))
     if missing and t_arr.size:
         warnings.append(f"{missing} scans have no pose within {pose_tolerance_s:g} s")
-    return Recording.build(scans, poses, source=source, warnings=warnings, laser_mount=mount,
-                           odom_stamps_s=t_arr, odom_poses=p_arr)
-
+    return Recording.build(
+        scans, poses, source=source, warnings=warnings, laser_mount=mount, odom_stamps_s=t_arr, odom_poses=p_arr
+    )

@@ -156,8 +156,10 @@ def msg_to_scan(msg: Any, stamp_s: float | None = None) -> Scan:
     if ranges.size > 1 and inc != 0.0 and all(math.isfinite(v) for v in (inc, a0, a1)):
         beams = (a1 - a0) / inc + 1.0
         if abs(ranges.size - beams) > 1.0 + 1e-6:
-            raise InputError(f"LaserScan has {ranges.size} ranges but its angles make {beams:.1f} beams (angle_min "
-                             f"{a0:.4f}, angle_max {a1:.4f}, angle_increment {inc:.6f} rad)")
+            raise InputError(
+                f"LaserScan has {ranges.size} ranges but its angles make {beams:.1f} beams (angle_min "
+                f"{a0:.4f}, angle_max {a1:.4f}, angle_increment {inc:.6f} rad)"
+            )
     return Scan(
         ranges,
         float(msg.angle_min),

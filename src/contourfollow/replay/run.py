@@ -92,32 +92,48 @@ class ReplayResult:
 
     def raw_angle_mean_rad(self) -> np.ndarray:
         """Circular mean of each scan's raw per-beam wall angles (NaN without any)."""
-        return np.array([circular_mean(np.ascontiguousarray(row, dtype=float), len(row))
-                         for row in self.raw_angles_rad], dtype=float)
+        return np.array(
+            [circular_mean(np.ascontiguousarray(row, dtype=float), len(row)) for row in self.raw_angles_rad],
+            dtype=float,
+        )
 
     def to_csv(self, path: str | Path, straight: np.ndarray | None = None) -> None:
         """Write one row per scan with fixed ``%.6f`` formatting; ``straight`` adds the straight-stretch flag."""
         cols: list[tuple[str, np.ndarray, str]] = [
-            ("t_s", self.t_s, "%.6f"), ("used", self.used, "%d"), ("n_beams", self.n_beams, "%d"),
-            ("x_m", self.pose[:, 0], "%.6f"), ("y_m", self.pose[:, 1], "%.6f"), ("theta_rad", self.pose[:, 2], "%.6f"),
-            ("v_cmd_mps", self.v_cmd_mps, "%.6f"), ("omega_cmd_radps", self.omega_cmd_radps, "%.6f"),
-            ("mode", self.mode, "%d"), ("side_sign", self.side_sign, "%d"),
-            ("d_wall_est_m", self.d_wall_est_m, "%.6f"), ("theta_err_rad", self.theta_err_rad, "%.6f"),
-            ("d_err_m", self.d_err_m, "%.6f"), ("theta_wall_rad", self.theta_wall_rad, "%.6f"),
+            ("t_s", self.t_s, "%.6f"),
+            ("used", self.used, "%d"),
+            ("n_beams", self.n_beams, "%d"),
+            ("x_m", self.pose[:, 0], "%.6f"),
+            ("y_m", self.pose[:, 1], "%.6f"),
+            ("theta_rad", self.pose[:, 2], "%.6f"),
+            ("v_cmd_mps", self.v_cmd_mps, "%.6f"),
+            ("omega_cmd_radps", self.omega_cmd_radps, "%.6f"),
+            ("mode", self.mode, "%d"),
+            ("side_sign", self.side_sign, "%d"),
+            ("d_wall_est_m", self.d_wall_est_m, "%.6f"),
+            ("theta_err_rad", self.theta_err_rad, "%.6f"),
+            ("d_err_m", self.d_err_m, "%.6f"),
+            ("theta_wall_rad", self.theta_wall_rad, "%.6f"),
             ("theta_wall_rate_radps", self.theta_wall_rate_radps, "%.6f"),
-            ("variance_rad2", self.variance_rad2, "%.6g"), ("saturated", self.saturated, "%d"),
-            ("d000_m", self.d000_m, "%.6f"), ("wall_found", self.wall_found, "%d"),
-            ("wall_lost", self.wall_lost, "%d"), ("guard_hit", self.guard_hit, "%d"),
+            ("variance_rad2", self.variance_rad2, "%.6g"),
+            ("saturated", self.saturated, "%d"),
+            ("d000_m", self.d000_m, "%.6f"),
+            ("wall_found", self.wall_found, "%d"),
+            ("wall_lost", self.wall_lost, "%d"),
+            ("guard_hit", self.guard_hit, "%d"),
             ("raw_angle_mean_rad", self.raw_angle_mean_rad(), "%.6f"),
             ("raw_beams", np.isfinite(self.raw_angles_rad).sum(axis=1), "%d"),
-            ("line_angle_rad", self.line_angle_rad, "%.6f"), ("line_rms_m", self.line_rms_m, "%.6f"),
+            ("line_angle_rad", self.line_angle_rad, "%.6f"),
+            ("line_rms_m", self.line_rms_m, "%.6f"),
         ]
         if straight is not None:
             cols.append(("straight", np.asarray(straight), "%d"))
-        table = np.column_stack([np.asarray(c[1], dtype=float) for c in cols]) if self.n_scans else \
-            np.zeros((0, len(cols)))
-        np.savetxt(path, table, fmt=[c[2] for c in cols], delimiter=",", header=",".join(c[0] for c in cols),
-                   comments="")
+        table = (
+            np.column_stack([np.asarray(c[1], dtype=float) for c in cols]) if self.n_scans else np.zeros((0, len(cols)))
+        )
+        np.savetxt(
+            path, table, fmt=[c[2] for c in cols], delimiter=",", header=",".join(c[0] for c in cols), comments=""
+        )
 
 
 def replay_params(
@@ -164,8 +180,9 @@ def typical_wall_distance(recording: Recording, side: str | None = None) -> tupl
     """
     sides = [Side.parse(side)] if side is not None else [Side.RIGHT, Side.LEFT]
     alphas = np.radians([0.0, 180.0])
-    d = np.array([perception.sample_ranges_of(perception.points_of(s, recording.laser_mount), alphas)
-                  for s in recording.scans]).reshape(-1, 2)
+    d = np.array(
+        [perception.sample_ranges_of(perception.points_of(s, recording.laser_mount), alphas) for s in recording.scans]
+    ).reshape(-1, 2)
     medians = {}
     for s in sides:
         col = d[:, 0 if s is Side.RIGHT else 1]
@@ -258,9 +275,23 @@ def replay(
     kal = params.kalman
     k = kal.last_beam_deg - kal.first_beam_deg + 1
     nan = np.full(n, np.nan)
-    out = {key: nan.copy() for key in ("v_cmd_mps", "omega_cmd_radps", "d_wall_est_m", "theta_err_rad", "d_err_m",
-                                       "theta_wall_rad", "theta_wall_rate_radps", "variance_rad2", "d000_m",
-                                       "line_angle_rad", "line_rms_m", "heading_change_rad")}
+    out = {
+        key: nan.copy()
+        for key in (
+            "v_cmd_mps",
+            "omega_cmd_radps",
+            "d_wall_est_m",
+            "theta_err_rad",
+            "d_err_m",
+            "theta_wall_rad",
+            "theta_wall_rate_radps",
+            "variance_rad2",
+            "d000_m",
+            "line_angle_rad",
+            "line_rms_m",
+            "heading_change_rad",
+        )
+    }
     raw = np.full((n, k), np.nan)
     mode = np.full(n, SKIPPED, np.int8)
     side_sign = np.zeros(n, np.int8)
@@ -282,17 +313,21 @@ def replay(
             prev_heading = pose.theta_rad
             e = st.estimate
             if e is not None:
-                for key, value in (("d_wall_est_m", e.d_wall_m), ("theta_err_rad", e.theta_err_rad),
-                                   ("d_err_m", e.d_err_m), ("theta_wall_rad", e.theta_wall_rad),
-                                   ("theta_wall_rate_radps", e.theta_wall_rate_radps),
-                                   ("variance_rad2", e.variance_rad2)):
+                for key, value in (
+                    ("d_wall_est_m", e.d_wall_m),
+                    ("theta_err_rad", e.theta_err_rad),
+                    ("d_err_m", e.d_err_m),
+                    ("theta_wall_rad", e.theta_wall_rad),
+                    ("theta_wall_rate_radps", e.theta_wall_rate_radps),
+                    ("variance_rad2", e.variance_rad2),
+                ):
                     out[key][i] = value
             obs = st.observation
             if obs is not None:
                 out["d000_m"][i] = obs.d000_m
                 flags["wall_found"][i], flags["wall_lost"][i] = obs.wall_found, obs.wall_lost
                 flags["guard_hit"][i] = obs.guard_hit
-                raw[i] = obs.beam_angles_rad[kal.first_beam_deg:kal.last_beam_deg + 1]
+                raw[i] = obs.beam_angles_rad[kal.first_beam_deg : kal.last_beam_deg + 1]
                 a, rms = line_fit(obs.points_xy_m)
                 out["line_angle_rad"][i] = wrap_angle(a + pose.theta_rad) if math.isfinite(a) else math.nan
                 out["line_rms_m"][i] = rms
@@ -304,13 +339,25 @@ def replay(
             progress((i + 1) / n)
     ev = list(zip(*events, strict=True)) if events else [(), (), (), ()]
     return ReplayResult(
-        name=name, fmt=fmt, source=str(recording.source or ""), params=params,
-        t_s=recording.stamps_s()[:n], pose=np.array(recording.poses[:n]),
-        n_beams=recording.beam_counts()[:n], mode=mode, side_sign=side_sign,
-        raw_angles_rad=raw, switch_t_s=np.array(ev[0], float), switch_from=np.array(ev[1], int),
-        switch_to=np.array(ev[2], int), switch_reason=tuple(ev[3]),
+        name=name,
+        fmt=fmt,
+        source=str(recording.source or ""),
+        params=params,
+        t_s=recording.stamps_s()[:n],
+        pose=np.array(recording.poses[:n]),
+        n_beams=recording.beam_counts()[:n],
+        mode=mode,
+        side_sign=side_sign,
+        raw_angles_rad=raw,
+        switch_t_s=np.array(ev[0], float),
+        switch_from=np.array(ev[1], int),
+        switch_to=np.array(ev[2], int),
+        switch_reason=tuple(ev[3]),
         endpoints_xy=np.concatenate(points) if points else np.empty((0, 2), np.float32),
-        warnings=recording.warnings, truncated=n < recording.n_scans, **out, **flags,
+        warnings=recording.warnings,
+        truncated=n < recording.n_scans,
+        **out,
+        **flags,
     )
 
 

@@ -63,8 +63,12 @@ def straight_scans(res: ReplayResult, rule: StraightRule) -> np.ndarray:
     """Per scan: whether it passes the per-scan tests of the rule (beams, line residual, heading change)."""
     beams = np.isfinite(res.raw_angles_rad).sum(axis=1)
     with np.errstate(invalid="ignore"):
-        return res.used & (beams >= rule.min_beams) & (res.line_rms_m <= rule.max_line_rms_m) & \
-            (res.heading_change_rad <= rule.max_heading_change_rad)
+        return (
+            res.used
+            & (beams >= rule.min_beams)
+            & (res.line_rms_m <= rule.max_line_rms_m)
+            & (res.heading_change_rad <= rule.max_heading_change_rad)
+        )
 
 
 def straight_stretches(res: ReplayResult, rule: StraightRule | None = None) -> list[tuple[int, int]]:
@@ -78,8 +82,11 @@ def straight_stretches(res: ReplayResult, rule: StraightRule | None = None) -> l
             i += 1
             continue
         j = i + 1
-        while j < n and ok[j] and abs(float(wrap_angle(res.line_angle_rad[j] - res.line_angle_rad[i]))) <= \
-                rule.max_wall_turn_rad:
+        while (
+            j < n
+            and ok[j]
+            and abs(float(wrap_angle(res.line_angle_rad[j] - res.line_angle_rad[i]))) <= rule.max_wall_turn_rad
+        ):
             j += 1
         if j - i >= rule.min_scans:
             out.append((i, j))
@@ -133,8 +140,10 @@ def filter_benefit(recording: Recording, res: ReplayResult, rule: StraightRule |
     fused = [fresh_fused(recording, res, a, b) for a, b in stretches]
     wf = [np.where(res.mode[a:b] == int(Mode.WALL_FOLLOWING), res.theta_wall_rad[a:b], np.nan) for a, b in stretches]
     wf = [g for g in wf if np.isfinite(g).sum() >= 2]
-    raw_wf = [np.where((res.mode[a:b] == int(Mode.WALL_FOLLOWING))[:, None], res.raw_angles_rad[a:b], np.nan)
-              for a, b in stretches]
+    raw_wf = [
+        np.where((res.mode[a:b] == int(Mode.WALL_FOLLOWING))[:, None], res.raw_angles_rad[a:b], np.nan)
+        for a, b in stretches
+    ]
     raw_wf = [g for g in raw_wf if np.isfinite(g).any(axis=1).sum() >= 2]
     s_raw, n_raw = _spread_deg(raw)
     s_fused, n_fused = _spread_deg(fused)
@@ -176,8 +185,9 @@ def mode_times(res: ReplayResult) -> tuple[dict[str, float], dict[str, int]]:
     return times, counts
 
 
-def replay_metrics(recording: Recording, res: ReplayResult, *, preset_name: str = "",
-                   rule: StraightRule | None = None) -> dict[str, Any]:
+def replay_metrics(
+    recording: Recording, res: ReplayResult, *, preset_name: str = "", rule: StraightRule | None = None
+) -> dict[str, Any]:
     """Everything ``metrics.json`` of ``contourfollow replay`` holds (see docs/replay.md for the keys)."""
     p = res.params
     times, counts = mode_times(res)

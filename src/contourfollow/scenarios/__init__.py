@@ -37,10 +37,33 @@ from contourfollow.io.inputs import check_keys, did_you_mean, read_yaml
 from contourfollow.sim.faults import FaultSet
 from contourfollow.types import Pose2D
 
-_KEYS = ("name", "description", "world", "map", "start", "duration_s", "controller", "robot", "lidar", "odometry",
-         "lap_centre", "acceptance", "seeds", "faults")
-_ACCEPT_KEYS = ("settled_p95_max_m", "collisions_max", "min_laps", "reach", "return_to", "min_path_fraction",
-                "max_idle_s", "idle_distance_m", "settled_p95_cells")
+_KEYS = (
+    "name",
+    "description",
+    "world",
+    "map",
+    "start",
+    "duration_s",
+    "controller",
+    "robot",
+    "lidar",
+    "odometry",
+    "lap_centre",
+    "acceptance",
+    "seeds",
+    "faults",
+)
+_ACCEPT_KEYS = (
+    "settled_p95_max_m",
+    "collisions_max",
+    "min_laps",
+    "reach",
+    "return_to",
+    "min_path_fraction",
+    "max_idle_s",
+    "idle_distance_m",
+    "settled_p95_cells",
+)
 
 
 @dataclass(frozen=True)
@@ -86,7 +109,10 @@ SHARED_ENV = "CONTOURFOLLOW_SHARED_DIR"
 
 #: Settings of a bare ROS map_server YAML run as a scenario (the real-map scenarios write the same ones).
 MAP_DEFAULTS: dict[str, Any] = {
-    "duration_s": 600.0, "v_mps": 0.3, "d_des_m": 0.4, "seeds": 5,
+    "duration_s": 600.0,
+    "v_mps": 0.3,
+    "d_des_m": 0.4,
+    "seeds": 5,
     "acceptance": {"settled_p95_max_m": 0.05, "settled_p95_cells": 1.0, "min_path_fraction": 0.6, "max_idle_s": 60.0},
 }
 
@@ -114,8 +140,9 @@ def list_scenarios() -> list[tuple[str, str]]:
     out = []
     for name in builtin_names():
         sc = load(name)
-        out.append((name, sc.description if sc.unavailable is None else f"{sc.description} [unavailable: "
-                                                                        f"{sc.unavailable}]"))
+        out.append(
+            (name, sc.description if sc.unavailable is None else f"{sc.description} [unavailable: {sc.unavailable}]")
+        )
     return out
 
 
@@ -149,8 +176,15 @@ def _from_map_yaml(path: Path) -> Scenario:
     d = MAP_DEFAULTS
     params = preset("default").with_overrides(v_mps=d["v_mps"], d_des_m=d["d_des_m"])
     return Scenario(
-        name=path.stem, description=f"map {path.name}", source=str(path), world=None, map_path=path, start=None,
-        duration_s=float(d["duration_s"]), controller=params, acceptance=Acceptance(**d["acceptance"]),
+        name=path.stem,
+        description=f"map {path.name}",
+        source=str(path),
+        world=None,
+        map_path=path,
+        start=None,
+        duration_s=float(d["duration_s"]),
+        controller=params,
+        acceptance=Acceptance(**d["acceptance"]),
         seeds=int(d["seeds"]),
     )
 
@@ -212,7 +246,8 @@ def _from_dict(data: dict[str, Any], path: Path) -> Scenario:
         lidar=dict(data.get("lidar") or {}),
         odometry=dict(data.get("odometry") or {}),
         lap_centre=cast("tuple[float, float]", _tuple(data["lap_centre"], 2, "lap_centre", path))
-        if "lap_centre" in data else None,
+        if "lap_centre" in data
+        else None,
         acceptance=Acceptance(**acc_kw),
         unavailable=unavailable,
         seeds=int(data.get("seeds", 10)),
@@ -229,12 +264,14 @@ def _resolve_map(text: str, scenario_path: Path) -> tuple[Path, str | None]:
     var = "${" + SHARED_ENV + "}"
     if text.startswith(var):
         base = shared_dir()
-        rel = text[len(var):].lstrip("/\\")
+        rel = text[len(var) :].lstrip("/\\")
         if base is not None and (base / rel).is_file():
             return (base / rel).resolve(), None
         where = f"{base / rel}" if base is not None else f"${SHARED_ENV}/{rel}"
-        return Path(where), (f"its map {where} is not on this machine (it is not shipped with contourfollow); "
-                             f"set {SHARED_ENV} to the folder that holds {rel}")
+        return Path(where), (
+            f"its map {where} is not on this machine (it is not shipped with contourfollow); "
+            f"set {SHARED_ENV} to the folder that holds {rel}"
+        )
     candidate = (scenario_path.parent / text).resolve()
     if candidate.is_file():
         return candidate, None

@@ -77,9 +77,15 @@ def build_env(scenario: Scenario) -> Environment:
     return world_from_dict(world, scenario.source)
 
 
-def controller_params(scenario: Scenario, *, preset_name: str | None = None, speed_mps: float | None = None,
-                      distance_m: float | None = None, side: str | None = None,
-                      params: Mapping[str, Any] | None = None) -> FollowerParams:
+def controller_params(
+    scenario: Scenario,
+    *,
+    preset_name: str | None = None,
+    speed_mps: float | None = None,
+    distance_m: float | None = None,
+    side: str | None = None,
+    params: Mapping[str, Any] | None = None,
+) -> FollowerParams:
     """The scenario's controller parameters with command-line overrides (a preset keeps the scenario's d and v).
 
     ``params`` is a nested mapping of parameter overrides (as in a parameter YAML file, e.g.
@@ -131,8 +137,9 @@ def run(
             raise InputError(f"{what} of run must be a number; got {value!r}")
     if faults is not None and not isinstance(faults, FaultSet):
         raise InputError(f"faults of run must be a FaultSet (FaultSet.parse({{...}})); got {type(faults).__name__}")
-    fparams = controller_params(scenario, preset_name=preset_name, speed_mps=speed_mps, distance_m=distance_m,
-                                side=side, params=params)
+    fparams = controller_params(
+        scenario, preset_name=preset_name, speed_mps=speed_mps, distance_m=distance_m, side=side, params=params
+    )
     env = build_env(scenario) if env is None else env
     robot = build_dataclass(RobotParams, scenario.robot, f"{scenario.source}: robot")
     lidar = build_dataclass(LidarParams, scenario.lidar, f"{scenario.source}: lidar")
@@ -140,27 +147,41 @@ def run(
     if fparams.v_mps > robot.v_max_mps:
         raise InputError(f"speed {fparams.v_mps} m/s exceeds the robot's v_max_mps {robot.v_max_mps}")
     # the controller is told the simulated robot's deceleration (its speed governor: RobotLimits)
-    fparams = dataclasses.replace(fparams, limits=dataclasses.replace(fparams.limits,
-                                                                      accel_max_mps2=robot.accel_max_mps2))
+    fparams = dataclasses.replace(
+        fparams, limits=dataclasses.replace(fparams.limits, accel_max_mps2=robot.accel_max_mps2)
+    )
     pose = pick_start(scenario, env, fparams, robot, seed, start)
     ctrl = controller if controller is not None else ContourFollower(fparams)
     duration = scenario.duration_s if duration_s is None else duration_s
     if not (math.isfinite(duration) and duration > 0):
         raise InputError(f"duration must be > 0; got {duration}")
     fs = scenario.faults.merged(faults or FaultSet())
-    result = simulate(env, ctrl, pose, duration_s=duration, dt_s=fparams.dt_s, robot=robot, lidar=lidar,
-                      odometry=odom, seed=seed, progress=progress, name=scenario.name,
-                      metadata={"d_des_m": fparams.d_des_m, "v_mps": fparams.v_mps, "source": scenario.source},
-                      faults=fs)
-    m = metrics_mod.compute(result, scenario=scenario.name, seed=seed, d_des_m=fparams.d_des_m,
-                            lap_centre_xy=scenario.lap_centre)
+    result = simulate(
+        env,
+        ctrl,
+        pose,
+        duration_s=duration,
+        dt_s=fparams.dt_s,
+        robot=robot,
+        lidar=lidar,
+        odometry=odom,
+        seed=seed,
+        progress=progress,
+        name=scenario.name,
+        metadata={"d_des_m": fparams.d_des_m, "v_mps": fparams.v_mps, "source": scenario.source},
+        faults=fs,
+    )
+    m = metrics_mod.compute(
+        result, scenario=scenario.name, seed=seed, d_des_m=fparams.d_des_m, lap_centre_xy=scenario.lap_centre
+    )
     if fs:
         m = dataclasses.replace(m, extra={**m.extra, "faults": fs.to_dict()})
     return RunOutput(scenario, fparams, env, pose, result, m)
 
 
-def pick_start(scenario: Scenario, env: Environment, params: FollowerParams, robot: RobotParams, seed: int,
-               start: Pose2D | None) -> Pose2D:
+def pick_start(
+    scenario: Scenario, env: Environment, params: FollowerParams, robot: RobotParams, seed: int, start: Pose2D | None
+) -> Pose2D:
     """An explicit start (checked for clearance), the scenario's, or an automatic one from the seed."""
     from contourfollow.sim.autostart import auto_start, check_start
 
@@ -206,8 +227,10 @@ def check_acceptance(out: RunOutput) -> list[str]:
     p95 = m.distance_error_m.p95
     limit = settled_p95_limit_m(out)
     if math.isnan(p95):  # every sample is in a transient or outside wall following
-        fails.append(f"settled distance error p95 undefined: no settled sample (the robot never settled on a "
-                     f"wall; limit {limit:.4f} m)")
+        fails.append(
+            f"settled distance error p95 undefined: no settled sample (the robot never settled on a "
+            f"wall; limit {limit:.4f} m)"
+        )
     elif not p95 <= limit:
         fails.append(f"settled distance error p95 {p95:.4f} m > {limit:.4f} m")
     if acc.min_laps is not None and not (m.laps >= acc.min_laps):

@@ -1,4 +1,4 @@
-"""Numba kernels behind :mod:`contourfollow.sim.gridcast` (imported lazily: this module imports numba at the top).
+"""Numba kernels behind :mod:`contourfollow.sim.gridcast`.
 
 All kernels work in *padded grid units*: a map of ``h x w`` cells is stored as ``(h + 2) x (w + 2)`` with a ring of
 occupied cells around it (the outside of the map is an obstacle), and a point ``(u, v)`` lies in cell
@@ -140,8 +140,9 @@ def _cast_from(safe: np.ndarray, u0: float, v0: float, dx: float, dy: float, tma
 
 
 @njit(cache=True, inline="always")
-def _packet_march(safe: np.ndarray, u0: float, v0: float, dx: np.ndarray, dy: np.ndarray, j0: int, j1: int,
-                  tmax: float) -> float:
+def _packet_march(
+    safe: np.ndarray, u0: float, v0: float, dx: np.ndarray, dy: np.ndarray, j0: int, j1: int, tmax: float
+) -> float:
     """How far rays ``j0 .. j1 - 1`` of one origin can march together: the largest ``t`` reached by safe jumps
     along their mean direction ``c`` shrunk by ``t * spread`` (``spread`` = max |d_j - c|, so every ray's point
     at ``t`` lies within ``t * spread`` of the centre point, and a disk of the centre's safe radius minus that
@@ -167,8 +168,9 @@ def _packet_march(safe: np.ndarray, u0: float, v0: float, dx: np.ndarray, dy: np
 
 
 @njit(cache=True)
-def cast_scan(safe: np.ndarray, u0: float, v0: float, dx: np.ndarray, dy: np.ndarray, tmax: float,
-              out: np.ndarray) -> None:
+def cast_scan(
+    safe: np.ndarray, u0: float, v0: float, dx: np.ndarray, dy: np.ndarray, tmax: float, out: np.ndarray
+) -> None:
     """Ranges (cells) of the rays ``(dx, dy)[j]`` from one origin into ``out[j]`` (see :func:`_cast_from`).
 
     Consecutive rays (packets of ``PACKET_RAYS``, neighbours in a scan) first march together with
@@ -189,16 +191,18 @@ def cast_scan(safe: np.ndarray, u0: float, v0: float, dx: np.ndarray, dy: np.nda
 
 
 @njit(cache=True)
-def cast_batch(safe: np.ndarray, u0: np.ndarray, v0: np.ndarray, dx: np.ndarray, dy: np.ndarray, tmax: float,
-               out: np.ndarray) -> None:
+def cast_batch(
+    safe: np.ndarray, u0: np.ndarray, v0: np.ndarray, dx: np.ndarray, dy: np.ndarray, tmax: float, out: np.ndarray
+) -> None:
     """Fill ``out[i, j]`` with the range (cells) of the ray from ``(u0[i], v0[i])`` along ``(dx, dy)[i, j]``."""
     for i in range(dx.shape[0]):
         cast_scan(safe, u0[i], v0[i], dx[i], dy[i], tmax, out[i])
 
 
 @njit(cache=True, parallel=True)
-def cast_batch_parallel(safe: np.ndarray, u0: np.ndarray, v0: np.ndarray, dx: np.ndarray, dy: np.ndarray,
-                        tmax: float, out: np.ndarray) -> None:
+def cast_batch_parallel(
+    safe: np.ndarray, u0: np.ndarray, v0: np.ndarray, dx: np.ndarray, dy: np.ndarray, tmax: float, out: np.ndarray
+) -> None:
     """:func:`cast_batch` with the origins spread over threads (``prange``)."""
     for i in prange(dx.shape[0]):
         cast_scan(safe, u0[i], v0[i], dx[i], dy[i], tmax, out[i])
@@ -236,27 +240,32 @@ def label_components(mask: np.ndarray) -> tuple[np.ndarray, int]:
 
 
 @njit(cache=True)
-def clearance_batch(safe: np.ndarray, feat_r: np.ndarray, feat_c: np.ndarray, u: np.ndarray, v: np.ndarray,
-                    out: np.ndarray) -> None:
-    """gridcast.clearance_cells point by point: distance (cells) to the nearest of the occupied cells nearest
-    (by centre) to the point's cell and its 8 neighbours; 0 inside an obstacle or off the padded grid."""
+def clearance_one(safe: np.ndarray, feat_r: np.ndarray, feat_c: np.ndarray, uu: float, vv: float) -> float:
+    """gridcast.clearance_cells of one point: distance (cells) to the nearest of the occupied cells nearest (by
+    centre) to the point's cell and its 8 neighbours; 0 inside an obstacle or off the padded grid."""
     h, w = safe.shape
+    if not (uu >= 1.0 and uu < w - 1 and vv >= 1.0 and vv < h - 1):
+        return 0.0
+    cx, cy = int(math.floor(uu)), int(math.floor(vv))
+    if safe[cy, cx] < 0.0:
+        return 0.0
+    best = np.inf
+    for dr in (-1, 0, 1):
+        for dc in (-1, 0, 1):
+            col, row = feat_c[cy + dr, cx + dc], feat_r[cy + dr, cx + dc]
+            ex = max(max(col - uu, uu - (col + 1)), 0.0)
+            ey = max(max(row - vv, vv - (row + 1)), 0.0)
+            best = min(best, math.hypot(ex, ey))
+    return best
+
+
+@njit(cache=True)
+def clearance_batch(
+    safe: np.ndarray, feat_r: np.ndarray, feat_c: np.ndarray, u: np.ndarray, v: np.ndarray, out: np.ndarray
+) -> None:
+    """:func:`clearance_one` of every point."""
     for i in range(u.size):
-        uu, vv = u[i], v[i]
-        out[i] = 0.0
-        if not (uu >= 1.0 and uu < w - 1 and vv >= 1.0 and vv < h - 1):
-            continue
-        cx, cy = int(math.floor(uu)), int(math.floor(vv))
-        if safe[cy, cx] < 0.0:
-            continue
-        best = np.inf
-        for dr in (-1, 0, 1):
-            for dc in (-1, 0, 1):
-                col, row = feat_c[cy + dr, cx + dc], feat_r[cy + dr, cx + dc]
-                ex = max(max(col - uu, uu - (col + 1)), 0.0)
-                ey = max(max(row - vv, vv - (row + 1)), 0.0)
-                best = min(best, math.hypot(ex, ey))
-        out[i] = best
+        out[i] = clearance_one(safe, feat_r, feat_c, u[i], v[i])
 
 
 @njit(cache=True, inline="always")
@@ -288,8 +297,7 @@ def _side_square(u: float, v: float, ex: float, ey: float, nx: float, ny: float,
 
 
 @njit(cache=True)
-def side_distance_one(safe: np.ndarray, u: float, v: float, theta: float, side_sign: float,
-                      max_cells: float) -> float:
+def side_distance_one(safe: np.ndarray, u: float, v: float, theta: float, side_sign: float, max_cells: float) -> float:
     """gridcast.side_distance_cells, searched in square rings around the point's cell: a ring k cells out is at
     least k - 1 cells away, so the search stops once the best distance found is below that."""
     h, w = safe.shape
@@ -316,8 +324,15 @@ def side_distance_one(safe: np.ndarray, u: float, v: float, theta: float, side_s
 
 
 @njit(cache=True)
-def side_distance_batch(safe: np.ndarray, u: np.ndarray, v: np.ndarray, theta: np.ndarray, side_sign: np.ndarray,
-                        max_cells: float, out: np.ndarray) -> None:
+def side_distance_batch(
+    safe: np.ndarray,
+    u: np.ndarray,
+    v: np.ndarray,
+    theta: np.ndarray,
+    side_sign: np.ndarray,
+    max_cells: float,
+    out: np.ndarray,
+) -> None:
     """:func:`side_distance_one` for each point."""
     for i in range(u.size):
         out[i] = side_distance_one(safe, u[i], v[i], theta[i], side_sign[i], max_cells)

@@ -13,13 +13,12 @@ closet whose only way out is narrower than 2 d_des keeps it inside.
 from __future__ import annotations
 
 import math
-from collections import deque
 from typing import Any
 
 import numpy as np
 
 from contourfollow.errors import InputError
-from contourfollow.sim import gridcast
+from contourfollow.sim import _gridjit
 from contourfollow.types import Pose2D, Side
 
 _MAX_LATTICE_POINTS = 1_000_000
@@ -35,24 +34,58 @@ def check_start(env: Any, pose: Pose2D, robot_radius_m: float) -> None:
     if not pose.is_finite():
         raise InputError(f"start pose must be finite; got {pose}")
     if not bool(np.asarray(env.is_free(np.array([[pose.x_m, pose.y_m]]), float(robot_radius_m)))[0]):
-        raise InputError(f"start pose ({pose.x_m:.3f}, {pose.y_m:.3f}) is inside an obstacle or closer than "
-                         f"{robot_radius_m} m to one")
+        raise InputError(
+            f"start pose ({pose.x_m:.3f}, {pose.y_m:.3f}) is inside an obstacle or closer than "
+            f"{robot_radius_m} m to one"
+        )
 
 
-def auto_start(env: Any, rng: np.random.Generator, d_des_m: float, side: str | Side = "right",
-               robot_radius_m: float = 0.25, *, tolerance_m: float | None = None, margin_m: float = 0.05,
-               lattice_m: float | None = None, straight_m: float = 0.4, max_tries: int = 500) -> Pose2D:
+def auto_start(
+    env: Any,
+    rng: np.random.Generator,
+    d_des_m: float,
+    side: str | Side = "right",
+    robot_radius_m: float = 0.25,
+    *,
+    tolerance_m: float | None = None,
+    margin_m: float = 0.05,
+    lattice_m: float | None = None,
+    straight_m: float = 0.4,
+    max_tries: int = 500,
+) -> Pose2D:
     """Pick a start pose at about ``d_des_m`` from a wall, heading along it with the wall on ``side``.
 
     The first pose of :func:`auto_starts` with ``count=1``; see there for the parameters.
     """
-    return auto_starts(env, rng, 1, d_des_m, side, robot_radius_m, tolerance_m=tolerance_m, margin_m=margin_m,
-                       lattice_m=lattice_m, straight_m=straight_m, max_tries=max_tries)[0]
+    return auto_starts(
+        env,
+        rng,
+        1,
+        d_des_m,
+        side,
+        robot_radius_m,
+        tolerance_m=tolerance_m,
+        margin_m=margin_m,
+        lattice_m=lattice_m,
+        straight_m=straight_m,
+        max_tries=max_tries,
+    )[0]
 
 
-def auto_starts(env: Any, rng: np.random.Generator, count: int, d_des_m: float, side: str | Side = "right",
-                robot_radius_m: float = 0.25, *, tolerance_m: float | None = None, margin_m: float = 0.05,
-                lattice_m: float | None = None, straight_m: float = 0.4, max_tries: int = 500) -> list[Pose2D]:
+def auto_starts(
+    env: Any,
+    rng: np.random.Generator,
+    count: int,
+    d_des_m: float,
+    side: str | Side = "right",
+    robot_radius_m: float = 0.25,
+    *,
+    tolerance_m: float | None = None,
+    margin_m: float = 0.05,
+    lattice_m: float | None = None,
+    straight_m: float = 0.4,
+    max_tries: int = 500,
+) -> list[Pose2D]:
     """``count`` distinct start poses at about ``d_des_m`` from a wall, heading along it with the wall on ``side``.
 
     The free space is analysed once for all of them (a batch of robots needs this).
@@ -109,7 +142,9 @@ def auto_starts(env: Any, rng: np.random.Generator, count: int, d_des_m: float, 
     free = np.asarray(env.is_free(flat, radius), dtype=bool).reshape(shape)
     region = _largest_component(free)
     if not region.any():
-        raise InputError(f"no free space for a robot of radius {robot_radius_m} m (+{margin_m} m margin) in {env!r:.80}")
+        raise InputError(
+            f"no free space for a robot of radius {robot_radius_m} m (+{margin_m} m margin) in {env!r:.80}"
+        )
     tol = float(tolerance_m) if tolerance_m is not None else max(0.5 * step, 0.02)
     # the start must also lie in the largest region where the follower keeps d_des from everything: not in a
     # pocket it could only leave through a gap narrower than 2 d_des (checked on the drawn poses, so that the
@@ -120,7 +155,7 @@ def auto_starts(env: Any, rng: np.random.Generator, count: int, d_des_m: float, 
     candidates = np.flatnonzero(near)
     if candidates.size == 0:
         raise InputError(f"no free pose at {d_des} m +- {tol:.3f} m from a wall in the largest free region")
-    order = rng.permutation(candidates)[:max(int(max_tries), 4 * int(count))]
+    order = rng.permutation(candidates)[: max(int(max_tries), 4 * int(count))]
     found: list[Pose2D] = []
     used: set[int] = set()
     for strict in (True, False):
@@ -133,8 +168,10 @@ def auto_starts(env: Any, rng: np.random.Generator, count: int, d_des_m: float, 
                 used.add(int(index))
                 if len(found) == count:
                     return found
-    raise InputError(f"only {len(found)} of {count} poses at {d_des} m from a wall on the {side.value} passed the "
-                     f"checks ({order.size} candidates tried)")
+    raise InputError(
+        f"only {len(found)} of {count} poses at {d_des} m from a wall on the {side.value} passed the "
+        f"checks ({order.size} candidates tried)"
+    )
 
 
 def _lattice(env: Any, d_des: float, robot_radius: float, lattice_m: float | None) -> tuple[np.ndarray, float]:
@@ -158,11 +195,7 @@ def _largest_component(mask: np.ndarray) -> np.ndarray:
     A component touching the border is the unbounded outside of a segment world; it is used only when there is
     no enclosed one (an object standing in open space). All False when the mask is empty.
     """
-    jit = gridcast._jit()
-    if jit is not None:
-        labels, count = jit.label_components(np.ascontiguousarray(mask, dtype=np.bool_))
-    else:
-        labels, count = _label_reference(mask)
+    labels, count = _gridjit.label_components(np.ascontiguousarray(mask, dtype=np.bool_))
     if count == 0:
         return np.zeros(mask.shape, dtype=bool)
     sizes = np.bincount(labels.ravel(), minlength=count + 1)
@@ -173,28 +206,9 @@ def _largest_component(mask: np.ndarray) -> np.ndarray:
     return labels == int(np.argmax(enclosed if enclosed.any() else sizes))
 
 
-def _label_reference(mask: np.ndarray) -> tuple[np.ndarray, int]:
-    """Plain breadth-first labelling of 4-connected components (used without numba)."""
-    h, w = mask.shape
-    labels = np.zeros((h, w), dtype=np.int32)
-    count = 0
-    for r0, c0 in zip(*np.nonzero(mask)):
-        if labels[r0, c0]:
-            continue
-        count += 1
-        labels[r0, c0] = count
-        queue = deque([(int(r0), int(c0))])
-        while queue:
-            r, c = queue.popleft()
-            for rr, cc in ((r + 1, c), (r - 1, c), (r, c + 1), (r, c - 1)):
-                if 0 <= rr < h and 0 <= cc < w and mask[rr, cc] and not labels[rr, cc]:
-                    labels[rr, cc] = count
-                    queue.append((rr, cc))
-    return labels, count
-
-
-def _refine(env: Any, p0: np.ndarray, d_des: float, side: Side, radius: float, tol: float, step: float,
-            straight_m: float) -> Pose2D | None:
+def _refine(
+    env: Any, p0: np.ndarray, d_des: float, side: Side, radius: float, tol: float, step: float, straight_m: float
+) -> Pose2D | None:
     """Slide a candidate along the clearance gradient to ``d_des``; head along the wall; check; or ``None``."""
     p = np.asarray(p0, dtype=float).copy()
     h = max(step, 0.02)

@@ -2,7 +2,8 @@
 
 Each fault is a small frozen dataclass with one *level* field (the number a campaign varies and ``--fault
 NAME=LEVEL`` sets) and a few shape fields. A :class:`FaultSet` holds at most one fault of each kind; the simulator
-applies it at a few hooks (:mod:`contourfollow.sim.fault_runtime`). All randomness comes from a
+applies it inside its compiled loop (:mod:`contourfollow.sim.fault_runtime` prepares it,
+:mod:`contourfollow.sim._kfaults` applies it). All randomness comes from a
 :class:`numpy.random.Generator` per robot, spawned from the run's seed, separate from the lidar and odometry
 streams: a run without faults is byte-identical to one made before faults existed.
 
@@ -50,7 +51,6 @@ import yaml
 from contourfollow.errors import InputError
 from contourfollow.io.inputs import check_keys, did_you_mean
 
-
 #: the range of a probability or a fraction: [0, 1]
 _UNIT = (0.0, 1.0, True, True)
 
@@ -76,8 +76,9 @@ class _Fault:
 
     def _error(self, name: str, allowed: str) -> InputError:
         """The InputError naming the field, the fault, the allowed values and the value got."""
-        return InputError(f"{name} of {type(self).__name__} (fault {self.NAME!r}) must be {allowed}; "
-                          f"got {getattr(self, name)!r}")
+        return InputError(
+            f"{name} of {type(self).__name__} (fault {self.NAME!r}) must be {allowed}; got {getattr(self, name)!r}"
+        )
 
     @property
     def level(self) -> float:
@@ -137,8 +138,11 @@ class _Episodes(_Fault):
     """Episodes of ``duration_s`` every ``every_s`` (first at ``start_s``, or a random phase; ``every_s=None``: one
     episode only)."""
 
-    RANGES = {"duration_s": (0.0, 1e6, False, True), "every_s": (0.0, 1e6, False, True),
-              "start_s": (0.0, 1e6, True, True)}
+    RANGES = {
+        "duration_s": (0.0, 1e6, False, True),
+        "every_s": (0.0, 1e6, False, True),
+        "start_s": (0.0, 1e6, True, True),
+    }
     duration_s: float = 1.0
     every_s: float | None = 20.0
     start_s: float | None = None
@@ -169,7 +173,8 @@ class FrozenScanner(_Episodes):
 
 @dataclass(frozen=True)
 class Blackout(_Episodes):
-    """Every ``every_s`` (first at ``start_s``, or a random phase) the scanner sees nothing (all NaN) for ``duration_s``."""
+    """Every ``every_s`` (first at ``start_s``, or a random phase) the scanner sees nothing (all NaN) for
+    ``duration_s``."""
 
     NAME = "blackout"
     LEVEL = "duration_s"
@@ -248,8 +253,13 @@ class MovingObstacle(_Fault):
 
     NAME = "moving_obstacle"
     LEVEL = "speed_mps"
-    RANGES = {"speed_mps": (0.0, 100.0, True, True), "radius_m": (0.0, 100.0, False, True),
-              "ahead_m": (0.0, 1e3, True, True), "span_m": (0.0, 1e3, False, True), "start_s": (0.0, 1e6, True, True)}
+    RANGES = {
+        "speed_mps": (0.0, 100.0, True, True),
+        "radius_m": (0.0, 100.0, False, True),
+        "ahead_m": (0.0, 1e3, True, True),
+        "span_m": (0.0, 1e3, False, True),
+        "start_s": (0.0, 1e6, True, True),
+    }
     speed_mps: float = 0.2
     radius_m: float = 0.2
     ahead_m: float = 2.5
@@ -270,9 +280,24 @@ class MovingObstacle(_Fault):
         object.__setattr__(self, "path", ((x0, y0), (x1, y1)))
 
 
-FAULTS: dict[str, type[_Fault]] = {c.NAME: c for c in (
-    RangeNoise, Dropout, Spikes, MixedPixels, FrozenScanner, Blackout, Latency, OdometryScale, Slip, ActuatorLag,
-    RateLimit, Glass, MovingObstacle)}
+FAULTS: dict[str, type[_Fault]] = {
+    c.NAME: c
+    for c in (
+        RangeNoise,
+        Dropout,
+        Spikes,
+        MixedPixels,
+        FrozenScanner,
+        Blackout,
+        Latency,
+        OdometryScale,
+        Slip,
+        ActuatorLag,
+        RateLimit,
+        Glass,
+        MovingObstacle,
+    )
+}
 
 
 def _build(name: str, value: Any, where: str) -> _Fault:
@@ -285,7 +310,8 @@ def _build(name: str, value: Any, where: str) -> _Fault:
         kw = {}
     else:
         kw = {cls.LEVEL: value}
-    check_keys(kw, [f.name for f in dataclasses.fields(cls)], f"{where}: {name}", list_known=True)
+    fields = dataclasses.fields(cls)  # type: ignore[arg-type]  # every fault is a dataclass (_Fault is its mixin)
+    check_keys(kw, [f.name for f in fields], f"{where}: {name}", list_known=True)
     try:
         return cls(**kw)
     except TypeError as exc:
@@ -324,7 +350,7 @@ class FaultSet:
         """``{name: {field: value}}`` (YAML/JSON-ready; :meth:`parse` reads it back)."""
         out = {}
         for f in self.faults:
-            d = dataclasses.asdict(f)
+            d = dataclasses.asdict(f)  # type: ignore[call-overload]  # every fault is a dataclass (_Fault is its mixin)
             if d.get("path") is not None:
                 d["path"] = [list(p) for p in d["path"]]
             out[f.NAME] = d

@@ -30,8 +30,8 @@ from typing import Any
 import numpy as np
 import yaml
 
-from contourfollow.errors import InputError
 from contourfollow.controller.geometry import fan_directions
+from contourfollow.errors import InputError
 from contourfollow.sim import gridcast
 
 _MAP_KEYS = ("image", "resolution", "origin", "negate", "occupied_thresh", "free_thresh", "mode")
@@ -94,15 +94,22 @@ class OccupancyGrid:
         d2, fr, fc = gridcast.feature_transform(padded)
         dist = np.sqrt(d2[1:-1, 1:-1]) * res
         dist.setflags(write=False)
-        for name, value in (("occupied", occ), ("resolution_m", res), ("origin_xy", (ox, oy)),
-                            ("origin_yaw_rad", yaw), ("distance_m", dist),
-                            ("_safe", gridcast.safe_radius_cells(padded)), ("_feat_r", fr), ("_feat_c", fc)):
+        for name, value in (
+            ("occupied", occ),
+            ("resolution_m", res),
+            ("origin_xy", (ox, oy)),
+            ("origin_yaw_rad", yaw),
+            ("distance_m", dist),
+            ("_safe", gridcast.safe_radius_cells(padded)),
+            ("_feat_r", fr),
+            ("_feat_c", fc),
+        ):
             object.__setattr__(self, name, value)
 
     @property
     def shape(self) -> tuple[int, int]:
         """``(rows, columns)`` of the grid."""
-        return self.occupied.shape  # type: ignore[return-value]
+        return self.occupied.shape
 
     # -- frames ----------------------------------------------------------------------------------------------------
     def _to_cells(self, points_xy: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -115,8 +122,15 @@ class OccupancyGrid:
         return dx / self.resolution_m + 1.0, dy / self.resolution_m + 1.0
 
     # -- Environment protocol --------------------------------------------------------------------------------------
-    def cast(self, origins_xy: np.ndarray, angles_rad: np.ndarray, range_max_m: float, *, exact: bool = False,
-             parallel: bool = False) -> np.ndarray:
+    def cast(
+        self,
+        origins_xy: np.ndarray,
+        angles_rad: np.ndarray,
+        range_max_m: float,
+        *,
+        exact: bool = False,
+        parallel: bool = False,
+    ) -> np.ndarray:
         """Ranges (m) of rays to the entry of the first obstacle cell.
 
         Parameters
@@ -146,15 +160,18 @@ class OccupancyGrid:
             cells = gridcast.cast_fast_cells(self._safe, u, v, ang, tmax, parallel=parallel)
         return cells * self.resolution_m
 
-    def cast_fan(self, origins_xy: np.ndarray, headings_rad: np.ndarray, offsets_rad: np.ndarray,
-                 range_max_m: float) -> np.ndarray:
+    def cast_fan(
+        self, origins_xy: np.ndarray, headings_rad: np.ndarray, offsets_rad: np.ndarray, range_max_m: float
+    ) -> np.ndarray:
         """:meth:`cast` of the rays at world angles ``headings[i] + offsets[j]`` (a laser's beams), along the unit
-        vectors of :func:`~contourfollow.controller.geometry.fan_directions` (``(n, k)`` ranges, m): what the simulated laser
-        casts, two trigonometric calls a scan instead of two a ray."""
+        vectors of :func:`~contourfollow.controller.geometry.fan_directions` (``(n, k)`` ranges, m): what the
+        simulated laser casts, two trigonometric calls a scan instead of two a ray."""
         u, v = self._to_cells(origins_xy)
         dx, dy = fan_directions(np.asarray(headings_rad, dtype=float).ravel() - self.origin_yaw_rad, offsets_rad)
-        return gridcast.cast_fast_dirs(self._safe, u, v, dx, dy, float(range_max_m) / self.resolution_m) * \
-            self.resolution_m
+        return (
+            gridcast.cast_fast_dirs(self._safe, u, v, dx, dy, float(range_max_m) / self.resolution_m)
+            * self.resolution_m
+        )
 
     def clearance(self, points_xy: np.ndarray) -> np.ndarray:
         """Distance (m) from each point to the nearest obstacle cell's boundary; 0 inside one or off the map."""
@@ -329,14 +346,14 @@ def _read_pgm(raw: bytes, path: Path, field_name: str) -> np.ndarray:
     tokens: list[bytes] = []
     pos = 2
     while len(tokens) < 3:
-        while pos < len(raw) and raw[pos:pos + 1].isspace():
+        while pos < len(raw) and raw[pos : pos + 1].isspace():
             pos += 1
-        if pos < len(raw) and raw[pos:pos + 1] == b"#":
-            while pos < len(raw) and raw[pos:pos + 1] not in (b"\n", b"\r"):
+        if pos < len(raw) and raw[pos : pos + 1] == b"#":
+            while pos < len(raw) and raw[pos : pos + 1] not in (b"\n", b"\r"):
                 pos += 1
             continue
         start = pos
-        while pos < len(raw) and not raw[pos:pos + 1].isspace() and raw[pos:pos + 1] != b"#":
+        while pos < len(raw) and not raw[pos : pos + 1].isspace() and raw[pos : pos + 1] != b"#":
             pos += 1
         if start == pos:
             raise InputError(f"{field_name}: cannot read image {path} (truncated PGM header)")
@@ -349,7 +366,7 @@ def _read_pgm(raw: bytes, path: Path, field_name: str) -> np.ndarray:
         raise InputError(f"{field_name}: cannot read image {path} (bad PGM size or maxval)")
     count = width * height
     if raw[:2] == b"P5":
-        body = raw[pos + 1:]
+        body = raw[pos + 1 :]
         dtype = np.dtype(">u2") if maxval > 255 else np.dtype(np.uint8)
         if len(body) < count * dtype.itemsize:
             raise InputError(f"{field_name}: cannot read image {path} (PGM data truncated)")

@@ -21,28 +21,13 @@ Without numba, :func:`cast_fast_cells` and :func:`feature_transform` fall back t
 
 from __future__ import annotations
 
-import functools
 import math
-from types import ModuleType
 
 import numpy as np
 
+from contourfollow.sim import _gridjit
+
 _SQRT2 = math.sqrt(2.0)
-
-
-@functools.lru_cache(maxsize=1)
-def _jit() -> ModuleType | None:
-    """The compiled kernels, or ``None`` when numba is not installed (then the references are used)."""
-    try:
-        from contourfollow.sim import _gridjit
-    except ImportError:
-        return None
-    return _gridjit
-
-
-def has_numba() -> bool:
-    """True when the compiled kernels are available (``pip install contourfollow[sim]``)."""
-    return _jit() is not None
 
 
 def feature_transform_reference(occ: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -95,11 +80,7 @@ def feature_transform(occ: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarr
     Same outputs as :func:`feature_transform_reference`; the distances are identical, the chosen nearest cell may
     differ between equidistant cells.
     """
-    jit = _jit()
-    occ = np.ascontiguousarray(occ, dtype=np.bool_)
-    if jit is None:
-        return feature_transform_reference(occ)
-    return jit.feature_transform(occ)
+    return _gridjit.feature_transform(np.ascontiguousarray(occ, dtype=np.bool_))
 
 
 def safe_radius_cells(occ_padded: np.ndarray) -> np.ndarray:
@@ -124,31 +105,9 @@ def safe_radius_cells(occ_padded: np.ndarray) -> np.ndarray:
     return np.ascontiguousarray(safe, dtype=np.float64)
 
 
-def cast_exact_cells(safe: np.ndarray, u0: np.ndarray, v0: np.ndarray, ang: np.ndarray, tmax: float) -> np.ndarray:
-    """Reference ray caster: Amanatides-Woo DDA, one cell per iteration for all live rays at once.
-
-    Parameters
-    ----------
-    safe : (H, W) float array
-        Padded grid, negative where occupied (see the module docstring).
-    u0, v0 : (n,) float arrays
-        Ray origins in padded grid units (cells).
-    ang : (n, k) float array
-        Ray directions (rad, counter-clockwise from the grid's +u axis).
-    tmax : float
-        Maximum range (cells).
-
-    Returns
-    -------
-    (n, k) float array
-        Range (cells) to the entry of the first occupied cell; ``inf`` beyond ``tmax``; 0 from inside one.
-    """
-    ang = np.asarray(ang, dtype=float)
-    return cast_exact_dirs(safe, u0, v0, np.cos(ang), np.sin(ang), tmax)
-
-
-def cast_exact_dirs(safe: np.ndarray, u0: np.ndarray, v0: np.ndarray, dx: np.ndarray, dy: np.ndarray,
-                    tmax: float) -> np.ndarray:
+def cast_exact_dirs(
+    safe: np.ndarray, u0: np.ndarray, v0: np.ndarray, dx: np.ndarray, dy: np.ndarray, tmax: float
+) -> np.ndarray:
     """:func:`cast_exact_cells` along the unit vectors ``(dx, dy)`` (n, k) instead of angles."""
     dx, dy = np.asarray(dx, dtype=float), np.asarray(dy, dtype=float)
     n, k = dx.shape
@@ -188,8 +147,32 @@ def cast_exact_dirs(safe: np.ndarray, u0: np.ndarray, v0: np.ndarray, dx: np.nda
     return out.reshape(n, k)
 
 
-def cast_fast_cells(safe: np.ndarray, u0: np.ndarray, v0: np.ndarray, ang: np.ndarray, tmax: float,
-                    parallel: bool = False) -> np.ndarray:
+def cast_exact_cells(safe: np.ndarray, u0: np.ndarray, v0: np.ndarray, ang: np.ndarray, tmax: float) -> np.ndarray:
+    """Reference ray caster: Amanatides-Woo DDA, one cell per iteration for all live rays at once.
+
+    Parameters
+    ----------
+    safe : (H, W) float array
+        Padded grid, negative where occupied (see the module docstring).
+    u0, v0 : (n,) float arrays
+        Ray origins in padded grid units (cells).
+    ang : (n, k) float array
+        Ray directions (rad, counter-clockwise from the grid's +u axis).
+    tmax : float
+        Maximum range (cells).
+
+    Returns
+    -------
+    (n, k) float array
+        Range (cells) to the entry of the first occupied cell; ``inf`` beyond ``tmax``; 0 from inside one.
+    """
+    ang = np.asarray(ang, dtype=float)
+    return cast_exact_dirs(safe, u0, v0, np.cos(ang), np.sin(ang), tmax)
+
+
+def cast_fast_cells(
+    safe: np.ndarray, u0: np.ndarray, v0: np.ndarray, ang: np.ndarray, tmax: float, parallel: bool = False
+) -> np.ndarray:
     """Fast ray caster (numba sphere tracing + exact DDA finish); same contract as :func:`cast_exact_cells`.
 
     ``parallel=True`` spreads the origins over numba's threads (worth it for batches of hundreds of scans).
@@ -198,17 +181,28 @@ def cast_fast_cells(safe: np.ndarray, u0: np.ndarray, v0: np.ndarray, ang: np.nd
     return cast_fast_dirs(safe, u0, v0, np.cos(ang), np.sin(ang), tmax, parallel)
 
 
-def cast_fast_dirs(safe: np.ndarray, u0: np.ndarray, v0: np.ndarray, dx: np.ndarray, dy: np.ndarray, tmax: float,
-                   parallel: bool = False) -> np.ndarray:
+def cast_fast_dirs(
+    safe: np.ndarray,
+    u0: np.ndarray,
+    v0: np.ndarray,
+    dx: np.ndarray,
+    dy: np.ndarray,
+    tmax: float,
+    parallel: bool = False,
+) -> np.ndarray:
     """:func:`cast_fast_cells` along the unit vectors ``(dx, dy)`` (n, k) instead of angles."""
-    jit = _jit()
-    if jit is None:
-        return cast_exact_dirs(safe, u0, v0, dx, dy, tmax)
     dx, dy = np.ascontiguousarray(dx, dtype=np.float64), np.ascontiguousarray(dy, dtype=np.float64)
     out = np.empty(dx.shape)
-    kernel = jit.cast_batch_parallel if parallel else jit.cast_batch
-    kernel(safe, np.ascontiguousarray(u0, dtype=np.float64), np.ascontiguousarray(v0, dtype=np.float64),
-           dx, dy, float(tmax), out)
+    kernel = _gridjit.cast_batch_parallel if parallel else _gridjit.cast_batch
+    kernel(
+        safe,
+        np.ascontiguousarray(u0, dtype=np.float64),
+        np.ascontiguousarray(v0, dtype=np.float64),
+        dx,
+        dy,
+        float(tmax),
+        out,
+    )
     return out
 
 
@@ -219,8 +213,9 @@ def square_distance_cells(u: np.ndarray, v: np.ndarray, col: np.ndarray, row: np
     return np.hypot(ex, ey)
 
 
-def clearance_cells(safe: np.ndarray, feat_r: np.ndarray, feat_c: np.ndarray, u: np.ndarray,
-                    v: np.ndarray) -> np.ndarray:
+def clearance_cells(
+    safe: np.ndarray, feat_r: np.ndarray, feat_c: np.ndarray, u: np.ndarray, v: np.ndarray
+) -> np.ndarray:
     """Distance (cells) from points to the nearest occupied square: 0 inside one or outside the padded grid.
 
     The candidates are the nearest occupied cells (by centre) of the point's cell and its 8 neighbours, so the
@@ -246,8 +241,9 @@ def clearance_cells(safe: np.ndarray, feat_r: np.ndarray, feat_c: np.ndarray, u:
     return out
 
 
-def side_distance_cells(safe: np.ndarray, u: float, v: float, theta: float, side_sign: float,
-                        max_cells: float) -> float:
+def side_distance_cells(
+    safe: np.ndarray, u: float, v: float, theta: float, side_sign: float, max_cells: float
+) -> float:
     """Distance (cells) from ``(u, v)`` to the nearest occupied square within the closed half-plane on one side.
 
     The half-plane is bounded by the line through the point along heading ``theta``; ``side_sign`` +1 takes the
@@ -287,41 +283,34 @@ def side_distance_cells(safe: np.ndarray, u: float, v: float, theta: float, side
             else:
                 outside = (p < lo_edge) | (p > lo_edge + 1.0)
                 lo, hi = np.where(outside, np.inf, lo), np.where(outside, -np.inf, hi)
-        line_d = np.where(lo > hi, np.inf, np.where((lo <= 0.0) & (hi >= 0.0), 0.0,
-                                                    np.minimum(np.abs(lo), np.abs(hi))))
+        line_d = np.where(lo > hi, np.inf, np.where((lo <= 0.0) & (hi >= 0.0), 0.0, np.minimum(np.abs(lo), np.abs(hi))))
         dist[cut] = line_d
     dist[~on_side & ~reach_side] = np.inf
     best = float(dist.min())
     return best if best <= max_cells else math.inf
 
 
-def clearance_fast(safe: np.ndarray, feat_r: np.ndarray, feat_c: np.ndarray, u: np.ndarray,
-                   v: np.ndarray) -> np.ndarray:
+def clearance_fast(
+    safe: np.ndarray, feat_r: np.ndarray, feat_c: np.ndarray, u: np.ndarray, v: np.ndarray
+) -> np.ndarray:
     """:func:`clearance_cells` compiled (the same candidates and formula: equal results); the reference without
     numba."""
-    jit = _jit()
     u = np.ascontiguousarray(u, dtype=np.float64).reshape(-1)
     v = np.ascontiguousarray(v, dtype=np.float64).reshape(-1)
-    if jit is None:
-        return clearance_cells(safe, feat_r, feat_c, u, v)
     out = np.empty(u.size)
-    jit.clearance_batch(safe, feat_r, feat_c, u, v, out)
+    _gridjit.clearance_batch(safe, feat_r, feat_c, u, v, out)
     return out
 
 
-def side_distance_fast(safe: np.ndarray, u: np.ndarray, v: np.ndarray, theta: np.ndarray, side_sign: np.ndarray,
-                       max_cells: float) -> np.ndarray:
+def side_distance_fast(
+    safe: np.ndarray, u: np.ndarray, v: np.ndarray, theta: np.ndarray, side_sign: np.ndarray, max_cells: float
+) -> np.ndarray:
     """:func:`side_distance_cells` for arrays of points, compiled: the occupied squares are visited in rings
-    around the point and the search stops when no nearer one can remain (equal results); the reference
-    without numba."""
-    jit = _jit()
+    around the point and the search stops when no nearer one can remain (equal results)."""
     u = np.ascontiguousarray(u, dtype=np.float64).reshape(-1)
     v = np.ascontiguousarray(v, dtype=np.float64).reshape(-1)
     theta = np.ascontiguousarray(np.broadcast_to(theta, u.shape), dtype=np.float64)
     side_sign = np.ascontiguousarray(np.broadcast_to(side_sign, u.shape), dtype=np.float64)
-    if jit is None:
-        return np.array([side_distance_cells(safe, u[i], v[i], theta[i], side_sign[i], max_cells)
-                         for i in range(u.size)])
     out = np.empty(u.size)
-    jit.side_distance_batch(safe, u, v, theta, side_sign, float(max_cells), out)
+    _gridjit.side_distance_batch(safe, u, v, theta, side_sign, float(max_cells), out)
     return out

@@ -3,9 +3,9 @@
 Two implementations of each query:
 
 * a plain numpy *reference* that tests every query against every segment (vectorised, chunked to bound memory),
-  kept for tests and as the fallback when numba is not installed;
-* a *fast* kernel compiled with numba (in :mod:`contourfollow.sim._numba_kernels`) that walks a uniform grid (:class:`GridIndex`) so the cost of a ray does
-  not grow with the number of segments.
+  the oracle of the tests and the bench's baseline, and used for a world without segments;
+* a *fast* kernel compiled with numba (in :mod:`contourfollow.sim._numba_kernels`) that walks a uniform grid
+  (:class:`GridIndex`) so the cost of a ray does not grow with the number of segments.
 
 The fast kernels return the same numbers as the reference (same intersection formulas); the tests check agreement
 to 1e-9 m. numba is imported lazily on the first fast call; if it is missing the numpy reference is used silently.
@@ -83,8 +83,8 @@ def build_grid_index(segments: np.ndarray, cell_m: float | None = None) -> GridI
         ix1 = int(np.clip(np.floor((max(ax, bx) - x0) / cell_m + _CELL_EPS), 0, nx - 1))
         iy0 = int(np.clip(np.floor((min(ay, by) - y0) / cell_m - _CELL_EPS), 0, ny - 1))
         iy1 = int(np.clip(np.floor((max(ay, by) - y0) / cell_m + _CELL_EPS), 0, ny - 1))
-        ix, iy = np.meshgrid(np.arange(ix0, ix1 + 1), np.arange(iy0, iy1 + 1), indexing="ij")
-        ix, iy = ix.ravel(), iy.ravel()
+        gx, gy = np.meshgrid(np.arange(ix0, ix1 + 1), np.arange(iy0, iy1 + 1), indexing="ij")
+        ix, iy = gx.ravel(), gy.ravel()
         if ix.size > 1:
             # Separating axis: the segment's line must not leave all four (grown) corners on one side.
             cx0 = x0 + ix * cell_m - eps
@@ -113,7 +113,9 @@ def build_grid_index(segments: np.ndarray, cell_m: float | None = None) -> GridI
 # ----------------------------------------------------------------------------------------------- numpy reference
 
 
-def cast_reference(segments: np.ndarray, origins_xy: np.ndarray, angles_rad: np.ndarray, range_max_m: float) -> np.ndarray:
+def cast_reference(
+    segments: np.ndarray, origins_xy: np.ndarray, angles_rad: np.ndarray, range_max_m: float
+) -> np.ndarray:
     """Ranges of rays against all segments (numpy reference).
 
     Parameters
@@ -144,7 +146,7 @@ def cast_reference(segments: np.ndarray, origins_xy: np.ndarray, angles_rad: np.
     ax, ay, bx, by = (segs[:, i][None, :] for i in range(4))
     ex, ey = bx - ax, by - ay
     step = max(1, _CHUNK_PAIRS // segs.shape[0])
-    with np.errstate(divide="ignore", invalid="ignore"):
+    with np.errstate(divide="ignore", invalid="ignore", over="ignore"):  # near-parallel rays: rejected below
         for lo in range(0, n * k, step):
             sl = slice(lo, lo + step)
             rx = ax - ox[sl, None]
@@ -164,7 +166,7 @@ def _point_segment_sq(px: np.ndarray, py: np.ndarray, segs: np.ndarray) -> np.nd
     ax, ay, bx, by = (segs[:, i][None, :] for i in range(4))
     ex, ey = bx - ax, by - ay
     ee = ex * ex + ey * ey
-    with np.errstate(divide="ignore", invalid="ignore"):
+    with np.errstate(divide="ignore", invalid="ignore", over="ignore"):  # near-parallel rays: rejected below
         u = np.where(ee > 0.0, ((px - ax) * ex + (py - ay) * ey) / ee, 0.0)
     u = np.clip(u, 0.0, 1.0)
     qx, qy = ax + u * ex - px, ay + u * ey - py
@@ -230,12 +232,10 @@ def side_distance_reference(
 # ---------------------------------------------------------------------------------------------------- dispatch
 
 
-def _numba_kernels() -> Any | None:
-    """The compiled kernels module, or None when numba is not installed (imported on first use)."""
-    try:
-        from contourfollow.sim import _numba_kernels as nk
-    except ImportError:
-        return None
+def _numba_kernels() -> Any:
+    """The compiled kernels module (imported on first use)."""
+    from contourfollow.sim import _numba_kernels as nk
+
     return nk
 
 
@@ -247,40 +247,75 @@ def cast_fast(
     range_max_m: float,
     parallel: bool = False,
 ) -> np.ndarray:
-    """Same as :func:`cast_reference`, by grid traversal with numba (numpy fallback without numba).
+    """Same as :func:`cast_reference`, by grid traversal with numba (the reference for a world without segments).
 
     ``parallel=True`` uses numba threads over rays (worth it for batches of many robots).
     """
     o = np.ascontiguousarray(np.asarray(origins_xy, dtype=float).reshape(-1, 2))
     ang = np.ascontiguousarray(np.asarray(angles_rad, dtype=float).reshape(o.shape[0], -1))
     nk = _numba_kernels()
-    if nk is None or segments.shape[0] == 0:
+    if segments.shape[0] == 0:
         return cast_reference(segments, o, ang, range_max_m)
     fn = nk.cast_grid_parallel if parallel else nk.cast_grid
-    return fn(segments, index.start, index.items, index.x0_m, index.y0_m, index.cell_m, index.nx, index.ny,
-              o, ang, float(range_max_m))
+    return fn(
+        segments,
+        index.start,
+        index.items,
+        index.x0_m,
+        index.y0_m,
+        index.cell_m,
+        index.nx,
+        index.ny,
+        o,
+        ang,
+        float(range_max_m),
+    )
 
 
 def clearance_fast(segments: np.ndarray, index: GridIndex, points_xy: np.ndarray) -> np.ndarray:
-    """Same as :func:`clearance_reference`, by a ring search over the grid (numba; numpy fallback)."""
+    """Same as :func:`clearance_reference`, by a ring search over the grid (numba; the reference for a world
+    without segments)."""
     p = np.ascontiguousarray(np.asarray(points_xy, dtype=float).reshape(-1, 2))
     nk = _numba_kernels()
-    if nk is None or segments.shape[0] == 0:
+    if segments.shape[0] == 0:
         return clearance_reference(segments, p)
     pose = np.zeros((p.shape[0], 3))
     pose[:, :2] = p
-    return nk.nearest_grid(segments, index.start, index.items, index.x0_m, index.y0_m, index.cell_m, index.nx,
-                           index.ny, pose, np.zeros(p.shape[0]), np.inf)
+    return nk.nearest_grid(
+        segments,
+        index.start,
+        index.items,
+        index.x0_m,
+        index.y0_m,
+        index.cell_m,
+        index.nx,
+        index.ny,
+        pose,
+        np.zeros(p.shape[0]),
+        np.inf,
+    )
 
 
 def side_distance_fast(
     segments: np.ndarray, index: GridIndex, pose_xyt: np.ndarray, side_sign: np.ndarray, max_m: float
 ) -> np.ndarray:
-    """Same as :func:`side_distance_reference`, by a ring search over the grid (numba; numpy fallback)."""
+    """Same as :func:`side_distance_reference`, by a ring search over the grid (numba; the reference for a
+    world without segments)."""
     pose = np.ascontiguousarray(np.asarray(pose_xyt, dtype=float).reshape(-1, 3))
     sgn = np.ascontiguousarray(np.broadcast_to(np.asarray(side_sign, dtype=float), (pose.shape[0],)))
     nk = _numba_kernels()
-    if nk is None or segments.shape[0] == 0:
+    if segments.shape[0] == 0:
         return side_distance_reference(segments, pose, sgn, max_m)
-    return nk.nearest_grid(segments, index.start, index.items, index.x0_m, index.y0_m, index.cell_m, index.nx,
-                           index.ny, pose, sgn, float(max_m))
+    return nk.nearest_grid(
+        segments,
+        index.start,
+        index.items,
+        index.x0_m,
+        index.y0_m,
+        index.cell_m,
+        index.nx,
+        index.ny,
+        pose,
+        sgn,
+        float(max_m),
+    )

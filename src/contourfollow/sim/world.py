@@ -17,7 +17,7 @@ from __future__ import annotations
 import math
 from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import dataclass, field
-from typing import Any
+from typing import Any, cast
 
 import numpy as np
 
@@ -136,7 +136,9 @@ class Circle:
         p = _arc_points(*self.center, float(self.radius_m), 0.0, 2.0 * math.pi, chord_tol_m)[:-1]
         if p.shape[0] < 8:
             a = np.arange(8) * (2.0 * math.pi / 8)
-            p = np.column_stack((self.center[0] + self.radius_m * np.cos(a), self.center[1] + self.radius_m * np.sin(a)))
+            p = np.column_stack(
+                (self.center[0] + self.radius_m * np.cos(a), self.center[1] + self.radius_m * np.sin(a))
+            )
         return p
 
     def to_segments(self, chord_tol_m: float = DEFAULT_CHORD_TOL_M) -> np.ndarray:
@@ -173,7 +175,8 @@ Shape = Segment | Polyline | Polygon | Circle | Arc
 
 
 def rectangle(center: Sequence[float], size: Sequence[float], yaw_rad: float = 0.0, solid: bool = False) -> Polygon:
-    """A rectangle ``size = (width_m, height_m)`` centred on ``center``, rotated by ``yaw_rad``, as a :class:`Polygon`."""
+    """A rectangle ``size = (width_m, height_m)`` centred on ``center``, rotated by ``yaw_rad``, as a
+    :class:`Polygon`."""
     cx, cy = _pt(center, "center of rectangle")
     w, h = _pt(size, "size of rectangle")
     if w <= 0 or h <= 0:
@@ -232,7 +235,9 @@ class SegmentWorld:
         ids.setflags(write=False)
         object.__setattr__(self, "segments", segs)
         object.__setattr__(self, "obstacle_id", ids)
-        object.__setattr__(self, "solid_loops", tuple(np.asarray(p, dtype=float).reshape(-1, 2) for p in self.solid_loops))
+        object.__setattr__(
+            self, "solid_loops", tuple(np.asarray(p, dtype=float).reshape(-1, 2) for p in self.solid_loops)
+        )
         object.__setattr__(self, "index", raycast.build_grid_index(segs, self.cell_m))
 
     @property
@@ -240,8 +245,11 @@ class SegmentWorld:
         """Number of segments."""
         return int(self.segments.shape[0])
 
-    def cast(self, origins_xy: np.ndarray, angles_rad: np.ndarray, range_max_m: float, parallel: bool = False) -> np.ndarray:
-        """Ranges ``(n, k)`` of rays from ``origins_xy (n, 2)`` at world angles ``angles_rad (n, k)``; ``inf`` = no hit."""
+    def cast(
+        self, origins_xy: np.ndarray, angles_rad: np.ndarray, range_max_m: float, parallel: bool = False
+    ) -> np.ndarray:
+        """Ranges ``(n, k)`` of rays from ``origins_xy (n, 2)`` at world angles ``angles_rad (n, k)``; ``inf``: no
+        hit."""
         return raycast.cast_fast(self.segments, self.index, origins_xy, angles_rad, range_max_m, parallel)
 
     def clearance(self, points_xy: np.ndarray) -> np.ndarray:
@@ -249,7 +257,8 @@ class SegmentWorld:
         return raycast.clearance_fast(self.segments, self.index, points_xy)
 
     def side_distance(self, pose_xyt: np.ndarray, side_sign: np.ndarray, max_m: float) -> np.ndarray:
-        """Distance from the robot centre to the nearest geometry on its right (+1) or left (-1); ``inf`` beyond max_m."""
+        """Distance from the robot centre to the nearest geometry on its right (+1) or left (-1); ``inf`` beyond
+        max_m."""
         return raycast.side_distance_fast(self.segments, self.index, pose_xyt, side_sign, max_m)
 
     def bounds(self) -> tuple[float, float, float, float]:
@@ -280,8 +289,13 @@ def _inside(p: np.ndarray, loop: np.ndarray) -> np.ndarray:
     return (np.sum(crosses & (px < xint), axis=1) % 2) == 1
 
 
-def build_world(shapes: Iterable[Shape], chord_tol_m: float = DEFAULT_CHORD_TOL_M, cell_m: float | None = None,
-                name: str = "world", glass_shapes: Iterable[int] = ()) -> SegmentWorld:
+def build_world(
+    shapes: Iterable[Shape],
+    chord_tol_m: float = DEFAULT_CHORD_TOL_M,
+    cell_m: float | None = None,
+    name: str = "world",
+    glass_shapes: Iterable[int] = (),
+) -> SegmentWorld:
     """Turn shapes into a :class:`SegmentWorld`; ``obstacle_id`` is the index of each segment's shape.
 
     The segments of the shapes whose indices are in ``glass_shapes`` are glass (seen through by the laser).
@@ -291,13 +305,16 @@ def build_world(shapes: Iterable[Shape], chord_tol_m: float = DEFAULT_CHORD_TOL_
     parts, ids, solids = [], [], []
     for i, shp in enumerate(shapes):
         if not isinstance(shp, (Segment, Polyline, Polygon, Circle, Arc)):
-            raise InputError(f"shapes[{i}] of build_world must be a Segment, Polyline, Polygon, Circle or Arc; "
-                             f"got {type(shp).__name__}")
+            raise InputError(
+                f"shapes[{i}] of build_world must be a Segment, Polyline, Polygon, Circle or Arc; "
+                f"got {type(shp).__name__}"
+            )
         s = shp.to_segments(chord_tol_m)
         parts.append(s)
         ids.append(np.full(s.shape[0], i, np.int64))
         if shp.solid:
-            solids.append(shp.loop(chord_tol_m) if hasattr(shp, "loop") else np.asarray(shp.points, dtype=float))
+            pts = shp.loop(chord_tol_m) if hasattr(shp, "loop") else cast(Any, shp).points
+            solids.append(np.asarray(pts, dtype=float))
     segs = np.concatenate(parts) if parts else np.zeros((0, 4))
     oid = np.concatenate(ids) if ids else np.zeros(0, np.int64)
     glass_ids = sorted(set(glass_shapes))
@@ -352,8 +369,9 @@ def shape_from_dict(item: Mapping[str, Any], where: str) -> Shape:
             raise InputError(f"{where}.points must hold exactly 2 points for a segment; got {len(pts)}")
         return Segment(pts[0], pts[1])
     if kind == "polyline":
-        return Polyline(_pts(item["points"], f"{where}.points", 2), _flag(item.get("closed", False), f"{where}.closed"),
-                        solid)
+        return Polyline(
+            _pts(item["points"], f"{where}.points", 2), _flag(item.get("closed", False), f"{where}.closed"), solid
+        )
     if kind == "polygon":
         return Polygon(_pts(item["points"], f"{where}.points", 3), solid)
     if kind == "circle":
@@ -363,8 +381,12 @@ def shape_from_dict(item: Mapping[str, Any], where: str) -> Shape:
         a1 = _num(item["end_deg"], f"{where}.end_deg")
         if not 0.0 < a1 - a0 <= 360.0:
             raise InputError(f"{where}.end_deg must be in (start_deg, start_deg + 360]; got {a1!r}")
-        return Arc(_pt(item["center"], f"{where}.center"), _num(item["radius"], f"{where}.radius"), math.radians(a0),
-                   math.radians(a1))
+        return Arc(
+            _pt(item["center"], f"{where}.center"),
+            _num(item["radius"], f"{where}.radius"),
+            math.radians(a0),
+            math.radians(a1),
+        )
     yaw = math.radians(_num(item.get("yaw_deg", 0.0), f"{where}.yaw_deg"))
     return rectangle(_pt(item["center"], f"{where}.center"), _pt(item["size"], f"{where}.size"), yaw, solid)
 
@@ -373,7 +395,8 @@ def world_from_dict(data: Mapping[str, Any], source: str = "world") -> SegmentWo
     """Build a :class:`SegmentWorld` from a mapping (as read from YAML).
 
     Keys: ``obstacles`` (list of obstacle mappings, see :func:`shape_from_dict`; each may also say ``glass: true``:
-    the laser sees through it), optional ``name``, ``description``, ``chord_tolerance_m`` and ``cell_m``. Unknown keys and types raise
+    the laser sees through it), optional ``name``, ``description``, ``chord_tolerance_m`` and ``cell_m``. Unknown
+    keys and types raise
     :class:`~contourfollow.errors.InputError` naming ``source`` and the key, with a suggestion.
 
     Examples

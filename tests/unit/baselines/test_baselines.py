@@ -29,8 +29,9 @@ def _straight_wall(side: str):
     """The straight-wall scenario (wall y = 0) with the robot 0.3 m too far, 10 deg towards the wall."""
     sc = load("straight-wall")
     if side == "left":
-        sc = dataclasses.replace(sc, start=Pose2D(0.0, -0.8, math.radians(10.0)),
-                                 controller=dataclasses.replace(sc.controller, side="left"))
+        sc = dataclasses.replace(
+            sc, start=Pose2D(0.0, -0.8, math.radians(10.0)), controller=dataclasses.replace(sc.controller, side="left")
+        )
     return sc
 
 
@@ -126,14 +127,17 @@ def test_commands_are_clipped_to_the_limits_and_flagged() -> None:
     assert (cmd.v_mps, cmd.omega_radps, saturated) == (0.0, 0.0, True)
 
 
-@pytest.mark.parametrize(("cls", "field", "value", "allowed"), [
-    (TwoBeamPIDParams, "kp_radps_per_m", -1.0, "> 0"),
-    (TwoBeamPIDParams, "theta_deg", 95.0, "in (0, 90)"),
-    (TwoBeamPIDParams, "speed_factors", (1.0, 0.5), "three numbers in (0, 1]"),
-    (StateMachineParams, "found_margin_m", 0.5, "<= lost_margin_m"),
-    (StateMachineParams, "side", "up", "'right', 'left' or 'auto'"),
-    (StateMachineParams, "v_mps", 0.9, "<= limits.v_max_mps (0.5)"),
-])
+@pytest.mark.parametrize(
+    ("cls", "field", "value", "allowed"),
+    [
+        (TwoBeamPIDParams, "kp_radps_per_m", -1.0, "> 0"),
+        (TwoBeamPIDParams, "theta_deg", 95.0, "in (0, 90)"),
+        (TwoBeamPIDParams, "speed_factors", (1.0, 0.5), "three numbers in (0, 1]"),
+        (StateMachineParams, "found_margin_m", 0.5, "<= lost_margin_m"),
+        (StateMachineParams, "side", "up", "'right', 'left' or 'auto'"),
+        (StateMachineParams, "v_mps", 0.9, "<= limits.v_max_mps (0.5)"),
+    ],
+)
 def test_parameters_are_validated(cls: type, field: str, value: object, allowed: str) -> None:
     with pytest.raises(InputError) as err:
         cls(**{field: value})

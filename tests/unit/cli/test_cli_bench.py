@@ -19,8 +19,14 @@ def test_bench_quick_writes_the_json_and_prints_the_tables(tmp_path: Path, capsy
     path = tmp_path / "bench.json"
     assert main(["bench", "--quick", "--json", str(path)]) == 0
     out = capsys.readouterr().out
-    for title in ("Ray casting", "Closed loop on Willow", "One controller step()", "How the cost grows",
-                  "IR-SIM", "Targets of issue 4"):
+    for title in (
+        "Ray casting",
+        "Closed loop on Willow",
+        "One controller step()",
+        "How the cost grows",
+        "IR-SIM",
+        "Targets of issue 4",
+    ):
         assert title in out
     if importlib.util.find_spec("irsim") is None:
         assert "contourfollow[irsim]" in out  # the install hint whole (rich once took "[irsim]" for markup)
@@ -48,8 +54,10 @@ def test_bench_quick_writes_the_json_and_prints_the_tables(tmp_path: Path, capsy
             assert b["robot_steps_per_s"] > 0 and b["sim_s_per_wall_s"] > 0 and b["robot_steps"] > 0
     assert {"ContourFollower", "none (turn on the spot)"} <= {b["controller"] for b in report["batch"]}
     steps = report["controller_step"]
-    assert [s["inputs"] for s in steps if s["controller"] == "ContourFollower"] == ["willow run (replayed scans)",
-                                                                                   "straight wall"]
+    assert [s["inputs"] for s in steps if s["controller"] == "ContourFollower"] == [
+        "willow run (replayed scans)",
+        "straight wall",
+    ]
     assert all(0 < s["median_us"] <= s["p90_us"] for s in steps)
     sc = report["scaling"]
     assert [b["beams"] for b in sc["beams"]] == [91, 181] and sc["map_size"][0]["cells"] == 566 * 608
@@ -60,8 +68,9 @@ def test_bench_quick_writes_the_json_and_prints_the_tables(tmp_path: Path, capsy
         assert c["met"] == (c["measured"] >= c["target"]) and math.isfinite(c["measured"])
 
 
-def test_bench_json_into_a_missing_folder_is_a_one_line_error(tmp_path: Path,
-                                                              capsys: pytest.CaptureFixture[str]) -> None:
+def test_bench_json_into_a_missing_folder_is_a_one_line_error(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
     assert main(["bench", "--quick", "--json", str(tmp_path / "no" / "b.json")]) == 2
     err = capsys.readouterr().err
     assert err.count("\n") == 1 and "does not exist" in err

@@ -44,13 +44,17 @@ def test_check_gains_default_prints_the_numbers_of_analyse(capsys: pytest.Captur
     assert math.isclose(r.admissible_wall_rate_radps, 1.0 - 0.35 - 0.105 * 0.2 / 0.09, abs_tol=1e-9)
 
 
-@pytest.mark.parametrize(("speed", "expected"), [
-    ("0.3", "radius 0.600 m (round a smaller one the robot passes wide)"),  # path radius 0.3 / 0.3 = 1.0 m
-    ("0.2", "radius 0.080 m (round a smaller one the robot passes wide)"),  # 0.2 / 0.41667 = 0.48 m
-    ("0.01", "any radius"),  # path radius 0.016 m, below d_des
-])
-def test_check_gains_names_the_smallest_round_object_followed_at_d_des(speed: str, expected: str,
-                                                                       capsys: pytest.CaptureFixture[str]) -> None:
+@pytest.mark.parametrize(
+    ("speed", "expected"),
+    [
+        ("0.3", "radius 0.600 m (round a smaller one the robot passes wide)"),  # path radius 0.3 / 0.3 = 1.0 m
+        ("0.2", "radius 0.080 m (round a smaller one the robot passes wide)"),  # 0.2 / 0.41667 = 0.48 m
+        ("0.01", "any radius"),  # path radius 0.016 m, below d_des
+    ],
+)
+def test_check_gains_names_the_smallest_round_object_followed_at_d_des(
+    speed: str, expected: str, capsys: pytest.CaptureFixture[str]
+) -> None:
     assert main(["check-gains", "--speed", speed, "--distance", "0.4"]) == 0
     out = capsys.readouterr().out
     assert f"smallest round object at d_des 0.400 m: {expected}" in out
@@ -94,24 +98,54 @@ def test_run_writes_outputs_and_summary(tmp_path, capsys: pytest.CaptureFixture[
     m = json.loads((out_dir / "metrics.json").read_text())
     assert m["scenario"] == "straight-wall" and m["seed"] == 3 and m["duration_s"] == 5.0
     # 5 s is within the settling time and short of the scenario's 150 s: accuracy fails, progress is not judged
-    assert m["acceptance"] == {"passed": False, "progress_judged": False, "failures": [
-        "settled distance error p95 undefined: no settled sample (the robot never settled on a wall; limit 0.0200 m)"]}
+    assert m["acceptance"] == {
+        "passed": False,
+        "progress_judged": False,
+        "failures": [
+            "settled distance error p95 undefined: no settled sample "
+            "(the robot never settled on a wall; limit 0.0200 m)"
+        ],
+    }
     rows = (out_dir / "trace.csv").read_text().splitlines()
     assert len(rows) == 1 + 50
     assert not (out_dir / "plot.png").exists()
     assert not list(out_dir.glob(".*tmp*")), "no temporary files left behind"
     # long output paths are folded over several table lines: compare without blanks and cell borders
     flat = "".join(ch for ch in stdout if not ch.isspace() and ch not in "│┃")
-    for text in ("straight-wall", "min clearance", "settled error", "saturated steps", "path length",
-                 "acceptance", "FAILED: settled distance error p95 undefined", "metrics.json", "trace.csv",
-                 str(out_dir / "metrics.json")):
+    for text in (
+        "straight-wall",
+        "min clearance",
+        "settled error",
+        "saturated steps",
+        "path length",
+        "acceptance",
+        "FAILED: settled distance error p95 undefined",
+        "metrics.json",
+        "trace.csv",
+        str(out_dir / "metrics.json"),
+    ):
         assert text.replace(" ", "") in flat
 
 
 def test_run_overrides_reach_the_controller(tmp_path) -> None:
     out_dir = tmp_path / "o"
-    args = ["run", "straight-wall", "--duration", "3", "--out", str(out_dir), "--no-plot", "--distance", "0.6",
-            "--speed", "0.3", "--side", "right", "--start", "1,1.2,0"]
+    args = [
+        "run",
+        "straight-wall",
+        "--duration",
+        "3",
+        "--out",
+        str(out_dir),
+        "--no-plot",
+        "--distance",
+        "0.6",
+        "--speed",
+        "0.3",
+        "--side",
+        "right",
+        "--start",
+        "1,1.2,0",
+    ]
     assert main(args) == 0
     trace = np.genfromtxt(out_dir / "trace.csv", delimiter=",", names=True)
     assert trace["x_true_m"][0] == pytest.approx(1.0) and trace["y_true_m"][0] == pytest.approx(1.2)
@@ -120,8 +154,7 @@ def test_run_overrides_reach_the_controller(tmp_path) -> None:
 
 def test_start_auto_overrides_the_scenario_start(tmp_path) -> None:
     out_dir = tmp_path / "o"
-    assert main(["run", "straight-wall", "--duration", "1", "--out", str(out_dir), "--no-plot",
-                 "--start", "auto"]) == 0
+    assert main(["run", "straight-wall", "--duration", "1", "--out", str(out_dir), "--no-plot", "--start", "auto"]) == 0
     trace = np.genfromtxt(out_dir / "trace.csv", delimiter=",", names=True)
     sc = load("straight-wall")
     assert (trace["x_true_m"][0], trace["y_true_m"][0]) != pytest.approx((sc.start.x_m, sc.start.y_m))
@@ -129,8 +162,9 @@ def test_start_auto_overrides_the_scenario_start(tmp_path) -> None:
 
 def test_parameter_overrides_apply_after_the_preset_and_before_the_speed() -> None:
     sc = load("straight-wall")
-    p = runner.controller_params(sc, preset_name="paper-cf", speed_mps=0.25,
-                                 params={"turn": {"k_theta_per_rad": 7.5}, "v_mps": 0.1})
+    p = runner.controller_params(
+        sc, preset_name="paper-cf", speed_mps=0.25, params={"turn": {"k_theta_per_rad": 7.5}, "v_mps": 0.1}
+    )
     assert (p.turn.k_theta_per_rad, p.turn.K_theta_radps, p.v_mps) == (7.5, 0.25, 0.25)  # K of paper-cf kept
     assert p.wall == runner.controller_params(sc, preset_name="paper-cf").wall
     with pytest.raises(InputError, match="unknown key 'trun' in .*parameter overrides"):

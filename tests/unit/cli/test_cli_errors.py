@@ -67,18 +67,21 @@ def test_start_inside_an_obstacle(tmp_path: Path, capsys: pytest.CaptureFixture[
     assert not (tmp_path / "o" / "metrics.json").exists()
 
 
-@pytest.mark.parametrize("args, needle", [
-    (["run", "straight-wall", "--start", "1,2"], "start"),
-    (["run", "straight-wall", "--duration", "-3"], "duration"),
-    (["run", "straight-wall", "--speed", "-0.2"], "v_mps"),
-    (["run", "straight-wall", "--preset", "nope"], "unknown preset"),
-    (["run", "straight-wall", "--seed", "x"], "invalid int value"),
-    (["run", "straight-wall", "--side", "up"], "invalid choice"),
-    (["run", "straight-wall", "--bag", "run.txt"], ".mcap"),
-    (["run"], "required"),
-    (["frobnicate"], "invalid choice"),
-    ([], "required"),
-])
+@pytest.mark.parametrize(
+    "args, needle",
+    [
+        (["run", "straight-wall", "--start", "1,2"], "start"),
+        (["run", "straight-wall", "--duration", "-3"], "duration"),
+        (["run", "straight-wall", "--speed", "-0.2"], "v_mps"),
+        (["run", "straight-wall", "--preset", "nope"], "unknown preset"),
+        (["run", "straight-wall", "--seed", "x"], "invalid int value"),
+        (["run", "straight-wall", "--side", "up"], "invalid choice"),
+        (["run", "straight-wall", "--bag", "run.txt"], ".mcap"),
+        (["run"], "required"),
+        (["frobnicate"], "invalid choice"),
+        ([], "required"),
+    ],
+)
 def test_bad_arguments(args: list[str], needle: str, tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
     assert main([*args, "--out", str(tmp_path / "o")] if args and args[0] == "run" and len(args) > 1 else args) == 2
     assert needle in _one_error_line(capsys)
@@ -89,8 +92,9 @@ def test_help_exits_zero(capsys: pytest.CaptureFixture[str]) -> None:
     assert "--bag" in capsys.readouterr().out
 
 
-def test_keyboard_interrupt_exits_130(tmp_path: Path, capsys: pytest.CaptureFixture[str],
-                                      monkeypatch: pytest.MonkeyPatch) -> None:
+def test_keyboard_interrupt_exits_130(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str], monkeypatch: pytest.MonkeyPatch
+) -> None:
     from contourfollow.scenarios import runner
 
     def interrupted(*args: object, **kwargs: object) -> None:

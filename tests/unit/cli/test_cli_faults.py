@@ -23,14 +23,18 @@ def test_run_with_faults_records_them(tmp_path: Path, capsys: pytest.CaptureFixt
     assert (out / "trace.csv").read_text() != trace_faulty
 
 
-@pytest.mark.parametrize(("spec", "needle"), [
-    ("dropot=0.1", "unknown fault 'dropot' in --fault (did you mean 'dropout'?)"),
-    ("dropout=2", "prob of Dropout (fault 'dropout') must be a number in [0, 1]; got 2"),
-    ("latency.lag=1", "unknown key 'lag' in --fault: latency"),
-    ("=3", "--fault must be NAME=LEVEL"),
-])
-def test_bad_fault_is_one_line_exit_2(spec: str, needle: str, tmp_path: Path,
-                                      capsys: pytest.CaptureFixture[str]) -> None:
+@pytest.mark.parametrize(
+    ("spec", "needle"),
+    [
+        ("dropot=0.1", "unknown fault 'dropot' in --fault (did you mean 'dropout'?)"),
+        ("dropout=2", "prob of Dropout (fault 'dropout') must be a number in [0, 1]; got 2"),
+        ("latency.lag=1", "unknown key 'lag' in --fault: latency"),
+        ("=3", "--fault must be NAME=LEVEL"),
+    ],
+)
+def test_bad_fault_is_one_line_exit_2(
+    spec: str, needle: str, tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
     assert main(["run", "box", "--duration", "1", "--no-plot", "--out", str(tmp_path), "--fault", spec]) == 2
     err = capsys.readouterr().err
     assert err.count("\n") == 1 and needle in err

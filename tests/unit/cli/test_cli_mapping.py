@@ -36,8 +36,12 @@ def room_log(path: Path) -> Path:
 def test_map_from_log_writes_a_map_the_loader_reads(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
     log = room_log(tmp_path / "room-corrected.log.gz")
     out = tmp_path / "maps"
-    assert main(["map-from-log", str(log), "--out", str(out), "--resolution", "0.1", "--max-range", "8",
-                 "--no-return", "2"]) == 0
+    assert (
+        main(
+            ["map-from-log", str(log), "--out", str(out), "--resolution", "0.1", "--max-range", "8", "--no-return", "2"]
+        )
+        == 0
+    )
     stdout = capsys.readouterr().out
     assert sorted(p.name for p in out.iterdir()) == ["room.pgm", "room.yaml"]  # no temporary files left
     grid = load_map(out / "room.yaml")
@@ -45,8 +49,15 @@ def test_map_from_log_writes_a_map_the_loader_reads(tmp_path: Path, capsys: pyte
     assert grid.resolution_m == 0.1 and np.array_equal(grid.occupied, expected.labels != FREE)
     counts = expected.counts()
     h, w = expected.shape
-    for text in (f"{w} x {h} cells", "cells free", f"{counts['free']} (", f"{counts['occupied']} (",
-                 f"{counts['unknown']} (", f"{len(POSES) * 4} / 0", str(out / "room.yaml")):
+    for text in (
+        f"{w} x {h} cells",
+        "cells free",
+        f"{counts['free']} (",
+        f"{counts['occupied']} (",
+        f"{counts['unknown']} (",
+        f"{len(POSES) * 4} / 0",
+        str(out / "room.yaml"),
+    ):
         assert text in stdout, text
 
 
@@ -58,22 +69,26 @@ def test_name_option_and_default_name(tmp_path: Path) -> None:
     assert "image: x1.pgm" in (tmp_path / "b" / "x1.yaml").read_text()
 
 
-@pytest.mark.parametrize(("make", "args", "message"), [
-    (lambda p: p.write_text(""), [], "is empty"),
-    (lambda p: p.write_bytes(gzip.compress(b"")), [], "is empty"),
-    (lambda p: p.write_text("hello world\nnot a log\n"), [], "not a CARMEN log"),
-    (lambda p: p.write_text("PARAM a 1 nohost 0\nODOM 0 0 0 0 0 0 1.0 h 1.0\n"), [], "no front laser scans"),
-    (lambda p: p.write_text("FLASER 3 1 1 1 nan nan nan nan nan nan 1.0 h 1.0\n"), [], "finite pose"),
-    (lambda p: None, [], "does not exist"),
-    (room_log, ["--resolution", "-0.1"], "--resolution must be a positive number"),
-    (room_log, ["--max-range", "0"], "--max-range must be a positive number"),
-    (room_log, ["--no-return", "-1"], "--no-return must be a number of metres >= 0"),
-    (room_log, ["--no-return", "nan"], "--no-return must be a number of metres >= 0"),
-    (room_log, ["--resolution", "20"], "resolution_m of MappingParams must be in (0, 10]"),
-    (room_log, ["--name", "../escape"], "--name must be"),
-])
-def test_bad_input_exits_2_with_one_line(tmp_path: Path, capsys: pytest.CaptureFixture[str], make, args: list[str],
-                                         message: str) -> None:
+@pytest.mark.parametrize(
+    ("make", "args", "message"),
+    [
+        (lambda p: p.write_text(""), [], "is empty"),
+        (lambda p: p.write_bytes(gzip.compress(b"")), [], "is empty"),
+        (lambda p: p.write_text("hello world\nnot a log\n"), [], "not a CARMEN log"),
+        (lambda p: p.write_text("PARAM a 1 nohost 0\nODOM 0 0 0 0 0 0 1.0 h 1.0\n"), [], "no front laser scans"),
+        (lambda p: p.write_text("FLASER 3 1 1 1 nan nan nan nan nan nan 1.0 h 1.0\n"), [], "finite pose"),
+        (lambda p: None, [], "does not exist"),
+        (room_log, ["--resolution", "-0.1"], "--resolution must be a positive number"),
+        (room_log, ["--max-range", "0"], "--max-range must be a positive number"),
+        (room_log, ["--no-return", "-1"], "--no-return must be a number of metres >= 0"),
+        (room_log, ["--no-return", "nan"], "--no-return must be a number of metres >= 0"),
+        (room_log, ["--resolution", "20"], "resolution_m of MappingParams must be in (0, 10]"),
+        (room_log, ["--name", "../escape"], "--name must be"),
+    ],
+)
+def test_bad_input_exits_2_with_one_line(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str], make, args: list[str], message: str
+) -> None:
     log = tmp_path / "bad.log"
     make(log)
     out = tmp_path / "out"

@@ -62,18 +62,39 @@ def test_progress_is_the_acceptance_without_error_and_collision_thresholds() -> 
 
 def _rec(controller: str, seed: int, p95: float | None, collided: bool = False, fails: tuple[str, ...] = ()) -> dict:
     half, double = (None, None) if p95 is None else (p95 / 2, 2 * p95)  # None: a run that never settled
-    return {"controller": controller, "scenario": "box", "speed": "paper", "v_mps": 0.15, "seed": seed,
-            "collided": collided, "collisions": int(collided), "settled_mean_m": half, "settled_p95_m": p95,
-            "settled_max_m": double, "track_p95_m": p95, "progress_failures": list(fails),
-            "mode_fraction": {"wall_following": 0.5 + 0.1 * seed, "reorientation": 0.0, "circle": 0.5 - 0.1 * seed,
-                              "stopped": 0.0},
-            "max_abs_omega_radps": 0.1 * (seed + 1), "omega_max_radps": 1.0, "saturated_fraction": 0.1 * seed,
-            "mean_abs_domega_dt_radps2": 1.0 + seed}
+    return {
+        "controller": controller,
+        "scenario": "box",
+        "speed": "paper",
+        "v_mps": 0.15,
+        "seed": seed,
+        "collided": collided,
+        "collisions": int(collided),
+        "settled_mean_m": half,
+        "settled_p95_m": p95,
+        "settled_max_m": double,
+        "track_p95_m": p95,
+        "progress_failures": list(fails),
+        "mode_fraction": {
+            "wall_following": 0.5 + 0.1 * seed,
+            "reorientation": 0.0,
+            "circle": 0.5 - 0.1 * seed,
+            "stopped": 0.0,
+        },
+        "max_abs_omega_radps": 0.1 * (seed + 1),
+        "omega_max_radps": 1.0,
+        "saturated_fraction": 0.1 * seed,
+        "mean_abs_domega_dt_radps2": 1.0 + seed,
+    }
 
 
 def test_aggregate_takes_the_worst_seed_and_the_means() -> None:
-    recs = [_rec("a", 0, 0.010), _rec("a", 1, 0.030), _rec("a", 2, None, collided=True),
-            _rec("b", 0, 0.02, fails=("laps 1.00 < 2.0",))]
+    recs = [
+        _rec("a", 0, 0.010),
+        _rec("a", 1, 0.030),
+        _rec("a", 2, None, collided=True),
+        _rec("b", 0, 0.02, fails=("laps 1.00 < 2.0",)),
+    ]
     rows = table.aggregate(recs, ["box"], ["paper"], ["a", "b"])
     a, b = rows
     assert (a.runs, a.collided_runs, a.completed_runs, a.works) == (3, 1, 2, False)
@@ -88,4 +109,5 @@ def test_aggregate_takes_the_worst_seed_and_the_means() -> None:
     assert lines[1] == "- **b** does not complete at the paper's speeds: box (1/1: laps 1.00 < 2.0)."
     good = table.aggregate([_rec("c", 0, 0.01), _rec("c", 1, 0.01)], ["box"], ["paper"], ["c"])
     assert table.where_it_stops(good, ["paper"], ["c"]) == [
-        "- **c**: completes every scenario at every speed run, on every seed."]
+        "- **c**: completes every scenario at every speed run, on every seed."
+    ]

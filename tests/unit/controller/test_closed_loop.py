@@ -45,8 +45,13 @@ def _run(params: FollowerParams, start: Pose2D) -> dict[str, np.ndarray]:
         t = k * DT
         r = scan_of_lines(pose, WALL, ANG181)
         cmd, st = f.step(make_scan(r, -math.pi / 2, DEG, stamp_s=t), pose, t)
-        t_arr[k], err[k], omega[k], lyap[k], modes[k] = t, abs(abs(pose.y_m) - D_DES), cmd.omega_radps, \
-            st.lyapunov, int(st.mode)
+        t_arr[k], err[k], omega[k], lyap[k], modes[k] = (
+            t,
+            abs(abs(pose.y_m) - D_DES),
+            cmd.omega_radps,
+            st.lyapunov,
+            int(st.mode),
+        )
         assert cmd.v_mps >= 0.0 and math.isfinite(cmd.omega_radps)
         for _ in range(10):
             pose = unicycle(pose, cmd.v_mps, cmd.omega_radps, DT / 10)

@@ -97,8 +97,9 @@ def test_beam_wall_angle_hand_worked_right() -> None:
 
 @pytest.mark.parametrize("beta_deg", [-30.0, -10.0, 0.0, 10.0, 25.0])
 @pytest.mark.parametrize("heading", [0.0, 0.2, -3.0])
-@pytest.mark.parametrize(("side", "ranges"), [(Side.RIGHT, _ranges_right), (Side.LEFT, _ranges_left)],
-                         ids=["right", "left"])
+@pytest.mark.parametrize(
+    ("side", "ranges"), [(Side.RIGHT, _ranges_right), (Side.LEFT, _ranges_left)], ids=["right", "left"]
+)
 def test_beam_wall_angles_wall_at_known_angle(side: Side, ranges, beta_deg: float, heading: float) -> None:
     beta = beta_deg * DEG
     r = ranges(0.5, beta)
@@ -182,8 +183,9 @@ def test_wall_law_adds_wall_rate_and_signs_make_sense() -> None:
 # --------------------------------------------------------------------------- circle performer (eqs. 31, 35)
 def _circle_omega(theta_err: float, v: float, radius: float, sign: int) -> float:
     """The circle performer's turn rate as the step composes it: theta_circ' + K tanh(k theta~)."""
-    return laws.circle_rate(v, radius, sign) + laws.heading_regulator(theta_err, TURN.K_theta_radps,
-                                                                       TURN.k_theta_per_rad)
+    return laws.circle_rate(v, radius, sign) + laws.heading_regulator(
+        theta_err, TURN.K_theta_radps, TURN.k_theta_per_rad
+    )
 
 
 def test_circle_law_hand_worked() -> None:
@@ -242,8 +244,9 @@ def test_lyapunov_equals_numeric_integral(d_err: float, theta_err: float) -> Non
     kd = P.k1_per_m2 / (1.0 + np.abs(x) / P.d_s_m)
     integral = float(np.trapezoid(kd * x, x))
     assert integral > 0.0  # the integral of k_d(x) x is positive for either sign of d~
-    assert laws.lyapunov(theta_err, d_err, P.k1_per_m2, P.d_s_m) == pytest.approx(0.5 * theta_err**2 + integral,
-                                                                                  rel=1e-7, abs=1e-12)
+    assert laws.lyapunov(theta_err, d_err, P.k1_per_m2, P.d_s_m) == pytest.approx(
+        0.5 * theta_err**2 + integral, rel=1e-7, abs=1e-12
+    )
 
 
 def test_lyapunov_rate_is_minus_k_theta_tanh() -> None:
@@ -315,11 +318,13 @@ def test_default_preset_is_saturation_free() -> None:
 
 
 def test_default_wall_gains_are_the_documented_design_at_the_real_map_speed() -> None:
-    g = saturation.design_gains(0.3, 1.0, damping_ratio=0.7, settling_length_m=0.3, heading_share=0.35,
-                                distance_share=0.35)
+    g = saturation.design_gains(
+        0.3, 1.0, damping_ratio=0.7, settling_length_m=0.3, heading_share=0.35, distance_share=0.35
+    )
     d = WallLawParams()
     assert (d.K_theta_radps, d.k_theta_per_rad, d.k1_per_m2) == pytest.approx(
-        (g.K_theta_radps, g.k_theta_per_rad, g.k1_per_m2))
+        (g.K_theta_radps, g.k_theta_per_rad, g.k1_per_m2)
+    )
     assert d.d_s_m == pytest.approx(g.d_s_m) and d.d_s_m == pytest.approx(0.105)
     # saturation-free at 0.3 m/s with 0.3 rad/s left for the wall's turn rate, and still at 0.5 m/s
     assert saturation.analyse(d, 1.0, 0.3).admissible_wall_rate_radps == pytest.approx(0.3)

@@ -21,13 +21,14 @@ LITERAL = dataclasses.replace(DEFAULT, q_rad2=0.0, predict_rate=False)
 N = DEFAULT.last_beam_deg - DEFAULT.first_beam_deg + 1  # nk: one local filter per wall beam
 
 
-@pytest.mark.parametrize("params, nk", [(DEFAULT, N), (FilterParams(first_beam_deg=6, last_beam_deg=15), 10)],
-                         ids=["default", "paper-6..15"])  # the paper's 6..15 deg: ten local filters
+@pytest.mark.parametrize(
+    "params, nk", [(DEFAULT, N), (FilterParams(first_beam_deg=6, last_beam_deg=15), 10)], ids=["default", "paper-6..15"]
+)  # the paper's 6..15 deg: ten local filters
 def test_one_local_filter_per_wall_beam(params: FilterParams, nk: int) -> None:
     f = Filter(params)
     assert f.nk == nk <= L.NK_MAX  # the state row holds at most NK_MAX local filters
     f.reset(np.full(nk, 0.3))
-    locals_ = f.sf[L.S_KF_LOCAL:L.S_KF_LOCAL + L.NK_MAX]
+    locals_ = f.sf[L.S_KF_LOCAL : L.S_KF_LOCAL + L.NK_MAX]
     assert np.isfinite(locals_[:nk]).all()  # the filter started nk local filters on the row ...
     assert np.isnan(locals_[nk:]).all()  # ... and touched none beyond them
     assert f.p_rad2 == pytest.approx(params.p_init_rad2 / nk)  # the fused prior counts nk measurements

@@ -71,13 +71,18 @@ def test_same_seed_same_run_result_from_arrays_or_from_scans(name: str, duration
 
 def test_batch_from_arrays_equals_the_batch_stepped_scan_by_scan_threads_or_not() -> None:
     params, env, kw, start = _setup("box", 0)
-    starts = [start, dataclasses.replace(start, x_m=start.x_m + 0.3),
-              dataclasses.replace(start, theta_rad=start.theta_rad + 0.4)]
-    ref = simulate_batch(env, [Recorder(ContourFollower(params)) for _ in starts], starts, duration_s=30.0, seed=5,
-                         **kw)
+    starts = [
+        start,
+        dataclasses.replace(start, x_m=start.x_m + 0.3),
+        dataclasses.replace(start, theta_rad=start.theta_rad + 0.4),
+    ]
+    ref = simulate_batch(
+        env, [Recorder(ContourFollower(params)) for _ in starts], starts, duration_s=30.0, seed=5, **kw
+    )
     for parallel in (False, True):
-        fast = simulate_batch(env, [ContourFollower(params) for _ in starts], starts, duration_s=30.0, seed=5,
-                              parallel=parallel, **kw)
+        fast = simulate_batch(
+            env, [ContourFollower(params) for _ in starts], starts, duration_s=30.0, seed=5, parallel=parallel, **kw
+        )
         for a, b in zip(fast, ref, strict=True):
             assert_same_run(a, b)
 
@@ -88,8 +93,9 @@ def test_controllers_that_cannot_be_joined_are_stepped_one_by_one() -> None:
     assert ContourFollower.array_batch(mixed) is None
     shared = ContourFollower(params)
     assert ContourFollower.array_batch([shared, shared]) is None
-    ref = simulate_batch(env, [Recorder(ContourFollower(params)) for _ in range(2)], [start, start],
-                         duration_s=10.0, seed=2, **kw)
+    ref = simulate_batch(
+        env, [Recorder(ContourFollower(params)) for _ in range(2)], [start, start], duration_s=10.0, seed=2, **kw
+    )
     out = simulate_batch(env, mixed, [start, start], duration_s=10.0, seed=2, **kw)
     for a, b in zip(out, ref, strict=True):
         assert_same_run(a, b)
@@ -114,8 +120,12 @@ def test_step_arrays_rejects_bad_shapes_and_robot_indices() -> None:
 
     batch = ContourFollower.array_batch([ContourFollower(preset("default")) for _ in range(2)])
     layout = dict(angle_min_rad=-1.5, angle_increment_rad=0.1, range_min_m=0.02, range_max_m=8.0)
-    for ranges, odom, robots in ((np.ones((2, 31)), np.zeros((3, 3)), None), (np.ones(31), np.zeros((2, 3)), None),
-                                 (np.ones((1, 31)), np.zeros((1, 3)), [2]), (np.ones((1, 31)), np.zeros((1, 3)), [-1])):
+    for ranges, odom, robots in (
+        (np.ones((2, 31)), np.zeros((3, 3)), None),
+        (np.ones(31), np.zeros((2, 3)), None),
+        (np.ones((1, 31)), np.zeros((1, 3)), [2]),
+        (np.ones((1, 31)), np.zeros((1, 3)), [-1]),
+    ):
         with pytest.raises(InputError):
             batch.step_arrays(ranges, odom, 0.0, robots=robots, **layout)
     out = batch.step_arrays(np.ones((1, 31)), np.zeros((1, 3)), 0.0, robots=[1], **layout)

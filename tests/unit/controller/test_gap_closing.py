@@ -89,8 +89,10 @@ def test_a_doorway_wider_than_the_guard_zone_stays_open() -> None:
 def _post_wall_run(controller: object, spacing_m: float) -> object:
     """30 s beside a row of 0.04 m posts (faces on y = 0), with a 270 deg scanner: a 180 deg one does not see the
     post behind a gap that lies at its edge, beside the robot, and no closing can close what it does not see."""
-    posts = [{"type": "polygon", "points": [[x - 0.02, -0.04], [x + 0.02, -0.04], [x + 0.02, 0.0], [x - 0.02, 0.0]]}
-             for x in np.arange(-2.0, 14.0, spacing_m)]
+    posts = [
+        {"type": "polygon", "points": [[x - 0.02, -0.04], [x + 0.02, -0.04], [x + 0.02, 0.0], [x - 0.02, 0.0]]}
+        for x in np.arange(-2.0, 14.0, spacing_m)
+    ]
     world = world_from_dict({"obstacles": posts}, "posts")
     lidar = LidarParams(n_beams=271, angle_min_rad=-0.75 * math.pi, angle_increment_rad=INC)
     return simulate(world, controller, Pose2D(0.0, 0.4, 0.0), duration_s=30.0, seed=2, lidar=lidar)

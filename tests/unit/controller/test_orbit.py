@@ -57,8 +57,9 @@ def test_nearest_side_point_passes_over_a_lone_return() -> None:
     assert nearest_side_point_of(_points(r), +1, 1.0)[0] == pytest.approx(0.3)
 
 
-def _orbit(x0: float, y0: float, th0: float, v: float = 0.2, radius: float = 0.4, dt: float = 0.01,
-           t_end: float = 40.0) -> tuple[np.ndarray, np.ndarray]:
+def _orbit(
+    x0: float, y0: float, th0: float, v: float = 0.2, radius: float = 0.4, dt: float = 0.01, t_end: float = 40.0
+) -> tuple[np.ndarray, np.ndarray]:
     """A unicycle round a point at the origin (on its right) under the orbit law; ranges and Lyapunov values."""
     p = WallLawParams()
     x, y, th = x0, y0, th0
@@ -77,7 +78,8 @@ def _orbit(x0: float, y0: float, th0: float, v: float = 0.2, radius: float = 0.4
 
 @pytest.mark.parametrize(("x0", "th0"), [(0.6, math.pi / 2), (0.3, math.pi / 2 + 0.3), (0.5, math.pi / 2 - 0.4)])
 def test_orbit_law_goes_round_the_point_at_the_circle_radius_and_its_lyapunov_function_never_grows(
-        x0: float, th0: float) -> None:
+    x0: float, th0: float
+) -> None:
     # from (-x0, 0) heading up (or 0.3-0.4 rad off it) the point at the origin is on the robot's right
     rho, lyap = _orbit(-x0, 0.0, th0)
     assert abs(rho[-200:] - 0.4).max() < 2e-3  # settled on the circle of radius R = 0.4 m

@@ -23,8 +23,15 @@ def fresh() -> np.ndarray:
     return L.fresh_state(0)[0]
 
 
-def drive(tau_s: float = 0.0, alpha_radps2: float = math.inf, noise_frac: float = 0.05, steps: int = 600,
-          seed: int = 0, heading0_rad: float = 0.0, step_sd_radps: float = 0.08) -> np.ndarray:
+def drive(
+    tau_s: float = 0.0,
+    alpha_radps2: float = math.inf,
+    noise_frac: float = 0.05,
+    steps: int = 600,
+    seed: int = 0,
+    heading0_rad: float = 0.0,
+    step_sd_radps: float = 0.08,
+) -> np.ndarray:
     """Fit the response of a drive (first-order lag tau after an angular-acceleration limit, multiplicative
     odometry noise) to a random walk of turn commands within +-0.5 rad/s, as the controller does step by step;
     the state row after the run."""

@@ -72,8 +72,10 @@ def test_without_the_governor_the_guard_zone_is_the_papers() -> None:
 
 def _post_wall_run(params: FollowerParams) -> object:
     """30 s beside a row of 0.04 m posts 0.3 m apart (faces on y = 0), a 270 deg scanner."""
-    posts = [{"type": "polygon", "points": [[x - 0.02, -0.04], [x + 0.02, -0.04], [x + 0.02, 0.0], [x - 0.02, 0.0]]}
-             for x in np.arange(-2.0, 14.0, 0.3)]
+    posts = [
+        {"type": "polygon", "points": [[x - 0.02, -0.04], [x + 0.02, -0.04], [x + 0.02, 0.0], [x - 0.02, 0.0]]}
+        for x in np.arange(-2.0, 14.0, 0.3)
+    ]
     world = world_from_dict({"obstacles": posts}, "posts")
     lidar = LidarParams(n_beams=271, angle_min_rad=-0.75 * math.pi, angle_increment_rad=math.radians(1.0))
     return simulate(world, ContourFollower(params), Pose2D(0.0, 0.4, 0.0), duration_s=30.0, seed=2, lidar=lidar)

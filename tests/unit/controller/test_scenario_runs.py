@@ -19,10 +19,26 @@ from contourfollow.scenarios.runner import controller_params, run
 from contourfollow.sim.faults import FaultSet
 from contourfollow.types import Mode
 
-PAPER = ["straight-wall", "smooth-wall", "near-circle", "box", "office", "door-trap", "corridor-obstacles",
-         "blocked-corridor"]
-DURATION_S = {"straight-wall": 30.0, "smooth-wall": 40.0, "near-circle": 40.0, "box": 70.0, "office": 80.0,
-              "door-trap": 70.0, "corridor-obstacles": 70.0, "blocked-corridor": 70.0}
+PAPER = [
+    "straight-wall",
+    "smooth-wall",
+    "near-circle",
+    "box",
+    "office",
+    "door-trap",
+    "corridor-obstacles",
+    "blocked-corridor",
+]
+DURATION_S = {
+    "straight-wall": 30.0,
+    "smooth-wall": 40.0,
+    "near-circle": 40.0,
+    "box": 70.0,
+    "office": 80.0,
+    "door-trap": 70.0,
+    "corridor-obstacles": 70.0,
+    "blocked-corridor": 70.0,
+}
 SEEDS = (0,)
 
 
@@ -54,9 +70,12 @@ def test_the_scenario_runs_exercised_every_behaviour_and_switch(recorded_run) ->
     """Guards the comparisons above against passing on runs that never left wall following."""
     statuses = [st for name in PAPER for seed in SEEDS for *_, (_, st) in recorded_run(name, seed)[1]]
     assert {Mode.WALL_FOLLOWING, Mode.REORIENTATION, Mode.CIRCLE} <= {st.mode for st in statuses}
-    assert {"guard zone invaded from wall_following: possible crash", "guard zone clear: following the wall",
-            "wall lost: performing the circle", "wall found again with d~ close to d~_lost"} <= {
-        st.switch_reason for st in statuses}
+    assert {
+        "guard zone invaded from wall_following: possible crash",
+        "guard zone clear: following the wall",
+        "wall lost: performing the circle",
+        "wall found again with d~ close to d~_lost",
+    } <= {st.switch_reason for st in statuses}
 
 
 def test_a_fresh_controller_answers_a_lagging_robots_run_as_the_live_one_did() -> None:
@@ -78,8 +97,10 @@ def test_crisp_robot_sustains_the_reorientation_turn_and_a_lagging_one_does_not(
     scenario = load("door-trap")
     slow = {"supervisor": {"retarget_crisp_rad": 0.05}}
     ctrl = ContourFollower(controller_params(scenario))
-    outs = {"default": run(scenario, 0, duration_s=120.0, controller=ctrl),
-            "slow": run(scenario, 0, duration_s=120.0, params=slow)}
+    outs = {
+        "default": run(scenario, 0, duration_s=120.0, controller=ctrl),
+        "slow": run(scenario, 0, duration_s=120.0, params=slow),
+    }
     assert ctrl.turn_response == pytest.approx(1.0, abs=0.05)
     ro_s = {k: float((out.result.mode == int(Mode.REORIENTATION)).sum()) * 0.1 for k, out in outs.items()}
     assert ro_s["slow"] > 3.0

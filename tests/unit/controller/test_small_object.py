@@ -38,8 +38,10 @@ def _turned_after(points: list[tuple[float, float, float]], radius_m: float = P.
 def test_one_turn_round_a_post_closes_the_orbit_either_way() -> None:
     for direction in (+1, -1):
         # 0.45 m round a point, 5 degree steps: the heading turns by 2 pi in 72 steps
-        pts = [(0.45 * math.sin(direction * k * 5 * DEG), 0.45 * math.cos(k * 5 * DEG), -direction * k * 5 * DEG)
-               for k in range(74)]
+        pts = [
+            (0.45 * math.sin(direction * k * 5 * DEG), 0.45 * math.cos(k * 5 * DEG), -direction * k * 5 * DEG)
+            for k in range(74)
+        ]
         assert abs(_turned_after(pts[:70])) < 2 * math.pi  # 69 steps of 5 deg: not yet closed
         turned = _turned_after(pts)
         assert abs(turned) == pytest.approx(73 * 5 * DEG)
@@ -122,8 +124,11 @@ def test_one_return_in_the_guard_zone_is_not_enough() -> None:
     far = [(2.0, -1.0), (2.0, 1.0)]
     one = _points(far + [(0.3, 0.0)])
     two = _points(far + [(0.3, 0.0), (0.3, 0.006)])
-    assert guard_zone_of(one, 0.4, 0.28, 2) == (False, pytest.approx(math.nan, nan_ok=True),
-                                                 pytest.approx(math.nan, nan_ok=True))
+    assert guard_zone_of(one, 0.4, 0.28, 2) == (
+        False,
+        pytest.approx(math.nan, nan_ok=True),
+        pytest.approx(math.nan, nan_ok=True),
+    )
     assert guard_zone_of(one, 0.4, 0.28, 1)[0]
     hit, bearing, rng = guard_zone_of(two, 0.4, 0.28, 2)
     assert hit and bearing == pytest.approx(0.0) and rng == pytest.approx(0.3)

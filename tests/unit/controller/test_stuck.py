@@ -18,8 +18,7 @@ from contourfollow.sim.world import world_from_dict
 from contourfollow.types import Mode, Pose2D
 
 
-def _track(points: list[tuple[float, float, float]], radius_m: float = 1.5,
-           stuck_s: float = 30.0) -> list[bool]:
+def _track(points: list[tuple[float, float, float]], radius_m: float = 1.5, stuck_s: float = 30.0) -> list[bool]:
     sf, _ = fresh_state(0)
     verdicts = []
     for x, y, t in points:
@@ -29,8 +28,10 @@ def _track(points: list[tuple[float, float, float]], radius_m: float = 1.5,
 
 def test_staying_in_the_disc_is_stuck_after_stuck_s_and_again_after_as_long() -> None:
     # a 0.5 m circle, one lap every 10 s, sampled at 10 Hz for 65 s: never 1.5 m from the anchor
-    pts = [(0.5 * math.cos(0.2 * math.pi * t), 0.5 * math.sin(0.2 * math.pi * t), t)
-           for t in np.round(np.arange(0.0, 65.0, 0.1), 1)]
+    pts = [
+        (0.5 * math.cos(0.2 * math.pi * t), 0.5 * math.sin(0.2 * math.pi * t), t)
+        for t in np.round(np.arange(0.0, 65.0, 0.1), 1)
+    ]
     stuck_at = [t for (_, _, t), s in zip(pts, _track(pts), strict=True) if s]
     assert stuck_at == [30.0, 60.0]
     assert not any(_track(pts, stuck_s=0.0))  # the rule switched off
@@ -41,8 +42,11 @@ def test_leaving_the_disc_moves_the_anchor() -> None:
     pts = [(0.3 * t, 0.0, t) for t in np.round(np.arange(0.0, 120.0, 0.1), 1)]
     assert not any(_track(pts))
     # 20 s in place, then off: the clock starts again where it left the disc
-    pts = [(0.0, 0.0, t) for t in np.arange(0.0, 20.0, 0.1)] + [(2.0, 0.0, 20.0)] + \
-        [(2.0, 0.0, 20.0 + t) for t in np.arange(0.1, 29.0, 0.1)]
+    pts = (
+        [(0.0, 0.0, t) for t in np.arange(0.0, 20.0, 0.1)]
+        + [(2.0, 0.0, 20.0)]
+        + [(2.0, 0.0, 20.0 + t) for t in np.arange(0.1, 29.0, 0.1)]
+    )
     assert not any(_track(pts))
 
 
@@ -68,8 +72,9 @@ def test_in_a_closet_the_robot_switches_side_every_stuck_s() -> None:
     # the same step: the mode stays, and so does its reason)
     stuck = "no progress: within 1.5 m for 30 s, following the "
     for t in changes:
-        recorded = any(abs(ts - t) < 0.11 and why.startswith(stuck)
-                       for ts, why in zip(r.switch_t_s, r.switch_reason, strict=True))
+        recorded = any(
+            abs(ts - t) < 0.11 and why.startswith(stuck) for ts, why in zip(r.switch_t_s, r.switch_reason, strict=True)
+        )
         assert recorded or r.mode[int(np.argmin(np.abs(r.t_s - t)))] == Mode.REORIENTATION, t
     forced = _closet_run(ContourFollower(_params("right")))
     assert not any(why.startswith("no progress") for why in forced.switch_reason)

@@ -27,8 +27,16 @@ P = SupervisorParams()  # min_dwell 0.5 s, reacquire_tol 0.15 m, guard_exit_marg
 WF, RE, CI = Mode.WALL_FOLLOWING, Mode.REORIENTATION, Mode.CIRCLE
 
 
-def inp(t: float = 10.0, heading: float = 0.0, guard: bool = False, grown: bool | None = None, impact: float = math.nan,
-        lost: bool = False, found: bool = False, d_err: float = math.nan) -> SupervisorInputs:
+def inp(
+    t: float = 10.0,
+    heading: float = 0.0,
+    guard: bool = False,
+    grown: bool | None = None,
+    impact: float = math.nan,
+    lost: bool = False,
+    found: bool = False,
+    d_err: float = math.nan,
+) -> SupervisorInputs:
     return SupervisorInputs(t, heading, guard, guard if grown is None else grown, impact, lost, found, d_err)
 
 
@@ -42,11 +50,18 @@ S_RE = supervisor_state(RE, 9.0, L.W_GUARD_INVADED, int(WF), theta_target_rad=1.
 # (id, state, inputs, side_sign, last_d_err, expected mode, switched, reason fragment or None)
 TABLE = [
     ("wf-guard-hit", S_WF, inp(guard=True, impact=0.3), +1, 0.0, RE, True, "guard zone invaded from wall_following"),
-    ("wf-guard-hit-beats-loss", S_WF, inp(guard=True, impact=0.3, lost=True), +1, 0.0, RE, True,
-     "guard zone invaded from wall_following"),
+    (
+        "wf-guard-hit-beats-loss",
+        S_WF,
+        inp(guard=True, impact=0.3, lost=True),
+        +1,
+        0.0,
+        RE,
+        True,
+        "guard zone invaded from wall_following",
+    ),
     ("circle-guard-hit", S_CI, inp(guard=True, impact=0.3), +1, 0.0, RE, True, "guard zone invaded from circle"),
-    ("search-guard-hit", S_CI_SEARCH, inp(guard=True, impact=0.3), -1, 0.0, RE, True,
-     "guard zone invaded from circle"),
+    ("search-guard-hit", S_CI_SEARCH, inp(guard=True, impact=0.3), -1, 0.0, RE, True, "guard zone invaded from circle"),
     # re-orientation: clear (grown zone) but too early -> stay
     ("re-clear-too-early", S_RE, inp(t=9.1), +1, 0.0, RE, False, None),
     # dwell passed but the grown zone still has a point (normal zone clear) -> stay
@@ -57,19 +72,67 @@ TABLE = [
     ("wf-lost", S_WF, inp(lost=True), +1, 0.07, CI, True, "wall lost"),
     ("wf-nothing", S_WF, inp(d_err=0.01), +1, 0.01, WF, False, None),
     ("wf-found-is-no-event", S_WF, inp(found=True, d_err=0.3), +1, 0.01, WF, False, None),
-    ("circle-found-close-after-dwell", S_CI, inp(t=9.6, found=True, d_err=0.15), +1, 0.0, WF, True,
-     "wall found again with d~ close to d~_lost"),
-    ("circle-found-close-negative-side", S_CI, inp(t=9.6, found=True, d_err=-0.05), +1, 0.0, WF, True,
-     "wall found again"),
+    (
+        "circle-found-close-after-dwell",
+        S_CI,
+        inp(t=9.6, found=True, d_err=0.15),
+        +1,
+        0.0,
+        WF,
+        True,
+        "wall found again with d~ close to d~_lost",
+    ),
+    (
+        "circle-found-close-negative-side",
+        S_CI,
+        inp(t=9.6, found=True, d_err=-0.05),
+        +1,
+        0.0,
+        WF,
+        True,
+        "wall found again",
+    ),
     # the robot must also be nearly parallel to the wall it finds (reacquire_angle_rad, 0.35 rad)
-    ("circle-found-close-not-parallel", S_CI, dataclasses.replace(inp(t=9.6, found=True, d_err=0.05),
-     theta_err_raw_rad=0.5), +1, 0.0, CI, False, None),
-    ("circle-found-close-parallel-enough", S_CI, dataclasses.replace(inp(t=9.6, found=True, d_err=0.05),
-     theta_err_raw_rad=-0.3), +1, 0.0, WF, True, "wall found again"),
-    ("circle-found-close-angle-unknown", S_CI, dataclasses.replace(inp(t=9.6, found=True, d_err=0.05),
-     theta_err_raw_rad=math.nan), +1, 0.0, CI, False, None),
-    ("search-found-not-parallel", S_CI_SEARCH, dataclasses.replace(inp(t=9.6, found=True, d_err=0.0),
-     theta_err_raw_rad=-1.0), +1, 0.0, CI, False, None),
+    (
+        "circle-found-close-not-parallel",
+        S_CI,
+        dataclasses.replace(inp(t=9.6, found=True, d_err=0.05), theta_err_raw_rad=0.5),
+        +1,
+        0.0,
+        CI,
+        False,
+        None,
+    ),
+    (
+        "circle-found-close-parallel-enough",
+        S_CI,
+        dataclasses.replace(inp(t=9.6, found=True, d_err=0.05), theta_err_raw_rad=-0.3),
+        +1,
+        0.0,
+        WF,
+        True,
+        "wall found again",
+    ),
+    (
+        "circle-found-close-angle-unknown",
+        S_CI,
+        dataclasses.replace(inp(t=9.6, found=True, d_err=0.05), theta_err_raw_rad=math.nan),
+        +1,
+        0.0,
+        CI,
+        False,
+        None,
+    ),
+    (
+        "search-found-not-parallel",
+        S_CI_SEARCH,
+        dataclasses.replace(inp(t=9.6, found=True, d_err=0.0), theta_err_raw_rad=-1.0),
+        +1,
+        0.0,
+        CI,
+        False,
+        None,
+    ),
     ("circle-found-far-d", S_CI, inp(t=9.6, found=True, d_err=0.25), +1, 0.0, CI, False, None),
     ("circle-found-close-too-early", S_CI, inp(t=9.4, found=True, d_err=0.05), +1, 0.0, CI, False, None),
     ("circle-found-no-distance", S_CI, inp(t=9.6, found=True, d_err=math.nan), +1, 0.0, CI, False, None),
@@ -81,10 +144,12 @@ TABLE = [
 ]
 
 
-@pytest.mark.parametrize(("state", "i", "sign", "last_d", "mode", "switched", "reason"), [c[1:] for c in TABLE],
-                         ids=[c[0] for c in TABLE])
-def test_transition_table(state: Supervisor, i: SupervisorInputs, sign: int, last_d: float, mode: Mode,
-                          switched: bool, reason: str | None) -> None:
+@pytest.mark.parametrize(
+    ("state", "i", "sign", "last_d", "mode", "switched", "reason"), [c[1:] for c in TABLE], ids=[c[0] for c in TABLE]
+)
+def test_transition_table(
+    state: Supervisor, i: SupervisorInputs, sign: int, last_d: float, mode: Mode, switched: bool, reason: str | None
+) -> None:
     new, did = transition(state, i, sign, last_d, P)
     assert new.mode is mode
     assert did is switched
@@ -130,8 +195,9 @@ def test_reorientation_updates_target_when_reached_but_zone_still_occupied() -> 
 
 
 @pytest.mark.parametrize("retarget, heading, expect_new", [(0.05, 0.7, False), (0.35, 0.7, True), (0.35, 0.6, False)])
-def test_retarget_rad_sets_how_near_theta_d_a_blocked_turn_takes_a_new_one(retarget: float, heading: float,
-                                                                            expect_new: bool) -> None:
+def test_retarget_rad_sets_how_near_theta_d_a_blocked_turn_takes_a_new_one(
+    retarget: float, heading: float, expect_new: bool
+) -> None:
     # theta_d = 1.0 and the zone still occupied: 0.3 rad short of it (heading 0.7) is near enough with 0.35,
     # not with the default 0.05; 0.4 short (heading 0.6) is not near enough with either
     p = dataclasses.replace(P, retarget_rad=retarget)
@@ -143,8 +209,9 @@ def test_retarget_rad_sets_how_near_theta_d_a_blocked_turn_takes_a_new_one(retar
 
 
 @pytest.mark.parametrize("crisp, heading, expect_new", [(False, 0.7, False), (True, 0.7, True), (True, 0.6, False)])
-def test_a_crisp_robot_re_targets_retarget_crisp_rad_short_of_theta_d(crisp: bool, heading: float,
-                                                                      expect_new: bool) -> None:
+def test_a_crisp_robot_re_targets_retarget_crisp_rad_short_of_theta_d(
+    crisp: bool, heading: float, expect_new: bool
+) -> None:
     # the defaults: retarget_rad 0.05 for a robot not measured crisp, retarget_crisp_rad 0.35 for a crisp one
     s = with_fields(S_RE, theta_target_rad=1.0)
     got = dataclasses.replace(inp(t=9.5, heading=heading, guard=True, impact=0.8), crisp=crisp)
@@ -207,8 +274,9 @@ def _solve(beams: list[int], window: int, target: float) -> float:
     return 0.5 * (lo + hi)
 
 
-def _count_switches(f: ContourFollower, beams: list[int], far_m: float, t0: float, steps: int, window: int,
-                    target: float) -> tuple[int, int, int, list[Mode]]:
+def _count_switches(
+    f: ContourFollower, beams: list[int], far_m: float, t0: float, steps: int, window: int, target: float
+) -> tuple[int, int, int, list[Mode]]:
     rng = np.random.default_rng(42)
     modes, above, below = [], 0, 0
     for k in range(steps):
@@ -231,8 +299,9 @@ def test_no_chattering_at_the_loss_threshold() -> None:
     f = ContourFollower(PARAMS)
     _, st = f.step(make_scan(BASE, -math.pi / 2, DEG, stamp_s=0.0), POSE, 0.0)  # start on a clean wall
     assert st.mode is WF
-    switches, above, below, modes = _count_switches(f, beams, far, 0.1, 200, PARAMS.loss.lost_window_deg,
-                                                      PARAMS.loss.threshold_high)
+    switches, above, below, modes = _count_switches(
+        f, beams, far, 0.1, 200, PARAMS.loss.lost_window_deg, PARAMS.loss.threshold_high
+    )
     assert above > 20 and below > 20, "the statistic must really sit on the threshold"
     assert switches <= 1, [m.name for m in modes]
 
@@ -257,8 +326,9 @@ def _turn_in_place(step_rad: float, steps: int, guard_at: float) -> list[tuple[f
     state, out = with_fields(S_RE, theta_target_rad=math.pi), []
     for k in range(1, steps + 1):
         h = k * step_rad
-        i = inp(t=9.0 + 0.1 * k, heading=float(np.angle(np.exp(1j * h))), guard=h < guard_at, grown=True,
-                impact=h - 0.5)
+        i = inp(
+            t=9.0 + 0.1 * k, heading=float(np.angle(np.exp(1j * h))), guard=h < guard_at, grown=True, impact=h - 0.5
+        )
         state, _ = transition(state, i, +1, 0.0, P)
         out.append((h, state.mode))
         if state.mode is not RE:

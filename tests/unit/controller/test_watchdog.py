@@ -26,8 +26,9 @@ class Loop:
         self.pose = start
         self.t = 0.0
 
-    def step(self, ranges: np.ndarray | None = None, stamp: float | None = None,
-             pose: Pose2D | None = None) -> tuple[Command, Status]:
+    def step(
+        self, ranges: np.ndarray | None = None, stamp: float | None = None, pose: Pose2D | None = None
+    ) -> tuple[Command, Status]:
         if pose is not None:
             self.pose = pose
         r = scan_of_lines(self.pose, WALL, ANG181) if ranges is None else ranges
@@ -98,7 +99,7 @@ def test_same_stamp_repeated_stops_and_resumes() -> None:
         modes.append(st.mode)
     n = PARAMS.frozen_scan_count
     assert all(m is Mode.WALL_FOLLOWING for m in modes[: n - 1]), [m.name for m in modes]
-    assert all(m is Mode.STOPPED for m in modes[n - 1:]), [m.name for m in modes]
+    assert all(m is Mode.STOPPED for m in modes[n - 1 :]), [m.name for m in modes]
     assert (cmd.v_mps, cmd.omega_radps) == (0.0, 0.0)
     assert "scanner frozen" in st.switch_reason
     cmd, st = loop.step()  # new stamps

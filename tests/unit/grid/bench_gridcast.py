@@ -1,6 +1,6 @@
 """Scans per second of the grid ray casters on the Willow map (not a test; run it by hand).
 
-    .venv/bin/python tests/unit/grid/bench_gridcast.py [n_scans] [range_max_m]
+.venv/bin/python tests/unit/grid/bench_gridcast.py [n_scans] [range_max_m]
 """
 
 from __future__ import annotations

@@ -39,8 +39,14 @@ def write_map(folder: Path, pixels: np.ndarray, image: str = "m.pgm", plain: boo
         Image.fromarray(pixels.astype(np.uint8), mode="L").save(folder / image)
     else:
         write_pgm(folder / image, pixels, plain=plain)
-    data: dict[str, object] = {"image": image, "resolution": 0.1, "origin": [0.0, 0.0, 0.0], "negate": 0,
-                               "occupied_thresh": 0.65, "free_thresh": 0.196}
+    data: dict[str, object] = {
+        "image": image,
+        "resolution": 0.1,
+        "origin": [0.0, 0.0, 0.0],
+        "negate": 0,
+        "occupied_thresh": 0.65,
+        "free_thresh": 0.196,
+    }
     data.update(fields)
     lines = [f"{k}: {v}" for k, v in data.items() if v is not None]
     path = folder / "m.yaml"

@@ -58,7 +58,7 @@ def test_auto_start_on_aces() -> None:
 
 def test_auto_start_prefers_the_big_room_over_a_speck() -> None:
     occ = np.ones((60, 80), dtype=bool)
-    occ[5:55, 5:50] = False    # a 4.5 m x 5 m room
+    occ[5:55, 5:50] = False  # a 4.5 m x 5 m room
     occ[20:32, 60:72] = False  # a closed 1.2 m x 1.2 m cupboard: free, but cut off
     grid = OccupancyGrid(occ, 0.1)
     for seed in range(10):

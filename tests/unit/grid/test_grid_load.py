@@ -9,9 +9,11 @@ from gridmaps import shared_map, write_map, write_pgm
 from contourfollow.errors import InputError
 from contourfollow.sim.grid import SHIPPED_MAPS, OccupancyGrid, free_cells, load_map, shipped_map
 
-REAL = [("willow", "willow-2010-02-18-0.10.yaml", (608, 566), 0.10),
-        ("aces", "aces.yaml", (1134, 1129), 0.05),
-        ("sri-kwing", "SRI-AIC-kwing.yaml", (293, 856), 0.10)]
+REAL = [
+    ("willow", "willow-2010-02-18-0.10.yaml", (608, 566), 0.10),
+    ("aces", "aces.yaml", (1134, 1129), 0.05),
+    ("sri-kwing", "SRI-AIC-kwing.yaml", (293, 856), 0.10),
+]
 
 
 @pytest.mark.parametrize(("folder", "name", "shape", "res"), REAL)
@@ -52,10 +54,10 @@ def test_shipped_maps_match_shared_copies() -> None:
 @pytest.mark.parametrize("kind", ["p5", "p2", "png"])
 def test_trinary_thresholds_and_row_orientation(tmp_path, kind: str) -> None:
     pixels = np.full((3, 4), 254)
-    pixels[0, 0] = 0      # occupied, top-left of the image
-    pixels[1, 1] = 205    # p = 0.196..: unknown -> obstacle
-    pixels[1, 2] = 128    # p = 0.498: unknown -> obstacle
-    pixels[2, 3] = 210    # p = 0.176: free
+    pixels[0, 0] = 0  # occupied, top-left of the image
+    pixels[1, 1] = 205  # p = 0.196..: unknown -> obstacle
+    pixels[1, 2] = 128  # p = 0.498: unknown -> obstacle
+    pixels[2, 3] = 210  # p = 0.176: free
     image = "m.png" if kind == "png" else "m.pgm"
     grid = load_map(write_map(tmp_path, pixels, image=image, plain=kind == "p2", origin=[1.0, 2.0, 0.0]))
     expected = np.zeros((3, 4), dtype=bool)
@@ -104,23 +106,26 @@ def _yaml(tmp_path, text: str, image: np.ndarray | None = _FREE_IMAGE) -> object
 GOOD = "image: m.pgm\nresolution: 0.1\norigin: [0, 0, 0]\nnegate: 0\noccupied_thresh: 0.65\nfree_thresh: 0.196\n"
 
 
-@pytest.mark.parametrize(("text", "field"), [
-    (GOOD.replace("resolution: 0.1\n", ""), "'resolution'"),
-    (GOOD.replace("resolution: 0.1", "resolution: 0"), "'resolution' must be > 0"),
-    (GOOD.replace("resolution: 0.1", "resolution: -0.5"), "'resolution' must be > 0"),
-    (GOOD.replace("resolution: 0.1", "resolution: fast"), "'resolution' must be a finite number"),
-    (GOOD.replace("image: m.pgm\n", ""), "missing field 'image'"),
-    (GOOD.replace("origin: [0, 0, 0]", "origin: [0, 0]"), "'origin' must be"),
-    (GOOD.replace("free_thresh: 0.196", "free_thresh: 0.9"), "'free_thresh' must be <="),
-    (GOOD.replace("occupied_thresh: 0.65", "occupied_thresh: 1.5"), "'occupied_thresh' must be in"),
-    (GOOD.replace("negate: 0", "negate: 2"), "'negate'"),
-    (GOOD + "mode: fancy\n", "'mode'"),
-    (GOOD.replace("resolution: 0.1", "resolutoin: 0.1"), "did you mean 'resolution'"),
-    (GOOD.replace("free_thresh: 0.196", "free_threshold: 0.196"), "did you mean 'free_thresh'"),
-    (GOOD.replace("m.pgm", "missing.pgm"), "missing.pgm does not exist"),
-    ("- just\n- a list\n", "must be a mapping"),
-    ("image: [unclosed\n", "not valid YAML"),
-])
+@pytest.mark.parametrize(
+    ("text", "field"),
+    [
+        (GOOD.replace("resolution: 0.1\n", ""), "'resolution'"),
+        (GOOD.replace("resolution: 0.1", "resolution: 0"), "'resolution' must be > 0"),
+        (GOOD.replace("resolution: 0.1", "resolution: -0.5"), "'resolution' must be > 0"),
+        (GOOD.replace("resolution: 0.1", "resolution: fast"), "'resolution' must be a finite number"),
+        (GOOD.replace("image: m.pgm\n", ""), "missing field 'image'"),
+        (GOOD.replace("origin: [0, 0, 0]", "origin: [0, 0]"), "'origin' must be"),
+        (GOOD.replace("free_thresh: 0.196", "free_thresh: 0.9"), "'free_thresh' must be <="),
+        (GOOD.replace("occupied_thresh: 0.65", "occupied_thresh: 1.5"), "'occupied_thresh' must be in"),
+        (GOOD.replace("negate: 0", "negate: 2"), "'negate'"),
+        (GOOD + "mode: fancy\n", "'mode'"),
+        (GOOD.replace("resolution: 0.1", "resolutoin: 0.1"), "did you mean 'resolution'"),
+        (GOOD.replace("free_thresh: 0.196", "free_threshold: 0.196"), "did you mean 'free_thresh'"),
+        (GOOD.replace("m.pgm", "missing.pgm"), "missing.pgm does not exist"),
+        ("- just\n- a list\n", "must be a mapping"),
+        ("image: [unclosed\n", "not valid YAML"),
+    ],
+)
 def test_broken_maps_name_file_and_field(tmp_path, text: str, field: str) -> None:
     path = _yaml(tmp_path, text)
     with pytest.raises(InputError) as err:

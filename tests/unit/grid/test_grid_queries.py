@@ -25,11 +25,15 @@ def test_grid_is_an_environment() -> None:
 
 def test_clearance_hand_cases() -> None:
     grid = wall_grid()
-    pts = np.array([[1.0, 1.5],    # 0.5 to the wall face x = 1.5
-                    [1.2, 0.7],    # the wall's lower corner (1.5, 1.0): hypot(0.3, 0.3); the bottom edge 0.7
-                    [1.55, 1.5],   # inside the wall
-                    [-0.1, 1.0],   # off the map
-                    [0.3, 0.9]])   # the left edge of the map
+    pts = np.array(
+        [
+            [1.0, 1.5],  # 0.5 to the wall face x = 1.5
+            [1.2, 0.7],  # the wall's lower corner (1.5, 1.0): hypot(0.3, 0.3); the bottom edge 0.7
+            [1.55, 1.5],  # inside the wall
+            [-0.1, 1.0],  # off the map
+            [0.3, 0.9],
+        ]
+    )  # the left edge of the map
     assert grid.clearance(pts) == pytest.approx([0.5, math.hypot(0.3, 0.3), 0.0, 0.0, 0.3])
     assert grid.is_free(pts, 0.3).tolist() == [True, True, False, False, True]
     assert grid.bounds() == pytest.approx((0.0, 0.0, 2.0, 2.0))
@@ -54,11 +58,15 @@ def test_clearance_matches_brute_force() -> None:
 
 def test_side_distance_hand_cases() -> None:
     grid = wall_grid()
-    poses = np.array([[1.0, 0.7, 0.0],           # heading +x: right is y <= 0.7 -> bottom edge 0.7
-                      [1.0, 0.7, 0.0],           # left: the wall corner (1.5, 1.0)
-                      [1.0, 1.2, math.pi / 2],   # heading +y: right is x >= 1 -> wall face 0.5
-                      [1.0, 1.2, math.pi / 2],   # left: the top edge y = 2 (0.8), nearer than the left edge (1.0)
-                      [1.2, 1.4, 0.0]])          # heading +x at the wall: the wall ahead is cut by the line
+    poses = np.array(
+        [
+            [1.0, 0.7, 0.0],  # heading +x: right is y <= 0.7 -> bottom edge 0.7
+            [1.0, 0.7, 0.0],  # left: the wall corner (1.5, 1.0)
+            [1.0, 1.2, math.pi / 2],  # heading +y: right is x >= 1 -> wall face 0.5
+            [1.0, 1.2, math.pi / 2],  # left: the top edge y = 2 (0.8), nearer than the left edge (1.0)
+            [1.2, 1.4, 0.0],
+        ]
+    )  # heading +x at the wall: the wall ahead is cut by the line
     signs = np.array([1, -1, 1, -1, 1])
     got = grid.side_distance(poses, signs, 3.0)
     assert got == pytest.approx([0.7, math.hypot(0.5, 0.3), 0.5, 0.8, 0.3])
@@ -74,7 +82,7 @@ def test_side_distance_matches_brute_force() -> None:
     padded[1:-1, 1:-1] = occ
     rows, cols = np.nonzero(padded)
     # Brute force: sample every occupied square densely and keep the samples on the requested side.
-    s = (np.arange(21) / 20.0)
+    s = np.arange(21) / 20.0
     sx, sy = np.meshgrid(s, s)
     px = (cols[:, None] + sx.ravel()[None, :]).ravel()
     py = (rows[:, None] + sy.ravel()[None, :]).ravel()
@@ -91,8 +99,6 @@ def test_side_distance_matches_brute_force() -> None:
 
 @pytest.mark.parametrize("density", [0.01, 0.1, 0.4])
 def test_compiled_queries_equal_the_numpy_references(density: float) -> None:
-    if not gridcast.has_numba():
-        pytest.skip("numba is not installed: the references are the only implementation")
     rng = np.random.default_rng(int(density * 1000))
     occ = rng.random((50, 60)) < density
     grid = OccupancyGrid(occ, 0.1, origin_xy=(-2.0, 1.0))
@@ -105,8 +111,9 @@ def test_compiled_queries_equal_the_numpy_references(density: float) -> None:
     fast_clear = gridcast.clearance_fast(grid._safe, grid._feat_r, grid._feat_c, u, v)
     assert np.array_equal(fast_clear, ref_clear)
     for max_cells in (40.0, 3.0):
-        ref = np.array([gridcast.side_distance_cells(grid._safe, u[i], v[i], th[i], sign[i], max_cells)
-                        for i in range(500)])
+        ref = np.array(
+            [gridcast.side_distance_cells(grid._safe, u[i], v[i], th[i], sign[i], max_cells) for i in range(500)]
+        )
         fast = gridcast.side_distance_fast(grid._safe, u, v, th, sign, max_cells)
         assert np.array_equal(fast, ref)  # the same formulas: identical, inf included
         assert 0.0 < np.isfinite(ref).mean() <= 1.0

@@ -27,7 +27,7 @@ def test_known_distances_on_hand_map() -> None:
     # wall face at x = 1.5; left edge x = 0; top edge y = 2; bottom edge y = 0; 45 deg: the top edge at y = 2.
     assert r[0] == pytest.approx([0.95, 0.55, 0.95, 1.05, 0.95 * math.sqrt(2)])
     assert np.array_equal(grid.cast(o, angles, 5.0, exact=True), r)
-    assert np.isinf(grid.cast(o, np.array([[0.0]]), 0.9)[0, 0])   # beyond range_max
+    assert np.isinf(grid.cast(o, np.array([[0.0]]), 0.9)[0, 0])  # beyond range_max
     assert grid.cast(o, np.array([[0.0]]), 0.951)[0, 0] == pytest.approx(0.95)
     inside_and_off = grid.cast(np.array([[1.55, 1.5], [-0.3, 1.0]]), np.zeros((2, 3)), 5.0)
     assert np.all(inside_and_off == 0.0)
@@ -172,21 +172,3 @@ def test_distance_transform_in_metres() -> None:
     # Cell (0, 0): the outside of the map counts, one cell away.
     assert grid.distance_m[0, 0] == pytest.approx(0.1)
     assert grid.distance_m[15, 15] == 0.0
-
-
-def test_without_numba_the_references_give_the_same_results(monkeypatch) -> None:
-    from contourfollow.sim.autostart import auto_start
-
-    rng = np.random.default_rng(2)
-    occ = rng.random((30, 30)) < 0.03
-    occ[:, 12] = True
-    with_jit = OccupancyGrid(occ, 0.1)
-    origins = rng.uniform(0.0, 3.0, (20, 2))
-    angles = rng.uniform(-math.pi, math.pi, (20, 9))
-    start = auto_start(with_jit, np.random.default_rng(0), 0.4, "left", robot_radius_m=0.2)
-    monkeypatch.setattr(gridcast, "_jit", lambda: None)
-    assert not gridcast.has_numba()
-    plain = OccupancyGrid(occ, 0.1)
-    assert np.array_equal(plain.distance_m, with_jit.distance_m)
-    assert np.array_equal(plain.cast(origins, angles, 2.0), with_jit.cast(origins, angles, 2.0))
-    assert auto_start(plain, np.random.default_rng(0), 0.4, "left", robot_radius_m=0.2) == start

@@ -51,8 +51,11 @@ def test_flaser_beam_counts_follow_carmen_convention(tmp_path, n, first_deg, inc
 
 
 def test_param_resolution_and_fov_override(tmp_path):
-    lines = ["PARAM laser_front_laser_fov 100 nohost 0", "PARAM laser_front_laser_resolution 0.5 nohost 0",
-             flaser(np.full(201, 3.0), (0, 0, 0), 1.0)]
+    lines = [
+        "PARAM laser_front_laser_fov 100 nohost 0",
+        "PARAM laser_front_laser_resolution 0.5 nohost 0",
+        flaser(np.full(201, 3.0), (0, 0, 0), 1.0),
+    ]
     scan = read_carmen(write(tmp_path, lines)).scans[0]
     assert math.degrees(scan.angle_min_rad) == pytest.approx(-50.0)
     assert math.degrees(scan.angle_increment_rad) == pytest.approx(0.5)
@@ -115,8 +118,11 @@ def test_zero_stamp_odom_dropped_and_backwards_sorted(tmp_path):
 
 
 def test_non_finite_flaser_pose_uses_nearest_odom(tmp_path):
-    lines = [odom((5.0, 6.0, 0.3), 10.2), flaser(np.full(180, 2.0), (math.nan, 0, 0), 10.0),
-             flaser(np.full(180, 2.0), (math.nan, 0, 0), 20.0)]
+    lines = [
+        odom((5.0, 6.0, 0.3), 10.2),
+        flaser(np.full(180, 2.0), (math.nan, 0, 0), 10.0),
+        flaser(np.full(180, 2.0), (math.nan, 0, 0), 20.0),
+    ]
     rec = read_carmen(write(tmp_path, lines))
     np.testing.assert_allclose(rec.poses[0], [5.0, 6.0, 0.3])
     assert np.isnan(rec.poses[1]).all() and rec.pose_at(1) is None
@@ -124,8 +130,11 @@ def test_non_finite_flaser_pose_uses_nearest_odom(tmp_path):
 
 
 def test_flaser_laser_offset_moves_pose_back_to_robot(tmp_path):
-    lines = ["PARAM robot_frontlaser_offset 0.2 nohost 0", flaser(np.full(180, 2.0), (1.2, 0.0, 0.0), 1.0),
-             flaser(np.full(180, 2.0), (0.0, 1.2, math.pi / 2), 2.0)]
+    lines = [
+        "PARAM robot_frontlaser_offset 0.2 nohost 0",
+        flaser(np.full(180, 2.0), (1.2, 0.0, 0.0), 1.0),
+        flaser(np.full(180, 2.0), (0.0, 1.2, math.pi / 2), 2.0),
+    ]
     rec = read_carmen(write(tmp_path, lines))
     np.testing.assert_allclose(rec.poses, [[1.0, 0.0, 0.0], [0.0, 1.0, math.pi / 2]], atol=1e-12)
     assert rec.laser_mount.x_m == 0.2
@@ -136,8 +145,10 @@ def test_flaser_laser_offset_moves_pose_back_to_robot(tmp_path):
 def test_robotlaser1(tmp_path):
     n = 361
     ranges = " ".join(["2.5"] * (n - 1) + ["80"])
-    line = (f"ROBOTLASER1 0 -1.5708 3.14159 0.00872665 80 0.01 0 {n} {ranges} 0 "
-            "1.1 2.0 0.5 1.0 2.0 0.5 0.3 0.1 0.5 0.2 0 123.5 host 123.6")
+    line = (
+        f"ROBOTLASER1 0 -1.5708 3.14159 0.00872665 80 0.01 0 {n} {ranges} 0 "
+        "1.1 2.0 0.5 1.0 2.0 0.5 0.3 0.1 0.5 0.2 0 123.5 host 123.6"
+    )
     rec = read_carmen(write(tmp_path, [line, flaser(np.full(180, 2.0), (0, 0, 0), 123.5)]))
     scan = rec.scans[0]
     assert rec.n_scans == 1 and scan.n_beams == n

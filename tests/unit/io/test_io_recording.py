@@ -39,8 +39,9 @@ def test_constructor_validates():
 
 
 def test_beam_counts_may_change_and_pose_lookup():
-    rec = Recording.build([scan(0.0, 180), scan(1.0, 361)], np.array([[1.0, 2.0, 0.0], [np.nan] * 3]),
-                          laser_mount=Pose2D(0.5, 0.0, 0.0))
+    rec = Recording.build(
+        [scan(0.0, 180), scan(1.0, 361)], np.array([[1.0, 2.0, 0.0], [np.nan] * 3]), laser_mount=Pose2D(0.5, 0.0, 0.0)
+    )
     assert rec.beam_counts().tolist() == [180, 361] and len(rec) == 2 and rec.duration_s() == 1.0
     assert rec.pose_at(0) == Pose2D(1.0, 2.0, 0.0) and rec.pose_at(1) is None
     assert rec.laser_pose_at(0) == Pose2D(1.5, 2.0, 0.0) and rec.laser_pose_at(1) is None

@@ -31,8 +31,16 @@ def make_steps(n: int = N_STEPS, dt_s: float = 0.1, t0_s: float = 0.0) -> list[B
         inc = math.pi / (beams - 1) if beams % 2 else math.pi / beams
         scan = Scan(r, -math.pi / 2, inc, 0.05, 8.0, t)
         pose = Pose2D(0.03 * k, 0.5 * math.sin(0.05 * k), math.remainder(0.08 * k, 2 * math.pi))
-        status = json.dumps({"mode": "wall_following", "side": "right", "d_wall_est_m": 0.5 + 0.001 * k,
-                             "theta_err_rad": 0.0, "reason": ""}, separators=(",", ":"))
+        status = json.dumps(
+            {
+                "mode": "wall_following",
+                "side": "right",
+                "d_wall_est_m": 0.5 + 0.001 * k,
+                "theta_err_rad": 0.0,
+                "reason": "",
+            },
+            separators=(",", ":"),
+        )
         steps.append(BagStep(t, scan, pose, Command(0.3, 0.08), Command(0.3, 0.05 * math.sin(k)), status))
     return steps
 
@@ -69,7 +77,8 @@ def test_read_back_same_scans_and_poses(bag, steps):
     want_poses = np.array([s.odom_pose.as_array() for s in steps])
     np.testing.assert_allclose(rec.poses, want_poses, atol=1e-12)
     assert (rec.laser_mount.x_m, rec.laser_mount.y_m, rec.laser_mount.theta_rad) == pytest.approx(
-        (MOUNT.x_m, MOUNT.y_m, MOUNT.theta_rad))
+        (MOUNT.x_m, MOUNT.y_m, MOUNT.theta_rad)
+    )
     assert rec.odom_stamps_s.size == len(steps)
 
 
@@ -193,8 +202,11 @@ def test_ros2_directory_form_is_read(tmp_path, steps):
     with Writer(bagdir, version=9, storage_plugin=StoragePlugin.MCAP) as writer:
         conn = writer.add_connection("/scan", rosmsg.LASER_SCAN, typestore=store)
         for step in steps[:5]:
-            writer.write(conn, rosmsg.s_to_ns(step.stamp_s),
-                         store.serialize_cdr(rosmsg.scan_to_msg(step.scan, store), rosmsg.LASER_SCAN))
+            writer.write(
+                conn,
+                rosmsg.s_to_ns(step.stamp_s),
+                store.serialize_cdr(rosmsg.scan_to_msg(step.scan, store), rosmsg.LASER_SCAN),
+            )
     rec = read_bag(bagdir)
     assert rec.n_scans == 5 and np.isnan(rec.poses).all()
     assert any("poses are NaN" in w for w in rec.warnings)

@@ -97,8 +97,15 @@ def test_status_json_is_compact_and_null_safe():
     text = rosmsg.status_to_json(status, stamp_s=4.5)
     assert " " not in text.replace("wall found", "")
     doc = rosmsg.parse_status_json(text)
-    assert doc == {"mode": "wall_following", "side": "right", "d_wall_est_m": 0.52, "theta_err_rad": -0.03,
-                   "reason": "wall found", "saturated": False, "stamp_s": 4.5}
+    assert doc == {
+        "mode": "wall_following",
+        "side": "right",
+        "d_wall_est_m": 0.52,
+        "theta_err_rad": -0.03,
+        "reason": "wall found",
+        "saturated": False,
+        "stamp_s": 4.5,
+    }
     lost = Status(Mode.CIRCLE, Side.LEFT, WallEstimate(math.nan, 0, math.inf, 0, 0, 1), None, "lost", 2.0, True)
     doc = json.loads(rosmsg.status_to_json(lost))
     assert doc["d_wall_est_m"] is None and doc["mode"] == "circle" and doc["side"] == "left"

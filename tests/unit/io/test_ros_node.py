@@ -34,8 +34,11 @@ def stamp(t_s: float) -> NS:
 
 def odom_msg(t_s: float, x: float, y: float = 0.0, yaw: float = 0.0) -> NS:
     q = NS(x=0.0, y=0.0, z=math.sin(yaw / 2), w=math.cos(yaw / 2))
-    return NS(header=NS(stamp=stamp(t_s), frame_id="odom"), child_frame_id="base_link",
-              pose=NS(pose=NS(position=NS(x=x, y=y, z=0.0), orientation=q)))
+    return NS(
+        header=NS(stamp=stamp(t_s), frame_id="odom"),
+        child_frame_id="base_link",
+        pose=NS(pose=NS(position=NS(x=x, y=y, z=0.0), orientation=q)),
+    )
 
 
 def wall_ranges(y: float = 0.0, yaw: float = 0.0, n: int = 181) -> np.ndarray:
@@ -46,9 +49,18 @@ def wall_ranges(y: float = 0.0, yaw: float = 0.0, n: int = 181) -> np.ndarray:
 
 
 def scan_msg(t_s: float, ranges: np.ndarray, increment: float = math.pi / 180, range_max: float = 8.0) -> NS:
-    return NS(header=NS(stamp=stamp(t_s), frame_id="laser"), angle_min=-math.pi / 2,
-              angle_max=-math.pi / 2 + increment * (len(ranges) - 1), angle_increment=increment,
-              time_increment=0.0, scan_time=0.1, range_min=0.02, range_max=range_max, ranges=ranges, intensities=[])
+    return NS(
+        header=NS(stamp=stamp(t_s), frame_id="laser"),
+        angle_min=-math.pi / 2,
+        angle_max=-math.pi / 2 + increment * (len(ranges) - 1),
+        angle_increment=increment,
+        time_increment=0.0,
+        scan_time=0.1,
+        range_min=0.02,
+        range_max=range_max,
+        ranges=ranges,
+        intensities=[],
+    )
 
 
 def drive(core: NodeCore, seconds: float, t0: float = 100.0, v: float = 0.2):
@@ -105,7 +117,8 @@ def test_stops_without_odometry_and_ignores_a_bad_scan_logging_it_once() -> None
     assert core.on_scan(bad, now_s=3.1) is None and core.on_scan(bad, now_s=3.2) is None
     assert core.ignored_scans == {"bad range limits": 2} and len(logged) == 1
     assert logged[0].startswith("ignoring malformed LaserScans (bad range limits; said once): Scan needs 0 <=")
-    assert core.on_timer(now_s=3.45) is None and core.on_timer(now_s=3.55) is not None  # bad scans feed no watchdog
+    # bad scans feed no watchdog: the stop comes one watchdog period (0.1 s) before the timeout is over
+    assert core.on_timer(now_s=3.35) is None and core.on_timer(now_s=3.45) is not None
 
 
 def test_odometry_jump_stops_once_with_the_reason_then_the_behaviour_restarts() -> None:
@@ -145,12 +158,18 @@ def test_watchdog_stops_on_stale_scans_and_the_behaviour_restarts_after() -> Non
     assert first.cmd.v_mps == 0.0 and json.loads(first.status_json)["reason"] == "no scan received yet"
     outs = drive(core, 2.0, t0=100.0)
     last_arrival = outs[-1][0] + 0.01
-    assert core.on_timer(now_s=last_arrival + 0.4) is None
-    stale = core.on_timer(now_s=last_arrival + 0.6)
+    assert core.on_timer(now_s=last_arrival + 0.35) is None
+    stale = core.on_timer(now_s=last_arrival + 0.45)  # the next tick (0.55 s) would be late: stop now
     assert (stale.cmd.v_mps, stale.cmd.omega_radps) == (0.0, 0.0)
-    assert json.loads(stale.status_json) == {"mode": "stopped", "side": "right", "d_wall_est_m": None,
-                                             "theta_err_rad": None, "reason": "no scan for 0.60 s",
-                                             "saturated": False, "stamp_s": pytest.approx(last_arrival + 0.6)}
+    assert json.loads(stale.status_json) == {
+        "mode": "stopped",
+        "side": "right",
+        "d_wall_est_m": None,
+        "theta_err_rad": None,
+        "reason": "no scan for 0.45 s",
+        "saturated": False,
+        "stamp_s": pytest.approx(last_arrival + 0.45),
+    }
     later = drive(core, 0.2, t0=110.0)
     assert json.loads(later[0][1].status_json)["reason"] == "start: wall in sight"  # a fresh start
     assert later[0][1].cmd.v_mps > 0.0
@@ -183,9 +202,11 @@ def test_parameter_file(tmp_path: Path) -> None:
     assert p.d_des_m == 0.45  # the node's own override comes after the file
     assert NodeSettings(params_file=str(f)).follower_params().d_des_m == 0.6
     assert NodeCore(NodeSettings(params_file=str(f))).params.supervisor.retarget_rad == 0.35
-    for text, needle in (("supervisor: {retrget_rad: 0.3}\n", "unknown key 'retrget_rad' in"),
-                         ("[1, 2]\n", "must hold a mapping of parameters; got list"),
-                         ("loss: {nearer_m: [\n", "malformed YAML in")):
+    for text, needle in (
+        ("supervisor: {retrget_rad: 0.3}\n", "unknown key 'retrget_rad' in"),
+        ("[1, 2]\n", "must hold a mapping of parameters; got list"),
+        ("loss: {nearer_m: [\n", "malformed YAML in"),
+    ):
         f.write_text(text)
         with pytest.raises(InputError, match=re.escape(needle)):
             NodeSettings(params_file=str(f)).follower_params()
@@ -226,8 +247,9 @@ def _stand_in_ros(monkeypatch, script):
             return NS(value=self.params[name])
 
         def create_publisher(self, msg_type, topic, depth):
-            return NS(publish=lambda msg: log["published"].append((topic, msg)),
-                      wait_for_all_acked=lambda timeout: True)
+            return NS(
+                publish=lambda msg: log["published"].append((topic, msg)), wait_for_all_acked=lambda timeout: True
+            )
 
         def create_subscription(self, msg_type, topic, callback, qos):
             self.subs[topic] = (msg_type, callback, qos)
@@ -263,15 +285,22 @@ def _stand_in_ros(monkeypatch, script):
     rclpy = types.ModuleType("rclpy")
     rclpy.init, rclpy.create_node, rclpy.spin_once, rclpy.shutdown = init, create_node, spin_once, shutdown
     rclpy.ok = lambda: log["ok"]
-    modules = {"rclpy": rclpy, "rclpy.qos": NS(qos_profile_sensor_data="sensor-data"),
-               "rclpy.duration": NS(Duration=lambda seconds: seconds),
-               "rclpy.executors": NS(ExternalShutdownException=type("ExternalShutdownException", (Exception,), {})),
-               "rclpy.signals": NS(SignalHandlerOptions=NS(NO="no")),
-               "rcl_interfaces": types.ModuleType("rcl_interfaces"),
-               "rcl_interfaces.msg": NS(ParameterDescriptor=_Msg)}
-    for pkg, names in (("geometry_msgs", ("Twist", "TwistStamped", "Vector3")), ("std_msgs", ("String", "Header")),
-                       ("nav_msgs", ("Odometry",)), ("sensor_msgs", ("LaserScan",)),
-                       ("builtin_interfaces", ("Time",))):
+    modules = {
+        "rclpy": rclpy,
+        "rclpy.qos": NS(qos_profile_sensor_data="sensor-data"),
+        "rclpy.duration": NS(Duration=lambda seconds: seconds),
+        "rclpy.executors": NS(ExternalShutdownException=type("ExternalShutdownException", (Exception,), {})),
+        "rclpy.signals": NS(SignalHandlerOptions=NS(NO="no")),
+        "rcl_interfaces": types.ModuleType("rcl_interfaces"),
+        "rcl_interfaces.msg": NS(ParameterDescriptor=_Msg),
+    }
+    for pkg, names in (
+        ("geometry_msgs", ("Twist", "TwistStamped", "Vector3")),
+        ("std_msgs", ("String", "Header")),
+        ("nav_msgs", ("Odometry",)),
+        ("sensor_msgs", ("LaserScan",)),
+        ("builtin_interfaces", ("Time",)),
+    ):
         modules[pkg] = types.ModuleType(pkg)
         modules[f"{pkg}.msg"] = NS(**{n: type(n, (_Msg,), {}) for n in names})
     for name, module in modules.items():
@@ -343,9 +372,9 @@ def test_entry_point_is_declared() -> None:
 def test_without_rclpy_the_command_exits_2_with_one_line() -> None:
     script = Path(sys.executable).parent / "contourfollow-ros"
     assert script.exists(), "the console script is missing: reinstall the package (make install)"
-    proc = subprocess.run([str(script), "--ros-args", "-p", "preset:=default"], capture_output=True, text=True,
-                          timeout=60)
+    proc = subprocess.run(
+        [str(script), "--ros-args", "-p", "preset:=default"], capture_output=True, text=True, timeout=60
+    )
     assert proc.returncode == 2
     assert proc.stderr.splitlines() == [MISSING_RCLPY] and proc.stdout == ""
     assert "pip install ros-jazzy-rclpy" in MISSING_RCLPY and "source /opt/ros/jazzy/setup.bash" in MISSING_RCLPY
-

@@ -45,8 +45,12 @@ def _wall_cells(grid) -> np.ndarray:
     mask = np.zeros((h, w), dtype=bool)
     for x0, y0, x1, y1 in (ROOM, PILLAR):
         for t in np.linspace(0.0, 1.0, 4000):
-            for x, y in ((x0 + t * (x1 - x0), y0), (x0 + t * (x1 - x0), y1), (x0, y0 + t * (y1 - y0)),
-                         (x1, y0 + t * (y1 - y0))):
+            for x, y in (
+                (x0 + t * (x1 - x0), y0),
+                (x0 + t * (x1 - x0), y1),
+                (x0, y0 + t * (y1 - y0)),
+                (x1, y0 + t * (y1 - y0)),
+            ):
                 mask[int((y - grid.origin_xy[1]) // RES), int((x - grid.origin_xy[0]) // RES)] = True
     return mask
 
@@ -116,8 +120,9 @@ def test_a_beam_without_return_clears_only_no_return_m(no_return: float, no_retu
 def test_a_passer_by_seen_once_is_outvoted_by_later_beams() -> None:
     wall = Scan(np.array([3.0]), 0.0, 0.1, 0.0, 10.0, 0.0)
     person = Scan(np.array([1.5]), 0.0, 0.1, 0.0, 10.0, 1.0)
-    m = map_from_scans([person] + [wall] * 9, np.tile([0.01, 0.01, 0.0], (10, 1)),
-                       params=MappingParams(resolution_m=RES))
+    m = map_from_scans(
+        [person] + [wall] * 9, np.tile([0.01, 0.01, 0.0], (10, 1)), params=MappingParams(resolution_m=RES)
+    )
     row = int((0.01 - m.origin_xy[1]) // RES)
     col_person, col_wall = (int((x - m.origin_xy[0]) // RES) for x in (1.51, 3.01))
     assert m.hits[row, col_person] == 1 and m.misses[row, col_person] == 9
@@ -134,9 +139,13 @@ def test_scans_without_a_finite_pose_are_skipped_and_counted() -> None:
 
 def test_laser_mount_moves_the_beams() -> None:
     scan = Scan(np.array([1.0]), 0.0, 0.1, 0.0, 10.0, 0.0)
-    m = map_from_scans([scan], np.array([[0.0, 0.0, math.pi / 2]]), Pose2D(0.5, 0.0, 0.0),
-                       MappingParams(resolution_m=0.1, margin_m=0.0))
-    (row, col), = np.argwhere(m.labels == OCCUPIED)
+    m = map_from_scans(
+        [scan],
+        np.array([[0.0, 0.0, math.pi / 2]]),
+        Pose2D(0.5, 0.0, 0.0),
+        MappingParams(resolution_m=0.1, margin_m=0.0),
+    )
+    ((row, col),) = np.argwhere(m.labels == OCCUPIED)
     x, y = m.origin_xy[0] + (col + 0.5) * 0.1, m.origin_xy[1] + (row + 0.5) * 0.1
     assert (x, y) == pytest.approx((0.05, 1.55))  # laser at (0, 0.5) looking along +y, hit at y = 1.5
 
@@ -144,9 +153,13 @@ def test_laser_mount_moves_the_beams() -> None:
 def test_cell_walk_matches_the_plain_reference() -> None:
     rng = np.random.default_rng(3)
     start = rng.uniform(-20, 20, (500, 2))
-    end = np.vstack([rng.uniform(-20, 20, (400, 2)),
-                     start[400:450] + np.column_stack([rng.uniform(-9, 9, 50), np.zeros(50)]),  # along x
-                     start[450:] + rng.uniform(-0.3, 0.3, (50, 2))])  # short, within a cell or two
+    end = np.vstack(
+        [
+            rng.uniform(-20, 20, (400, 2)),
+            start[400:450] + np.column_stack([rng.uniform(-9, 9, 50), np.zeros(50)]),  # along x
+            start[450:] + rng.uniform(-0.3, 0.3, (50, 2)),
+        ]
+    )  # short, within a cell or two
     ray, row, col = ray_cells(start, end)
     for i in range(start.shape[0]):
         got = list(zip(row[ray == i].tolist(), col[ray == i].tolist(), strict=True))
@@ -170,12 +183,20 @@ def test_round_trip_through_the_map_loader(room_map, tmp_path: Path) -> None:
         assert np.abs(got - want).max() <= 1e-9
 
 
-@pytest.mark.parametrize(("field", "value", "allowed"), [
-    ("resolution_m", 0.0, "> 0"), ("resolution_m", 11.0, "in (0, 10]"), ("max_range_m", -1.0, "> 0"),
-    ("max_range_m", float("nan"), "> 0"), ("occupied_ratio", 0.0, "in (0, 1]"),
-    ("free_ratio", 0.3, "in [0, occupied_ratio = 0.25]"), ("min_visits", 0, ">= 1"), ("min_visits", 1.5, "an int"),
-    ("margin_m", -0.1, ">= 0"),
-])
+@pytest.mark.parametrize(
+    ("field", "value", "allowed"),
+    [
+        ("resolution_m", 0.0, "> 0"),
+        ("resolution_m", 11.0, "in (0, 10]"),
+        ("max_range_m", -1.0, "> 0"),
+        ("max_range_m", float("nan"), "> 0"),
+        ("occupied_ratio", 0.0, "in (0, 1]"),
+        ("free_ratio", 0.3, "in [0, occupied_ratio = 0.25]"),
+        ("min_visits", 0, ">= 1"),
+        ("min_visits", 1.5, "an int"),
+        ("margin_m", -0.1, ">= 0"),
+    ],
+)
 def test_bad_parameters_name_the_field(field: str, value: float, allowed: str) -> None:
     with pytest.raises(InputError, match=rf"^{field} of MappingParams must be {re.escape(allowed)}"):
         MappingParams(**{field: value})

@@ -27,8 +27,15 @@ def ranges(n: int, y_m: float, heading_rad: float, rng: np.random.Generator, sig
     return np.minimum(r, MAX_RANGE_M)
 
 
-def corridor_lines(beams: Sequence[int], *, rotation_rad: float = 0.5, seed: int = 0, sigma_m: float = 0.005,
-                   dt_s: float = 0.2, speed_mps: float = 0.2) -> tuple[list[str], np.ndarray]:
+def corridor_lines(
+    beams: Sequence[int],
+    *,
+    rotation_rad: float = 0.5,
+    seed: int = 0,
+    sigma_m: float = 0.005,
+    dt_s: float = 0.2,
+    speed_mps: float = 0.2,
+) -> tuple[list[str], np.ndarray]:
     """FLASER lines of a robot driving along the corridor (rotated by ``rotation_rad`` in the world), one per entry
     of ``beams``; also returns the world poses ``(n, 3)``. Heading wiggles by +-3 deg, position by +-2 cm."""
     rng = np.random.default_rng(seed)
@@ -41,8 +48,10 @@ def corridor_lines(beams: Sequence[int], *, rotation_rad: float = 0.5, seed: int
         r = ranges(n, y_c, h, rng, sigma_m)
         x, y, th = c * x_c - s * y_c, s * x_c + c * y_c, math.remainder(h + rotation_rad, 2 * math.pi)
         poses.append((x, y, th))
-        lines.append(f"FLASER {n} {' '.join(f'{v:.3f}' for v in r)} {x:.6f} {y:.6f} {th:.6f} "
-                     f"{x:.6f} {y:.6f} {th:.6f} {t:.6f} host {t:.6f}")
+        lines.append(
+            f"FLASER {n} {' '.join(f'{v:.3f}' for v in r)} {x:.6f} {y:.6f} {th:.6f} "
+            f"{x:.6f} {y:.6f} {th:.6f} {t:.6f} host {t:.6f}"
+        )
     return lines, np.array(poses)
 
 

@@ -87,8 +87,9 @@ def test_max_scans_and_plot(tmp_path, capsys):
 
 
 @pytest.mark.skipif(not LOGS.is_dir(), reason="needs ../shared/data/logs (the shared real CARMEN logs)")
-@pytest.mark.parametrize(("log", "scans", "plot"), [("aces-corrected.log.gz", 440, True),
-                                                     ("intel-corrected.log.gz", 910, False)])
+@pytest.mark.parametrize(
+    ("log", "scans", "plot"), [("aces-corrected.log.gz", 440, True), ("intel-corrected.log.gz", 910, False)]
+)
 def test_shared_real_logs_run_to_the_end(tmp_path, capsys, log, scans, plot):
     out = tmp_path / "out"
     argv = ["replay", str(LOGS / log), "--out", str(out)] + ([] if plot else ["--no-plot"])

@@ -61,7 +61,7 @@ def test_mixed_counts_out_of_order_and_scans_without_pose_through_the_cli(tmp_pa
     for k in (40, 41, 90):  # no pose on the line and no ODOM line near it
         toks = lines[k].split()
         n = int(toks[1])
-        toks[2 + n:2 + n + 6] = ["nan"] * 6
+        toks[2 + n : 2 + n + 6] = ["nan"] * 6
         lines[k] = " ".join(toks)
     log = write(tmp_path / "mixed.log", lines)
     assert cli.main(["replay", str(log), "--out", str(tmp_path / "out"), "--no-plot", "--side", "right"]) == 0

@@ -33,11 +33,30 @@ class Constant:
         return Command(self.v, self.w), Status(Mode.WALL_FOLLOWING, Side.RIGHT, None, None, "", 0.0, False)
 
 
-def _run(faults: dict | None, v: float = 0.0, w: float = 0.0, env=WALL, duration: float = 3.0, seed: int = 1,
-         start: Pose2D = Pose2D(0.0, 0.0, 0.0), lidar: LidarParams = QUIET, **kw):  # type: ignore[no-untyped-def]
+def _run(
+    faults: dict | None,
+    v: float = 0.0,
+    w: float = 0.0,
+    env=WALL,
+    duration: float = 3.0,
+    seed: int = 1,
+    start: Pose2D = Pose2D(0.0, 0.0, 0.0),
+    lidar: LidarParams = QUIET,
+    **kw,
+):  # type: ignore[no-untyped-def]
     c = Constant(v, w)
-    r = simulate(env, c, start, duration_s=duration, seed=seed, robot=kw.pop("robot", FREE), lidar=lidar,
-                 odometry=kw.pop("odometry", PERFECT_ODOMETRY), faults=FaultSet.parse(faults), **kw)
+    r = simulate(
+        env,
+        c,
+        start,
+        duration_s=duration,
+        seed=seed,
+        robot=kw.pop("robot", FREE),
+        lidar=lidar,
+        odometry=kw.pop("odometry", PERFECT_ODOMETRY),
+        faults=FaultSet.parse(faults),
+        **kw,
+    )
     return r, np.array([s.ranges_m for s in c.scans]), np.array([s.stamp_s for s in c.scans])
 
 
@@ -53,18 +72,21 @@ def test_parse_levels_fields_and_cli_forms_agree() -> None:
     assert FaultSet.parse({"latency": 0.1}).merged(FaultSet.parse({"latency": 0.3})).get(Latency).latency_s == 0.3
 
 
-@pytest.mark.parametrize(("spec", "message"), [
-    ({"dropuot": 0.1}, "unknown fault 'dropuot' in t (did you mean 'dropout'?)"),
-    ({"dropout": {"porb": 0.1}}, "unknown key 'porb' in t: dropout (did you mean 'prob'?)"),
-    ({"dropout": 1.5}, "prob of Dropout (fault 'dropout') must be a number in [0, 1]; got 1.5"),
-    ({"dropout": {"value": "zero"}}, "value of Dropout (fault 'dropout') must be 'inf', 'nan' or 'mixed'"),
-    ({"latency": float("nan")}, "latency_s of Latency (fault 'latency') must be a number in [0, 10]; got nan"),
-    ({"rate_limit": 0.0}, "scale of RateLimit (fault 'rate_limit') must be a number in (0, 1]; got 0.0"),
-    ({"frozen": {"duration_s": 5, "every_s": 2}}, "duration_s of FrozenScanner (fault 'frozen') must be < every_s"),
-    ({"moving_obstacle": {"path": [[0, 0], [0, 0]]}}, "path of MovingObstacle"),
-    ({"spikes": "many"}, "prob of Spikes (fault 'spikes') must be a number in [0, 1]; got 'many'"),
-    ([1, 2], "t must be a mapping of fault name to level or fields; got list"),
-])
+@pytest.mark.parametrize(
+    ("spec", "message"),
+    [
+        ({"dropuot": 0.1}, "unknown fault 'dropuot' in t (did you mean 'dropout'?)"),
+        ({"dropout": {"porb": 0.1}}, "unknown key 'porb' in t: dropout (did you mean 'prob'?)"),
+        ({"dropout": 1.5}, "prob of Dropout (fault 'dropout') must be a number in [0, 1]; got 1.5"),
+        ({"dropout": {"value": "zero"}}, "value of Dropout (fault 'dropout') must be 'inf', 'nan' or 'mixed'"),
+        ({"latency": float("nan")}, "latency_s of Latency (fault 'latency') must be a number in [0, 10]; got nan"),
+        ({"rate_limit": 0.0}, "scale of RateLimit (fault 'rate_limit') must be a number in (0, 1]; got 0.0"),
+        ({"frozen": {"duration_s": 5, "every_s": 2}}, "duration_s of FrozenScanner (fault 'frozen') must be < every_s"),
+        ({"moving_obstacle": {"path": [[0, 0], [0, 0]]}}, "path of MovingObstacle"),
+        ({"spikes": "many"}, "prob of Spikes (fault 'spikes') must be a number in [0, 1]; got 'many'"),
+        ([1, 2], "t must be a mapping of fault name to level or fields; got list"),
+    ],
+)
 def test_bad_fault_specs_raise_input_error_naming_the_field(spec: object, message: str) -> None:
     with pytest.raises(InputError) as err:
         FaultSet.parse(spec, "t")  # type: ignore[arg-type]
@@ -213,8 +235,9 @@ def test_moving_obstacle_goes_back_and_forth_and_is_seen_and_hit() -> None:
     assert disc_centre(path, 0.5, 6.0) == pytest.approx((1.0, 0.0))
     # the disc comes down the line x = 1.5 towards a robot standing at the origin facing it
     spec = {"moving_obstacle": {"speed_mps": 0.5, "radius_m": 0.2, "path": [[3.0, 0.0], [0.0, 0.0]]}}
-    r, s, _ = _run(spec, env=build_world([Segment((-50.0, -3.0), (50.0, -3.0))]), duration=8.0,
-                   robot=RobotParams(radius_m=0.25))
+    r, s, _ = _run(
+        spec, env=build_world([Segment((-50.0, -3.0), (50.0, -3.0))]), duration=8.0, robot=RobotParams(radius_m=0.25)
+    )
     np.testing.assert_allclose(s[:10, 90], 3.0 - 0.2 - 0.5 * 0.1 * np.arange(10), atol=1e-9)
     # contact when the gap 3 - 0.5 t - 0.2 reaches the robot radius (t = 5.1 s); the contact time is refined for the
     # robot's motion only, so with a moving obstacle it is exact to one step
@@ -227,14 +250,22 @@ def test_moving_obstacle_goes_back_and_forth_and_is_seen_and_hit() -> None:
 
 
 def test_glass_is_seen_through_but_collides() -> None:
-    world = world_from_dict({"obstacles": [
-        {"type": "segment", "points": [[2.0, -5.0], [2.0, 5.0]], "glass": True},
-        {"type": "segment", "points": [[4.0, -5.0], [4.0, 5.0]]}]}, "t")
+    world = world_from_dict(
+        {
+            "obstacles": [
+                {"type": "segment", "points": [[2.0, -5.0], [2.0, 5.0]], "glass": True},
+                {"type": "segment", "points": [[4.0, -5.0], [4.0, 5.0]]},
+            ]
+        },
+        "t",
+    )
     assert world.glass.tolist() == [True, False]
     r, s, _ = _run(None, v=0.5, env=world, duration=6.0)
     assert s[0, 90] == pytest.approx(4.0)  # the laser sees the wall behind the glass
     assert r.collided and r.collision_t_s == pytest.approx(1.75 / 0.5, abs=0.02)
-    with pytest.raises(InputError, match="glass of t: obstacles\\[0\\].glass must be true or false|obstacles\\[0\\].glass"):
+    with pytest.raises(
+        InputError, match="glass of t: obstacles\\[0\\].glass must be true or false|obstacles\\[0\\].glass"
+    ):
         world_from_dict({"obstacles": [{"type": "segment", "points": [[0, 0], [1, 0]], "glass": "yes"}]}, "t")
 
 
@@ -257,16 +288,26 @@ def test_glass_on_a_grid_map_is_refused() -> None:
         pass
 
     with pytest.raises(InputError, match="fault 'glass' needs a segment world"):
-        FaultRuntime(FaultSet.parse({"glass": 0.1}), Grid(), np.zeros((1, 3)), seed=0, dt_s=0.1,  # type: ignore[arg-type]
-                     robot=FREE, lidar=QUIET, odometry=PERFECT_ODOMETRY)
+        FaultRuntime(
+            FaultSet.parse({"glass": 0.1}),
+            Grid(),
+            np.zeros((1, 3)),
+            seed=0,
+            dt_s=0.1,  # type: ignore[arg-type]
+            robot=FREE,
+            lidar=QUIET,
+            odometry=PERFECT_ODOMETRY,
+        )
 
 
 def test_scenario_yaml_faults_section_is_validated(tmp_path) -> None:  # type: ignore[no-untyped-def]
     from contourfollow.scenarios import load
 
     p = tmp_path / "s.yaml"
-    p.write_text("world: {obstacles: [{type: segment, points: [[0, -0.5], [9, -0.5]]}]}\nstart: [0, 0, 0]\n"
-                 "faults: {dropout: 0.1, latency: {latency_s: 0.2}}\n")
+    p.write_text(
+        "world: {obstacles: [{type: segment, points: [[0, -0.5], [9, -0.5]]}]}\nstart: [0, 0, 0]\n"
+        "faults: {dropout: 0.1, latency: {latency_s: 0.2}}\n"
+    )
     sc = load(p)
     assert sc.faults.get(Dropout).prob == 0.1 and sc.faults.get(Latency).latency_s == 0.2
     p.write_text("world: {obstacles: []}\nfaults: {frozn: 1}\n")

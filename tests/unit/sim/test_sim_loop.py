@@ -40,8 +40,9 @@ class Scripted:
         switched = self.switch_at_s is not None and t >= self.switch_at_s - 1e-9
         mode = Mode.CIRCLE if switched else Mode.WALL_FOLLOWING
         est = None if switched else WallEstimate(0.1, 0.0, float(np.nanmin(scan.ranges_m[:30])), 0.01, 0.02, 1e-3)
-        return Command(self.v, self.w), Status(mode, self.side, est, None, "wall lost" if switched else "", 0.0,
-                                                abs(self.w) > 1.0)
+        return Command(self.v, self.w), Status(
+            mode, self.side, est, None, "wall lost" if switched else "", 0.0, abs(self.w) > 1.0
+        )
 
 
 WALL_X2 = build_world([Segment((2.0, -5.0), (2.0, 5.0))])
@@ -66,8 +67,7 @@ def test_collision_time_with_acceleration_limit() -> None:
 
 def test_contacts_are_counted_when_not_stopping() -> None:
     walls = build_world([Segment((2.0, -5.0), (2.0, 5.0)), Segment((5.0, -5.0), (5.0, 5.0))])
-    r = simulate(walls, Scripted(1.0), Pose2D(0, 0, 0), duration_s=8, seed=0, robot=NO_LIMITS,
-                 stop_on_collision=False)
+    r = simulate(walls, Scripted(1.0), Pose2D(0, 0, 0), duration_s=8, seed=0, robot=NO_LIMITS, stop_on_collision=False)
     assert r.collisions == 2 and r.collided
     assert r.collision_t_s == pytest.approx(1.75, abs=1e-6)
     assert r.n_steps == 80

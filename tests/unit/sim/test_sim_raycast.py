@@ -95,19 +95,10 @@ def test_clearance_and_side_distance_fast_match_reference() -> None:
     pose = np.column_stack((p, rng.uniform(-np.pi, np.pi, 400)))
     sign = rng.choice([-1.0, 1.0], 400)
     for max_m in (0.5, 3.0, 100.0):
-        assert _same(w.side_distance(pose, sign, max_m), rc.side_distance_reference(w.segments, pose, sign, max_m)) \
+        assert (
+            _same(w.side_distance(pose, sign, max_m), rc.side_distance_reference(w.segments, pose, sign, max_m))
             <= 1e-12
-
-
-def test_numpy_fallback_without_numba(monkeypatch: pytest.MonkeyPatch) -> None:
-    rng = np.random.default_rng(5)
-    w = _random_world(rng, 30)
-    o = rng.uniform(0, 20, (5, 2))
-    ang = rng.uniform(-np.pi, np.pi, (5, 50))
-    fast = w.cast(o, ang, 8.0)
-    monkeypatch.setattr(rc, "_numba_kernels", lambda: None)
-    np.testing.assert_array_equal(w.cast(o, ang, 8.0), fast)
-    np.testing.assert_allclose(w.clearance(o), rc.clearance_reference(w.segments, o))
+        )
 
 
 def test_grid_index_registers_diagonal_segment_only_in_crossed_cells() -> None:

@@ -9,7 +9,17 @@ import pytest
 
 from contourfollow.errors import InputError
 from contourfollow.sim.environment import Environment
-from contourfollow.sim.world import Arc, Circle, Polygon, Polyline, Segment, SegmentWorld, build_world, rectangle, world_from_dict
+from contourfollow.sim.world import (
+    Arc,
+    Circle,
+    Polygon,
+    Polyline,
+    Segment,
+    SegmentWorld,
+    build_world,
+    rectangle,
+    world_from_dict,
+)
 
 
 def test_circle_chords_respect_sagitta_tolerance() -> None:
@@ -31,14 +41,19 @@ def test_arc_spans_its_angles() -> None:
 
 
 def test_world_from_dict_all_types() -> None:
-    w = world_from_dict({"obstacles": [
-        {"type": "polygon", "points": [[0, 0], [10, 0], [10, 10], [0, 10]]},
-        {"type": "circle", "center": [5, 5], "radius": 1.0, "solid": True},
-        {"type": "segment", "points": [[1, 1], [2, 1]]},
-        {"type": "polyline", "points": [[1, 8], [2, 8], [2, 9]]},
-        {"type": "arc", "center": [8, 8], "radius": 0.5, "start_deg": 0, "end_deg": 90},
-        {"type": "rectangle", "center": [8, 2], "size": [1, 0.5], "yaw_deg": 90},
-    ]}, "test.yaml")
+    w = world_from_dict(
+        {
+            "obstacles": [
+                {"type": "polygon", "points": [[0, 0], [10, 0], [10, 10], [0, 10]]},
+                {"type": "circle", "center": [5, 5], "radius": 1.0, "solid": True},
+                {"type": "segment", "points": [[1, 1], [2, 1]]},
+                {"type": "polyline", "points": [[1, 8], [2, 8], [2, 9]]},
+                {"type": "arc", "center": [8, 8], "radius": 0.5, "start_deg": 0, "end_deg": 90},
+                {"type": "rectangle", "center": [8, 2], "size": [1, 0.5], "yaw_deg": 90},
+            ]
+        },
+        "test.yaml",
+    )
     assert isinstance(w, Environment)
     assert set(np.unique(w.obstacle_id)) == set(range(6))
     assert w.bounds() == pytest.approx((0.0, 0.0, 10.0, 10.0))
@@ -49,15 +64,18 @@ def test_world_from_dict_all_types() -> None:
     assert free.tolist() == [True, False, False]  # inside the solid pillar, too close to the wall
 
 
-@pytest.mark.parametrize("data, words", [
-    ({"obstacle": []}, ["'obstacle'", "w.yaml", "did you mean 'obstacles'"]),
-    ({"obstacles": [{"type": "circel", "center": [0, 0], "radius": 1}]}, ["circel", "did you mean 'circle'"]),
-    ({"obstacles": [{"type": "circle", "centre": [0, 0], "radius": 1}]}, ["'centre'", "did you mean 'center'"]),
-    ({"obstacles": [{"type": "circle", "center": [0, 0]}]}, ["missing", "'radius'"]),
-    ({"obstacles": [{"type": "circle", "center": [0, 0], "radius": -1}]}, ["radius"]),
-    ({"obstacles": [{"type": "arc", "center": [0, 0], "radius": 1, "start_deg": 90, "end_deg": 10}]}, ["end_deg"]),
-    ({"obstacles": [{"type": "segment", "points": [[0, 0], [1, 1], [2, 2]]}]}, ["exactly 2"]),
-])
+@pytest.mark.parametrize(
+    "data, words",
+    [
+        ({"obstacle": []}, ["'obstacle'", "w.yaml", "did you mean 'obstacles'"]),
+        ({"obstacles": [{"type": "circel", "center": [0, 0], "radius": 1}]}, ["circel", "did you mean 'circle'"]),
+        ({"obstacles": [{"type": "circle", "centre": [0, 0], "radius": 1}]}, ["'centre'", "did you mean 'center'"]),
+        ({"obstacles": [{"type": "circle", "center": [0, 0]}]}, ["missing", "'radius'"]),
+        ({"obstacles": [{"type": "circle", "center": [0, 0], "radius": -1}]}, ["radius"]),
+        ({"obstacles": [{"type": "arc", "center": [0, 0], "radius": 1, "start_deg": 90, "end_deg": 10}]}, ["end_deg"]),
+        ({"obstacles": [{"type": "segment", "points": [[0, 0], [1, 1], [2, 2]]}]}, ["exactly 2"]),
+    ],
+)
 def test_world_from_dict_errors_name_source_and_key(data: dict, words: list[str]) -> None:
     with pytest.raises(InputError) as exc:
         world_from_dict(data, "w.yaml")

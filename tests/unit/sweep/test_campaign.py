@@ -8,10 +8,16 @@ from contourfollow.errors import InputError
 from contourfollow.evaluation.sweep import campaign
 from contourfollow.evaluation.sweep.store import Store, flatten
 
-BASE = {"scenarios": ["straight-wall", "box"], "seeds": 3, "duration_s": 5,
-        "faults": {"dropout": {"default": 0.1, "ladder": [0.2, 0.3]}, "frozen": {"default": 1.0,
-                                                                                "fields": {"restamp": True}}},
-        "variants": {"default": {}, "fast": {"speed_mps": 0.25}}}
+BASE = {
+    "scenarios": ["straight-wall", "box"],
+    "seeds": 3,
+    "duration_s": 5,
+    "faults": {
+        "dropout": {"default": 0.1, "ladder": [0.2, 0.3]},
+        "frozen": {"default": 1.0, "fields": {"restamp": True}},
+    },
+    "variants": {"default": {}, "fast": {"speed_mps": 0.25}},
+}
 
 
 def test_expansion_counts_and_unique_keys() -> None:
@@ -36,26 +42,35 @@ def test_expansion_counts_and_unique_keys() -> None:
     assert {s.key for s in fewer} <= {s.key for s in specs}  # the same runs: a later full campaign resumes them
 
 
-@pytest.mark.parametrize(("change", "message"), [
-    ({"seed": 3}, "unknown key 'seed' in c.yaml (did you mean 'seeds'?)"),
-    ({"faults": {"dropuot": 0.1}}, "unknown fault 'dropuot' in c.yaml: faults (did you mean 'dropout'?)"),
-    ({"faults": {"dropout": {"defualt": 0.1}}},
-     "unknown key 'defualt' in c.yaml: faults.dropout (did you mean 'default'?)"),
-    ({"faults": {"dropout": {"default": 2.0}}},
-     "prob of Dropout (fault 'dropout') must be a number in [0, 1]; got 2.0"),
-    ({"faults": {"dropout": {"default": 0.1, "ladder": [0.1]}}}, "lists level 0.1 twice"),
-    ({"faults": {"dropout": {"default": 0.1, "fields": {"prob": 0.2}}}}, "must not set the level 'prob'"),
-    ({"faults": {"frozen": {"default": 1.0, "fields": {"restamp": "yes"}}}}, "restamp of FrozenScanner"),
-    ({"variants": {"a": {"speed": 0.3}}}, "unknown key 'speed' in c.yaml: variants.a (did you mean 'speed_mps'?)"),
-    ({"variants": {"a": {"params": {"trun": {}}}}},
-     "unknown key 'trun' in c.yaml: variants.a.params (did you mean 'turn'?)"),
-    ({"variants": {"a": {"params": {"turn": {"k_theta_per_rad": -1.0}}}}}, "k_theta_per_rad of TurnLawParams"),
-    ({"scenarios": ["straight-wal"]}, "unknown scenario 'straight-wal' (did you mean 'straight-wall'?)"),
-    ({"seeds": 0}, "seeds in c.yaml must be >= 1"),
-    ({"seeds": [1, -2]}, "seeds in c.yaml must be a count >= 1 or a list of ints >= 0"),
-    ({"baseline": False, "faults": None}, "c.yaml runs nothing"),
-    ({"duration_s": -1}, "duration_s in c.yaml must be a finite number >= 0.1; got -1"),
-])
+@pytest.mark.parametrize(
+    ("change", "message"),
+    [
+        ({"seed": 3}, "unknown key 'seed' in c.yaml (did you mean 'seeds'?)"),
+        ({"faults": {"dropuot": 0.1}}, "unknown fault 'dropuot' in c.yaml: faults (did you mean 'dropout'?)"),
+        (
+            {"faults": {"dropout": {"defualt": 0.1}}},
+            "unknown key 'defualt' in c.yaml: faults.dropout (did you mean 'default'?)",
+        ),
+        (
+            {"faults": {"dropout": {"default": 2.0}}},
+            "prob of Dropout (fault 'dropout') must be a number in [0, 1]; got 2.0",
+        ),
+        ({"faults": {"dropout": {"default": 0.1, "ladder": [0.1]}}}, "lists level 0.1 twice"),
+        ({"faults": {"dropout": {"default": 0.1, "fields": {"prob": 0.2}}}}, "must not set the level 'prob'"),
+        ({"faults": {"frozen": {"default": 1.0, "fields": {"restamp": "yes"}}}}, "restamp of FrozenScanner"),
+        ({"variants": {"a": {"speed": 0.3}}}, "unknown key 'speed' in c.yaml: variants.a (did you mean 'speed_mps'?)"),
+        (
+            {"variants": {"a": {"params": {"trun": {}}}}},
+            "unknown key 'trun' in c.yaml: variants.a.params (did you mean 'turn'?)",
+        ),
+        ({"variants": {"a": {"params": {"turn": {"k_theta_per_rad": -1.0}}}}}, "k_theta_per_rad of TurnLawParams"),
+        ({"scenarios": ["straight-wal"]}, "unknown scenario 'straight-wal' (did you mean 'straight-wall'?)"),
+        ({"seeds": 0}, "seeds in c.yaml must be >= 1"),
+        ({"seeds": [1, -2]}, "seeds in c.yaml must be a count >= 1 or a list of ints >= 0"),
+        ({"baseline": False, "faults": None}, "c.yaml runs nothing"),
+        ({"duration_s": -1}, "duration_s in c.yaml must be a finite number >= 0.1; got -1"),
+    ],
+)
 def test_bad_campaigns_raise_input_error(change: dict, message: str) -> None:
     with pytest.raises(InputError) as err:
         campaign.parse({**BASE, **change}, "c.yaml")
@@ -83,7 +98,12 @@ def test_shipped_robustness_campaign_covers_every_fault_and_paper_scenario() -> 
     assert {s.fault for s in c.settings if s.fault} == set(FAULTS)
     dflt = {s.fault: s.level for s in c.settings if s.is_default and s.fault}
     assert {k: dflt[k] for k in ("noise", "dropout", "spikes", "latency", "odom_scale")} == {
-        "noise": 0.01, "dropout": 0.1, "spikes": 0.05, "latency": 0.1, "odom_scale": 0.05}
+        "noise": 0.01,
+        "dropout": 0.1,
+        "spikes": 0.05,
+        "latency": 0.1,
+        "odom_scale": 0.05,
+    }
     assert all(sum(1 for s in c.settings if s.fault == f) >= 3 for f in FAULTS)  # a ladder for each
 
 
@@ -99,8 +119,12 @@ def test_shipped_maps_campaign_runs_the_shipped_maps_without_faults() -> None:
 
 
 def test_store_records_each_key_once_and_flattens_metrics(tmp_path) -> None:  # type: ignore[no-untyped-def]
-    assert flatten({"a": {"b": 1.5, "c": None}, "ok": True, "l": [1]}) == {"a__b": 1.5, "a__c": None, "ok": 1,
-                                                                          "l": "[1]"}
+    assert flatten({"a": {"b": 1.5, "c": None}, "ok": True, "l": [1]}) == {
+        "a__b": 1.5,
+        "a__c": None,
+        "ok": 1,
+        "l": "[1]",
+    }
     path = tmp_path / "r.sqlite"
     with Store(path) as s:
         assert s.add({"key": "k1", "seed": 1, "x__p95": 0.5})
@@ -119,14 +143,29 @@ def test_break_levels_count_only_runs_the_fault_broke() -> None:
     from contourfollow.evaluation.sweep.report import break_levels, fault_broke, group
 
     def row(fault: str, level: float, seed: int, broke: bool, scen: str = "s") -> dict:
-        return {"key": f"{scen}{fault}{level}{seed}", "scenario": scen, "variant": "default", "fault": fault,
-                "fault_level": level, "seed": seed, "broke": int(broke), "collided": 0,
-                "broke_by": "accuracy" if broke else "", "distance_error_m__p95": 0.01 * (1 + seed)}
+        return {
+            "key": f"{scen}{fault}{level}{seed}",
+            "scenario": scen,
+            "variant": "default",
+            "fault": fault,
+            "fault_level": level,
+            "seed": seed,
+            "broke": int(broke),
+            "collided": 0,
+            "broke_by": "accuracy" if broke else "",
+            "distance_error_m__p95": 0.01 * (1 + seed),
+        }
 
-    rows = [row("", 0.0, 0, True), row("", 0.0, 1, False),          # seed 0 breaks with no fault at all
-            row("dropout", 0.1, 0, True), row("dropout", 0.1, 1, False),
-            row("dropout", 0.3, 0, True), row("dropout", 0.3, 1, True),
-            row("latency", 0.1, 0, True), row("latency", 0.1, 1, False)]
+    rows = [
+        row("", 0.0, 0, True),
+        row("", 0.0, 1, False),  # seed 0 breaks with no fault at all
+        row("dropout", 0.1, 0, True),
+        row("dropout", 0.1, 1, False),
+        row("dropout", 0.3, 0, True),
+        row("dropout", 0.3, 1, True),
+        row("latency", 0.1, 0, True),
+        row("latency", 0.1, 1, False),
+    ]
     assert {r["key"] for r in fault_broke(rows)} == {"sdropout0.31"}
     assert break_levels(rows) == {"dropout": {"s": (0.3, 0.3)}, "latency": {"s": (None, 0.1)}}
     g = group([r for r in rows if r["fault"] == "dropout"])
@@ -136,9 +175,23 @@ def test_break_levels_count_only_runs_the_fault_broke() -> None:
 def test_report_of_a_campaign_without_faults_lists_the_broken_runs_and_no_fault_tables() -> None:
     from contourfollow.evaluation.sweep.report import markdown
 
-    rows = [{"key": f"m{seed}", "scenario": "mymap", "variant": "default", "fault": "", "fault_level": 0.0,
-             "is_default": 1, "seed": seed, "broke": int(seed == 2), "collided": 0, "duration_s": 600.0,
-             "broke_by": "progress" if seed == 2 else "", "distance_error_m__p95": 0.03} for seed in range(4)]
+    rows = [
+        {
+            "key": f"m{seed}",
+            "scenario": "mymap",
+            "variant": "default",
+            "fault": "",
+            "fault_level": 0.0,
+            "is_default": 1,
+            "seed": seed,
+            "broke": int(seed == 2),
+            "collided": 0,
+            "duration_s": 600.0,
+            "broke_by": "progress" if seed == 2 else "",
+            "distance_error_m__p95": 0.03,
+        }
+        for seed in range(4)
+    ]
     text = markdown(rows, title="t", command="c", notes=[], plots=[])
     assert "| mymap | 600 | 1/4 | 2: progress |" in text
     assert "## Ladders" not in text and "default fault levels" not in text
@@ -153,8 +206,9 @@ def test_a_run_that_never_settles_fails_on_accuracy_with_a_message_that_says_so(
     out = run(load("straight-wall"), 0, duration_s=2.0)  # shorter than the settling time: no settled sample
     assert out.metrics.distance_error_m.n == 0
     fails = check_acceptance(out)
-    assert fails[0] == ("settled distance error p95 undefined: no settled sample (the robot never settled on a "
-                        "wall; limit 0.0200 m)")
+    assert fails[0] == (
+        "settled distance error p95 undefined: no settled sample (the robot never settled on a wall; limit 0.0200 m)"
+    )
     assert failure_kinds(fails) == ["accuracy", "progress"]  # progress: 2 s does not reach the end of the wall
     assert judged_failures(out, 2.0) == fails[:1]  # asked for 2 s: progress is not judged
     assert judged_failures(out, None) == fails

@@ -68,14 +68,23 @@ def _wall_law(base: FollowerParams, **changes: Any) -> Controller:
     return WallLawOnly(wall_law_params(base, **changes))
 
 
-CONTROLLERS: dict[str, ControllerSpec] = {s.name: s for s in (
-    ControllerSpec("contour-follower", "the paper's switching controller (ContourFollower, the scenario's preset)",
-                   _contour_follower),
-    ControllerSpec("pid-two-beam", "F1TENTH lab 3: two-beam distance and look-ahead, PID, speed stepped down", _pid),
-    ControllerSpec("state-machine", "Crazyflie / bug state machine: forward, find, align, follow, corner, arc",
-                   _state_machine),
-    ControllerSpec("wall-law-only", "the paper's wall-following law and filter without the supervisor", _wall_law),
-)}
+CONTROLLERS: dict[str, ControllerSpec] = {
+    s.name: s
+    for s in (
+        ControllerSpec(
+            "contour-follower",
+            "the paper's switching controller (ContourFollower, the scenario's preset)",
+            _contour_follower,
+        ),
+        ControllerSpec(
+            "pid-two-beam", "F1TENTH lab 3: two-beam distance and look-ahead, PID, speed stepped down", _pid
+        ),
+        ControllerSpec(
+            "state-machine", "Crazyflie / bug state machine: forward, find, align, follow, corner, arc", _state_machine
+        ),
+        ControllerSpec("wall-law-only", "the paper's wall-following law and filter without the supervisor", _wall_law),
+    )
+}
 
 
 def controller_names() -> list[str]:
@@ -88,8 +97,9 @@ def spec(name: str) -> ControllerSpec:
     try:
         return CONTROLLERS[name]
     except KeyError:
-        raise InputError(f"unknown controller {name!r}{did_you_mean(name, CONTROLLERS)}; "
-                         f"known: {', '.join(CONTROLLERS)}") from None
+        raise InputError(
+            f"unknown controller {name!r}{did_you_mean(name, CONTROLLERS)}; known: {', '.join(CONTROLLERS)}"
+        ) from None
 
 
 def make_controller(name: str, base: FollowerParams, **changes: Any) -> Controller:

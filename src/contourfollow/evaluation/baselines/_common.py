@@ -59,14 +59,24 @@ class BaselineParams:
         check(self, "side", self.side in ("right", "left", "auto"), "'right', 'left' or 'auto'")
         check(self, "limits", isinstance(self.limits, RobotLimits), "a RobotLimits")
         check(self, "v_mps", self.v_mps <= self.limits.v_max_mps, f"<= limits.v_max_mps ({self.limits.v_max_mps})")
-        check(self, "laser_mount", isinstance(self.laser_mount, Pose2D) and self.laser_mount.is_finite(),
-              "a finite Pose2D")
+        check(
+            self,
+            "laser_mount",
+            isinstance(self.laser_mount, Pose2D) and self.laser_mount.is_finite(),
+            "a finite Pose2D",
+        )
 
 
 def common_from(base: FollowerParams) -> dict[str, object]:
     """The shared fields (distance, speed, side, period, mount, limits) of a scenario's follower parameters."""
-    return {"d_des_m": base.d_des_m, "v_mps": base.v_mps, "side": base.side, "dt_s": base.dt_s,
-            "laser_mount": base.laser_mount, "limits": base.limits}
+    return {
+        "d_des_m": base.d_des_m,
+        "v_mps": base.v_mps,
+        "side": base.side,
+        "dt_s": base.dt_s,
+        "laser_mount": base.laser_mount,
+        "limits": base.limits,
+    }
 
 
 def replace_checked(obj: T, changes: dict[str, Any]) -> T:
@@ -166,8 +176,9 @@ def clip(raw: Command, limits: RobotLimits) -> tuple[Command, bool]:
     w = raw.omega_radps if math.isfinite(raw.omega_radps) else 0.0
     v = raw.v_mps if math.isfinite(raw.v_mps) else 0.0
     saturated = abs(w) > limits.omega_max_radps or not math.isfinite(raw.omega_radps)
-    return Command(float(min(max(v, 0.0), limits.v_max_mps)),
-                   float(min(max(w, -limits.omega_max_radps), limits.omega_max_radps))), saturated
+    return Command(
+        float(min(max(v, 0.0), limits.v_max_mps)), float(min(max(w, -limits.omega_max_radps), limits.omega_max_radps))
+    ), saturated
 
 
 def estimate(heading_rad: float, alpha_rad: float, d_wall_m: float, d_des_m: float, side: Side) -> WallEstimate:

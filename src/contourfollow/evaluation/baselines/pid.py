@@ -62,11 +62,19 @@ class TwoBeamPIDParams(c.BaselineParams):
         c.check_non_negative(self, "ki_radps2_per_m", "kd_rad_per_m")
         c.check(self, "theta_deg", c.is_number(self.theta_deg) and 0.0 < self.theta_deg < 90.0, "in (0, 90)")
         lo_hi = tuple(self.slow_fractions)
-        c.check(self, "slow_fractions", len(lo_hi) == 2 and all(c.is_number(x) for x in lo_hi)
-                and 0.0 < lo_hi[0] <= lo_hi[1], "two numbers 0 < first <= second")
+        c.check(
+            self,
+            "slow_fractions",
+            len(lo_hi) == 2 and all(c.is_number(x) for x in lo_hi) and 0.0 < lo_hi[0] <= lo_hi[1],
+            "two numbers 0 < first <= second",
+        )
         f = tuple(self.speed_factors)
-        c.check(self, "speed_factors", len(f) == 3 and all(c.is_number(x) and 0.0 < x <= 1.0 for x in f),
-                "three numbers in (0, 1]")
+        c.check(
+            self,
+            "speed_factors",
+            len(f) == 3 and all(c.is_number(x) and 0.0 < x <= 1.0 for x in f),
+            "three numbers in (0, 1]",
+        )
 
     @classmethod
     def from_follower(cls, base: FollowerParams, **changes: object) -> TwoBeamPIDParams:

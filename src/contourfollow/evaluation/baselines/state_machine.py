@@ -39,8 +39,14 @@ class State(enum.Enum):
     ARC = "arc round the open corner"
 
 
-MODE_OF = {State.FORWARD: Mode.CIRCLE, State.FIND_WALL: Mode.REORIENTATION, State.ALIGN: Mode.REORIENTATION,
-           State.FOLLOW: Mode.WALL_FOLLOWING, State.CORNER: Mode.REORIENTATION, State.ARC: Mode.CIRCLE}
+MODE_OF = {
+    State.FORWARD: Mode.CIRCLE,
+    State.FIND_WALL: Mode.REORIENTATION,
+    State.ALIGN: Mode.REORIENTATION,
+    State.FOLLOW: Mode.WALL_FOLLOWING,
+    State.CORNER: Mode.REORIENTATION,
+    State.ARC: Mode.CIRCLE,
+}
 
 
 @dataclass(frozen=True)
@@ -82,8 +88,16 @@ class StateMachineParams(c.BaselineParams):
 
     def __post_init__(self) -> None:
         super().__post_init__()
-        c.check_positive(self, "kp_radps_per_m", "ka_radps_per_rad", "turn_rate_radps", "front_half_width_m",
-                         "lost_margin_m", "found_margin_m", "align_tol_deg")
+        c.check_positive(
+            self,
+            "kp_radps_per_m",
+            "ka_radps_per_rad",
+            "turn_rate_radps",
+            "front_half_width_m",
+            "lost_margin_m",
+            "found_margin_m",
+            "align_tol_deg",
+        )
         c.check_non_negative(self, "front_margin_m")
         c.check(self, "theta_deg", c.is_number(self.theta_deg) and 0.0 < self.theta_deg < 90.0, "in (0, 90)")
         c.check(self, "found_margin_m", self.found_margin_m <= self.lost_margin_m, "<= lost_margin_m")

@@ -69,7 +69,7 @@ class WallLawOnly(c.Baseline):
         points, side = self._start_step(scan, odom_pose, t_s)
         p, heading = self.params, odom_pose.theta_rad
         obs = perception.observe_of(points, heading, side, p, perception.front_distance(p.d_des_m, p.guard))
-        z = np.ascontiguousarray(obs.beam_angles_rad[p.kalman.first_beam_deg: p.kalman.last_beam_deg + 1])
+        z = np.ascontiguousarray(obs.beam_angles_rad[p.kalman.first_beam_deg : p.kalman.last_beam_deg + 1])
         dt = self._elapsed_s(t_s)
         sf, si = self._sf, self._si
         if np.isfinite(z).any():
@@ -87,8 +87,19 @@ class WallLawOnly(c.Baseline):
             est = WallEstimate(theta, rate, d_wall, theta_err, p.d_des_m - d_wall, float(sf[L.S_KF_P]))
             w, t = p.wall, p.turn
             if math.isfinite(d_wall):
-                raw = Command(*laws.wall_following(theta_err, p.d_des_m - d_wall, rate, p.v_mps, side.sign,
-                                                   w.K_theta_radps, w.k_theta_per_rad, w.k1_per_m2, w.d_s_m))
+                raw = Command(
+                    *laws.wall_following(
+                        theta_err,
+                        p.d_des_m - d_wall,
+                        rate,
+                        p.v_mps,
+                        side.sign,
+                        w.K_theta_radps,
+                        w.k_theta_per_rad,
+                        w.k1_per_m2,
+                        w.d_s_m,
+                    )
+                )
             else:
                 raw = Command(p.v_mps, laws.heading_regulator(theta_err, t.K_theta_radps, t.k_theta_per_rad))
         cmd, saturated = c.clip(raw, p.limits)

@@ -87,12 +87,21 @@ def _max_diff(a: np.ndarray, b: np.ndarray) -> float:
 
 
 def _row(world: str, caster: str, threads: int, rate: Any, beams: int, diff: float | None, **extra: Any) -> dict:
-    return {"world": world, "caster": caster, "threads": threads, "beams": beams,
-            "scans_per_s": rate.median, "rate": rate.as_dict(), "max_diff_vs_project_m": diff, **extra}
+    return {
+        "world": world,
+        "caster": caster,
+        "threads": threads,
+        "beams": beams,
+        "scans_per_s": rate.median,
+        "rate": rate.as_dict(),
+        "max_diff_vs_project_m": diff,
+        **extra,
+    }
 
 
-def caster_rows(sizes: dict[str, Any], repeats: int, min_time_s: float, two_threads: bool, seed: int = 0,
-                progress: Any = None) -> list[dict]:
+def caster_rows(
+    sizes: dict[str, Any], repeats: int, min_time_s: float, two_threads: bool, seed: int = 0, progress: Any = None
+) -> list[dict]:
     """scans/s of the project's casters and the references on segment worlds and the Willow grid."""
     rng = np.random.default_rng(seed)
     rows: list[dict] = []
@@ -103,34 +112,88 @@ def caster_rows(sizes: dict[str, Any], repeats: int, min_time_s: float, two_thre
         a = scan_angles(rng, sizes["scans"])
         fast = env.cast(o, a, RANGE_MAX_M)
         extra = {"n_segments": env.n_segments} if isinstance(env, SegmentWorld) else {"cells": int(np.prod(env.shape))}
-        rows.append(_row(name, "contourfollow (numba)", 1, measure(lambda: env.cast(o, a, RANGE_MAX_M),
-                                                                   len(o), repeats=repeats, min_time_s=min_time_s),
-                         a.shape[1], 0.0, **extra))
+        rows.append(
+            _row(
+                name,
+                "contourfollow (numba)",
+                1,
+                measure(lambda: env.cast(o, a, RANGE_MAX_M), len(o), repeats=repeats, min_time_s=min_time_s),
+                a.shape[1],
+                0.0,
+                **extra,
+            )
+        )
         if two_threads:
             with numba_threads(2) as used:
-                r = measure(lambda: env.cast(o, a, RANGE_MAX_M, parallel=True), len(o), repeats=repeats,
-                            min_time_s=min_time_s)
+                r = measure(
+                    lambda: env.cast(o, a, RANGE_MAX_M, parallel=True), len(o), repeats=repeats, min_time_s=min_time_s
+                )
             rows.append(_row(name, "contourfollow (numba)", used, r, a.shape[1], 0.0, **extra))
         m = sizes["reference_scans"]
         if isinstance(env, SegmentWorld):
             segs = env.segments
             ref = raycast.cast_reference(segs, o[:m], a[:m], RANGE_MAX_M)
-            rows.append(_row(name, "numpy all rays x all segments", 1, measure(
-                lambda: raycast.cast_reference(segs, o[:m], a[:m], RANGE_MAX_M), m, repeats=repeats,
-                min_time_s=min_time_s), a.shape[1], _max_diff(ref, fast[:m]), **extra))
+            rows.append(
+                _row(
+                    name,
+                    "numpy all rays x all segments",
+                    1,
+                    measure(
+                        lambda: raycast.cast_reference(segs, o[:m], a[:m], RANGE_MAX_M),
+                        m,
+                        repeats=repeats,
+                        min_time_s=min_time_s,
+                    ),
+                    a.shape[1],
+                    _max_diff(ref, fast[:m]),
+                    **extra,
+                )
+            )
             if have_shapely():
                 ref = cast_shapely(segs, o[:m], a[:m], RANGE_MAX_M)
-                rows.append(_row(name, "shapely intersection", 1, measure(
-                    lambda: cast_shapely(segs, o[:m], a[:m], RANGE_MAX_M), m, repeats=repeats,
-                    min_time_s=min_time_s), a.shape[1], _max_diff(ref, fast[:m]), **extra))
+                rows.append(
+                    _row(
+                        name,
+                        "shapely intersection",
+                        1,
+                        measure(
+                            lambda: cast_shapely(segs, o[:m], a[:m], RANGE_MAX_M),
+                            m,
+                            repeats=repeats,
+                            min_time_s=min_time_s,
+                        ),
+                        a.shape[1],
+                        _max_diff(ref, fast[:m]),
+                        **extra,
+                    )
+                )
             else:
-                rows.append({"world": name, "caster": "shapely intersection", "absent":
-                             "shapely is not installed: pip install 'contourfollow[bench]'", **extra})
+                rows.append(
+                    {
+                        "world": name,
+                        "caster": "shapely intersection",
+                        "absent": "shapely is not installed: pip install 'contourfollow[bench]'",
+                        **extra,
+                    }
+                )
         else:
             ref = env.cast(o[:m], a[:m], RANGE_MAX_M, exact=True)
-            rows.append(_row(name, "numpy DDA cell walk", 1, measure(
-                lambda: env.cast(o[:m], a[:m], RANGE_MAX_M, exact=True), m, repeats=repeats,
-                min_time_s=min_time_s), a.shape[1], _max_diff(ref, fast[:m]), **extra))
+            rows.append(
+                _row(
+                    name,
+                    "numpy DDA cell walk",
+                    1,
+                    measure(
+                        lambda: env.cast(o[:m], a[:m], RANGE_MAX_M, exact=True),
+                        m,
+                        repeats=repeats,
+                        min_time_s=min_time_s,
+                    ),
+                    a.shape[1],
+                    _max_diff(ref, fast[:m]),
+                    **extra,
+                )
+            )
         if progress is not None:
             progress(name)
     return rows
@@ -163,6 +226,13 @@ def map_scaling(factors: list[int], scans: int, repeats: int, min_time_s: float,
         grid = OccupancyGrid(occ, base.resolution_m / f, base.origin_xy)
         build = time.perf_counter() - t0
         r = measure(lambda: grid.cast(o, a, RANGE_MAX_M), scans, repeats=repeats, min_time_s=min_time_s)
-        out.append({"map": f"willow x{f}", "resolution_m": grid.resolution_m, "cells": int(occ.size),
-                    "build_s": build, "scans_per_s": r.median})
+        out.append(
+            {
+                "map": f"willow x{f}",
+                "resolution_m": grid.resolution_m,
+                "cells": int(occ.size),
+                "build_s": build,
+                "scans_per_s": r.median,
+            }
+        )
     return out

@@ -35,8 +35,9 @@ def absent_reason() -> str | None:
     return None if importlib.util.find_spec("irsim") is not None else EXTRA_HINT
 
 
-def world_config(grid: OccupancyGrid, image: Path, start: Pose2D, lidar: LidarParams, robot: RobotParams,
-                 dt_s: float) -> dict[str, Any]:
+def world_config(
+    grid: OccupancyGrid, image: Path, start: Pose2D, lidar: LidarParams, robot: RobotParams, dt_s: float
+) -> dict[str, Any]:
     """IR-SIM's world description (the YAML mapping) of our map, robot and lidar."""
     if grid.origin_yaw_rad != 0.0:
         raise ValueError("IR-SIM worlds are axis-aligned; the map's origin yaw must be 0")
@@ -44,23 +45,44 @@ def world_config(grid: OccupancyGrid, image: Path, start: Pose2D, lidar: LidarPa
     accel = [robot.accel_max_mps2 or float("inf"), robot.alpha_max_radps2 or float("inf")]
     fov = lidar.angle_increment_rad * (lidar.n_beams - 1)
     return {
-        "world": {"height": h * grid.resolution_m, "width": w * grid.resolution_m, "step_time": dt_s,
-                  "offset": [float(grid.origin_xy[0]), float(grid.origin_xy[1])], "collision_mode": "stop",
-                  "control_mode": "auto", "obstacle_map": str(image)},
-        "robot": [{
-            "kinematics": {"name": "diff"}, "shape": {"name": "circle", "radius": robot.radius_m},
-            "state": [start.x_m, start.y_m, start.theta_rad], "goal": [start.x_m, start.y_m, start.theta_rad],
-            "vel_min": [-robot.v_max_mps, -robot.omega_max_radps], "vel_max": [robot.v_max_mps, robot.omega_max_radps],
-            "acce": accel,
-            "sensors": [{"type": "lidar2d", "range_min": lidar.range_min_m, "range_max": lidar.range_max_m,
-                         "angle_range": fov, "number": lidar.n_beams, "noise": lidar.sigma_m > 0,
-                         "std": lidar.sigma_m, "offset": [lidar.mount.x_m, lidar.mount.y_m, lidar.mount.theta_rad]}],
-        }],
+        "world": {
+            "height": h * grid.resolution_m,
+            "width": w * grid.resolution_m,
+            "step_time": dt_s,
+            "offset": [float(grid.origin_xy[0]), float(grid.origin_xy[1])],
+            "collision_mode": "stop",
+            "control_mode": "auto",
+            "obstacle_map": str(image),
+        },
+        "robot": [
+            {
+                "kinematics": {"name": "diff"},
+                "shape": {"name": "circle", "radius": robot.radius_m},
+                "state": [start.x_m, start.y_m, start.theta_rad],
+                "goal": [start.x_m, start.y_m, start.theta_rad],
+                "vel_min": [-robot.v_max_mps, -robot.omega_max_radps],
+                "vel_max": [robot.v_max_mps, robot.omega_max_radps],
+                "acce": accel,
+                "sensors": [
+                    {
+                        "type": "lidar2d",
+                        "range_min": lidar.range_min_m,
+                        "range_max": lidar.range_max_m,
+                        "angle_range": fov,
+                        "number": lidar.n_beams,
+                        "noise": lidar.sigma_m > 0,
+                        "std": lidar.sigma_m,
+                        "offset": [lidar.mount.x_m, lidar.mount.y_m, lidar.mount.theta_rad],
+                    }
+                ],
+            }
+        ],
     }
 
 
-def make_env(grid: OccupancyGrid, folder: Path, start: Pose2D, lidar: LidarParams, robot: RobotParams,
-             dt_s: float, seed: int = 0) -> Any:
+def make_env(
+    grid: OccupancyGrid, folder: Path, start: Pose2D, lidar: LidarParams, robot: RobotParams, dt_s: float, seed: int = 0
+) -> Any:
     """A headless IR-SIM environment of our map and robot, its files written in ``folder``."""
     import matplotlib
 
@@ -79,8 +101,9 @@ def scan_of(env: Any, t_s: float) -> Scan:
     """IR-SIM's current lidar scan as our :class:`Scan` (REP-117: no return is ``inf``)."""
     s = env.get_lidar_scan()
     ranges = np.where(np.asarray(s["valid"], bool), np.asarray(s["ranges"], float), np.inf)
-    return Scan(ranges, float(s["angle_min"]), float(s["angle_increment"]), float(s["range_min"]),
-                float(s["range_max"]), t_s)
+    return Scan(
+        ranges, float(s["angle_min"]), float(s["angle_increment"]), float(s["range_min"]), float(s["range_max"]), t_s
+    )
 
 
 def pose_of(env: Any) -> Pose2D:
@@ -89,9 +112,16 @@ def pose_of(env: Any) -> Pose2D:
     return Pose2D(float(st[0]), float(st[1]), float(st[2]))
 
 
-def closed_loop(grid: OccupancyGrid, start: Pose2D, params: FollowerParams, duration_s: float, *,
-                lidar: LidarParams | None = None, robot: RobotParams | None = None,
-                make: Callable[[FollowerParams], Any] = ContourFollower) -> dict[str, Any]:
+def closed_loop(
+    grid: OccupancyGrid,
+    start: Pose2D,
+    params: FollowerParams,
+    duration_s: float,
+    *,
+    lidar: LidarParams | None = None,
+    robot: RobotParams | None = None,
+    make: Callable[[FollowerParams], Any] = ContourFollower,
+) -> dict[str, Any]:
     """Run our controller (from ``make``) in IR-SIM for ``duration_s``; simulated seconds per wall second."""
     lidar = LidarParams() if lidar is None else lidar
     robot = RobotParams() if robot is None else robot
@@ -113,6 +143,12 @@ def closed_loop(grid: OccupancyGrid, start: Pose2D, params: FollowerParams, dura
         path += float(np.hypot(pose.x_m - last.x_m, pose.y_m - last.y_m))
         last = pose
     wall = time.perf_counter() - t0
-    return {"sim_s": steps * params.dt_s, "steps": steps, "wall_s": wall, "setup_s": setup,
-            "sim_s_per_wall_s": steps * params.dt_s / wall, "path_length_m": path,
-            "collided": bool(getattr(env.robot, "collision", False))}
+    return {
+        "sim_s": steps * params.dt_s,
+        "steps": steps,
+        "wall_s": wall,
+        "setup_s": setup,
+        "sim_s_per_wall_s": steps * params.dt_s / wall,
+        "path_length_m": path,
+        "collided": bool(getattr(env.robot, "collision", False)),
+    }

@@ -67,7 +67,7 @@ class _Recorder:
         return self.inner.step(scan, odom_pose, t_s)
 
 
-NONE = "none (turn on the spot)"  # a Python controller: the loop steps it one Scan at a time
+NONE = "none (turn on the spot)"  # a Python controller: stepped between the compiled sense and act phases
 
 
 def controllers() -> dict[str, Callable[[FollowerParams], Any]]:
@@ -85,8 +85,9 @@ def starts(grid: OccupancyGrid, n: int, seed: int = 0) -> list[Pose2D]:
     return auto_starts(grid, np.random.default_rng(seed), n, MAP_DEFAULTS["d_des_m"], "right")
 
 
-def batch_rate(grid: OccupancyGrid, poses: list[Pose2D], robot_steps: int, *, controller: str, threads: int,
-               repeats: int) -> dict[str, Any]:
+def batch_rate(
+    grid: OccupancyGrid, poses: list[Pose2D], robot_steps: int, *, controller: str, threads: int, repeats: int
+) -> dict[str, Any]:
     """Median robot-steps per wall second (and simulated seconds per wall second, and CPU microseconds of this
     process, all threads, per robot-step) of ``simulate_batch`` running about ``robot_steps`` in all (at least 2
     steps); ``controller`` is a name of :func:`controllers` or :data:`NONE`.
@@ -96,30 +97,41 @@ def batch_rate(grid: OccupancyGrid, poses: list[Pose2D], robot_steps: int, *, co
     make = (lambda p: TurnOnTheSpot()) if controller == NONE else controllers()[controller]
     with numba_threads(threads):  # warm-up: compile whatever this path compiles, outside the timing
         warm = poses[:2]
-        simulate_batch(grid, [make(params) for _ in warm], warm, duration_s=2 * DT_S, dt_s=DT_S, seed=0,
-                       parallel=threads > 1)
+        simulate_batch(
+            grid, [make(params) for _ in warm], warm, duration_s=2 * DT_S, dt_s=DT_S, seed=0, parallel=threads > 1
+        )
     rates, sims, cpu_us, stepped, path = [], [], [], 0, 0.0
     used = 1
     for _ in range(repeats):
         ctrls = [make(params) for _ in poses]
         with numba_threads(threads) as used:  # noqa: F811 (1 stands when there is no repeat)
             t0, c0 = time.perf_counter(), time.process_time()
-            results = simulate_batch(grid, ctrls, poses, duration_s=duration_s, dt_s=DT_S, seed=0,
-                                     parallel=threads > 1)
+            results = simulate_batch(grid, ctrls, poses, duration_s=duration_s, dt_s=DT_S, seed=0, parallel=threads > 1)
             wall, cpu = time.perf_counter() - t0, time.process_time() - c0
         stepped = sum(r.n_steps for r in results)
         path = statistics.mean(float(np.sum(np.hypot(*np.diff(r.pose_true[:, :2], axis=0).T))) for r in results)
         rates.append(stepped / wall)
         sims.append(stepped * DT_S / len(poses) / wall)
         cpu_us.append(cpu / stepped * 1e6)
-    return {"robots": len(poses), "controller": controller,
-            "threads": used, "sim_s": duration_s, "robot_steps": stepped, "robot_steps_per_s": statistics.median(rates),
-            "sim_s_per_wall_s": statistics.median(sims), "cpu_us_per_robot_step": statistics.median(cpu_us),
-            "repeats": repeats, "mean_path_length_m": path}
+    return {
+        "robots": len(poses),
+        "controller": controller,
+        "threads": used,
+        "sim_s": duration_s,
+        "robot_steps": stepped,
+        "robot_steps_per_s": statistics.median(rates),
+        "sim_s_per_wall_s": statistics.median(sims),
+        "cpu_us_per_robot_step": statistics.median(cpu_us),
+        "repeats": repeats,
+        "mean_path_length_m": path,
+    }
 
 
-def step_times_us(inputs: list[tuple[Scan, Pose2D, float]], params: FollowerParams,
-                  make: Callable[[FollowerParams], Any] = ContourFollower) -> np.ndarray:
+def step_times_us(
+    inputs: list[tuple[Scan, Pose2D, float]],
+    params: FollowerParams,
+    make: Callable[[FollowerParams], Any] = ContourFollower,
+) -> np.ndarray:
     """Microseconds of each ``step`` replaying recorded inputs with a fresh controller from ``make``."""
     ctrl = make(params)
     ctrl.reset()
@@ -141,8 +153,9 @@ def straight_wall_inputs(count: int, d_m: float = 0.5) -> list[tuple[Scan, Pose2
         with np.errstate(divide="ignore"):
             r = np.where(s < 0, -y / s, np.inf)
         r[r > 8.0] = np.inf
-        out.append((Scan(r, -math.pi / 2, math.pi / 180, 0.02, 8.0, 0.1 * (k + 1)), Pose2D(0.02 * k, y, th),
-                    0.1 * (k + 1)))
+        out.append(
+            (Scan(r, -math.pi / 2, math.pi / 180, 0.02, 8.0, 0.1 * (k + 1)), Pose2D(0.02 * k, y, th), 0.1 * (k + 1))
+        )
     return out
 
 
@@ -154,11 +167,23 @@ def controller_step(grid: OccupancyGrid, pose: Pose2D, willow_steps: int, wall_s
     simulate_batch(grid, [rec], [pose], duration_s=willow_steps * DT_S, dt_s=DT_S, seed=0)
     rows = []
     for ctrl_name, make in controllers().items():
-        for name, inputs, p in (("willow run (replayed scans)", rec.inputs, params),
-                                ("straight wall", straight_wall_inputs(wall_steps),
-                                 preset("default").with_overrides(v_mps=0.2, d_des_m=0.5, side="right"))):
-            us = step_times_us(inputs, p, make)[min(50, len(inputs) // 10):]  # drop the warm-up
-            rows.append({"controller": ctrl_name, "inputs": name, "calls": int(us.size),
-                         "median_us": float(np.median(us)), "p90_us": float(np.percentile(us, 90)),
-                         "min_us": float(us.min())})
+        for name, inputs, p in (
+            ("willow run (replayed scans)", rec.inputs, params),
+            (
+                "straight wall",
+                straight_wall_inputs(wall_steps),
+                preset("default").with_overrides(v_mps=0.2, d_des_m=0.5, side="right"),
+            ),
+        ):
+            us = step_times_us(inputs, p, make)[min(50, len(inputs) // 10) :]  # drop the warm-up
+            rows.append(
+                {
+                    "controller": ctrl_name,
+                    "inputs": name,
+                    "calls": int(us.size),
+                    "median_us": float(np.median(us)),
+                    "p90_us": float(np.percentile(us, 90)),
+                    "min_us": float(us.min()),
+                }
+            )
     return rows

@@ -26,8 +26,13 @@ class Rate:
     items: int  # items handled by one repeat
 
     def as_dict(self) -> dict[str, float | int]:
-        return {"median": self.median, "min": self.low, "max": self.high, "repeats": self.repeats,
-                "items_per_repeat": self.items}
+        return {
+            "median": self.median,
+            "min": self.low,
+            "max": self.high,
+            "repeats": self.repeats,
+            "items_per_repeat": self.items,
+        }
 
 
 def measure(fn: Callable[[], object], items_per_call: int, *, repeats: int, min_time_s: float) -> Rate:

@@ -72,8 +72,10 @@ def resolve_scenario(token: str) -> ScenarioRef:
         load(token)  # fails here, with its own message, when the file is bad
         return ScenarioRef(path.stem, token, token)
     known = builtin_names() + list(SHIPPED_MAPS)
-    raise InputError(f"unknown scenario {token!r}{did_you_mean(token, known)}; known: {', '.join(known)}, "
-                     "or a scenario / map YAML path")
+    raise InputError(
+        f"unknown scenario {token!r}{did_you_mean(token, known)}; known: {', '.join(known)}, "
+        "or a scenario / map YAML path"
+    )
 
 
 def parse_speed(text: str) -> str:
@@ -100,17 +102,29 @@ def at_speed(scenario: Scenario, speed: str, duration_s: float | None = None) ->
     k = v / p.v_mps
     robot = build_dataclass(RobotParams, scenario.robot, f"{scenario.source}: robot")
     robot = dataclasses.replace(
-        robot, v_max_mps=max(robot.v_max_mps, v), omega_max_radps=k * robot.omega_max_radps,
+        robot,
+        v_max_mps=max(robot.v_max_mps, v),
+        omega_max_radps=k * robot.omega_max_radps,
         accel_max_mps2=None if robot.accel_max_mps2 is None else k * robot.accel_max_mps2,
-        alpha_max_radps2=None if robot.alpha_max_radps2 is None else k * robot.alpha_max_radps2)
-    limits = dataclasses.replace(p.limits, v_max_mps=max(p.limits.v_max_mps, v),
-                                 omega_max_radps=k * p.limits.omega_max_radps, accel_max_mps2=robot.accel_max_mps2)
+        alpha_max_radps2=None if robot.alpha_max_radps2 is None else k * robot.alpha_max_radps2,
+    )
+    limits = dataclasses.replace(
+        p.limits,
+        v_max_mps=max(p.limits.v_max_mps, v),
+        omega_max_radps=k * p.limits.omega_max_radps,
+        accel_max_mps2=robot.accel_max_mps2,
+    )
     acc = scenario.acceptance
     if acc.max_idle_s is not None:
         acc = dataclasses.replace(acc, max_idle_s=acc.max_idle_s / k)
     duration = (scenario.duration_s if duration_s is None else duration_s) / k
-    return dataclasses.replace(scenario, controller=dataclasses.replace(p, v_mps=v, limits=limits),
-                               robot=dataclasses.asdict(robot), duration_s=duration, acceptance=acc)
+    return dataclasses.replace(
+        scenario,
+        controller=dataclasses.replace(p, v_mps=v, limits=limits),
+        robot=dataclasses.asdict(robot),
+        duration_s=duration,
+        acceptance=acc,
+    )
 
 
 def progress_failures(out: runner.RunOutput) -> list[str]:
@@ -118,8 +132,9 @@ def progress_failures(out: runner.RunOutput) -> list[str]:
     :func:`runner.check_acceptance` without its error and collision thresholds."""
     neutral = dataclasses.replace(out.metrics, collisions=0, distance_error_m=ErrorStats(0.0, 0.0, 0.0, 0.0, 0))
     acc = dataclasses.replace(out.scenario.acceptance, settled_p95_max_m=0.0, collisions_max=0)
-    return runner.check_acceptance(dataclasses.replace(
-        out, metrics=neutral, scenario=dataclasses.replace(out.scenario, acceptance=acc)))
+    return runner.check_acceptance(
+        dataclasses.replace(out, metrics=neutral, scenario=dataclasses.replace(out.scenario, acceptance=acc))
+    )
 
 
 def track_p95_m(out: runner.RunOutput) -> float:
@@ -128,7 +143,7 @@ def track_p95_m(out: runner.RunOutput) -> float:
     err = np.abs(out.result.true_distance_m - out.params.d_des_m)
     err = np.where(np.isfinite(err), np.minimum(err, TRACK_CAP_M), TRACK_CAP_M)
     inside = np.flatnonzero(err <= TRACK_BAND_M)
-    return float(np.percentile(err[inside[0]:], 95)) if inside.size else math.nan
+    return float(np.percentile(err[inside[0] :], 95)) if inside.size else math.nan
 
 
 def record(out: runner.RunOutput, controller: str, scenario: str, speed: str, keep_path: bool) -> dict[str, Any]:
@@ -136,14 +151,25 @@ def record(out: runner.RunOutput, controller: str, scenario: str, speed: str, ke
     m, r = out.metrics, out.result
     n = max(1, r.n_steps)
     rec: dict[str, Any] = {
-        "controller": controller, "scenario": scenario, "speed": speed, "v_mps": out.params.v_mps,
-        "seed": m.seed, "duration_s": m.duration_s, "collided": m.collided, "collisions": m.collisions,
-        "settled_mean_m": m.distance_error_m.mean, "settled_p95_m": m.distance_error_m.p95,
-        "settled_max_m": m.distance_error_m.max, "settled_n": m.distance_error_m.n,
-        "track_p95_m": track_p95_m(out), "progress_failures": progress_failures(out),
+        "controller": controller,
+        "scenario": scenario,
+        "speed": speed,
+        "v_mps": out.params.v_mps,
+        "seed": m.seed,
+        "duration_s": m.duration_s,
+        "collided": m.collided,
+        "collisions": m.collisions,
+        "settled_mean_m": m.distance_error_m.mean,
+        "settled_p95_m": m.distance_error_m.p95,
+        "settled_max_m": m.distance_error_m.max,
+        "settled_n": m.distance_error_m.n,
+        "track_p95_m": track_p95_m(out),
+        "progress_failures": progress_failures(out),
         "mode_fraction": {k: v / max(m.duration_s, 1e-12) for k, v in m.time_in_mode_s.items()},
-        "max_abs_omega_radps": m.max_abs_omega_radps, "omega_max_radps": out.params.limits.omega_max_radps,
-        "saturated_fraction": m.saturated_steps / n, "mean_abs_domega_dt_radps2": m.mean_abs_domega_dt_radps2,
+        "max_abs_omega_radps": m.max_abs_omega_radps,
+        "omega_max_radps": out.params.limits.omega_max_radps,
+        "saturated_fraction": m.saturated_steps / n,
+        "mean_abs_domega_dt_radps2": m.mean_abs_domega_dt_radps2,
         "path_length_m": m.path_length_m,
     }
     if keep_path:

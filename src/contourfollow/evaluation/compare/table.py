@@ -63,8 +63,9 @@ def completed(rec: dict[str, Any]) -> bool:
     return not rec["collided"] and not rec["progress_failures"]
 
 
-def aggregate(records: Sequence[dict[str, Any]], scenarios: Sequence[str], speeds: Sequence[str],
-              controllers: Sequence[str]) -> list[Row]:
+def aggregate(
+    records: Sequence[dict[str, Any]], scenarios: Sequence[str], speeds: Sequence[str], controllers: Sequence[str]
+) -> list[Row]:
     """Rows in the order scenario, speed, controller (combinations without records are left out)."""
     groups: dict[tuple[str, str, str], list[dict[str, Any]]] = {}
     for r in records:
@@ -83,18 +84,28 @@ def aggregate(records: Sequence[dict[str, Any]], scenarios: Sequence[str], speed
                         fails.append(f"seed {r['seed']}: collided")
                     else:
                         fails += [f"seed {r['seed']}: {f}" for f in r["progress_failures"]]
-                rows.append(Row(
-                    scenario=sc, speed=sp, controller=ct, v_mps=float(rs[0]["v_mps"]), runs=len(rs),
-                    collided_runs=sum(bool(r["collided"]) for r in rs), collisions=sum(r["collisions"] for r in rs),
-                    completed_runs=sum(completed(r) for r in rs),
-                    settled_mean_m=_mean([r["settled_mean_m"] for r in rs]),
-                    settled_p95_m=_worst([r["settled_p95_m"] for r in rs]),
-                    settled_max_m=_worst([r["settled_max_m"] for r in rs]),
-                    track_p95_m=_worst([r["track_p95_m"] for r in rs]), mode_fraction=modes,
-                    peak_omega_radps=_worst([r["max_abs_omega_radps"] for r in rs]),
-                    omega_max_radps=float(rs[0]["omega_max_radps"]),
-                    saturated_fraction=_mean([r["saturated_fraction"] for r in rs]),
-                    domega_dt_radps2=_mean([r["mean_abs_domega_dt_radps2"] for r in rs]), failures=tuple(fails)))
+                rows.append(
+                    Row(
+                        scenario=sc,
+                        speed=sp,
+                        controller=ct,
+                        v_mps=float(rs[0]["v_mps"]),
+                        runs=len(rs),
+                        collided_runs=sum(bool(r["collided"]) for r in rs),
+                        collisions=sum(r["collisions"] for r in rs),
+                        completed_runs=sum(completed(r) for r in rs),
+                        settled_mean_m=_mean([r["settled_mean_m"] for r in rs]),
+                        settled_p95_m=_worst([r["settled_p95_m"] for r in rs]),
+                        settled_max_m=_worst([r["settled_max_m"] for r in rs]),
+                        track_p95_m=_worst([r["track_p95_m"] for r in rs]),
+                        mode_fraction=modes,
+                        peak_omega_radps=_worst([r["max_abs_omega_radps"] for r in rs]),
+                        omega_max_radps=float(rs[0]["omega_max_radps"]),
+                        saturated_fraction=_mean([r["saturated_fraction"] for r in rs]),
+                        domega_dt_radps2=_mean([r["mean_abs_domega_dt_radps2"] for r in rs]),
+                        failures=tuple(fails),
+                    )
+                )
     return rows
 
 
@@ -153,8 +164,9 @@ def summary(rows: Sequence[Row], speeds: Sequence[str], controllers: Sequence[st
             p95 = _finite([r.settled_p95_m for r in rs])
             med = f"{1e3 * float(np.median(p95)):.0f} mm" if p95.size else "–"
             coll = sum(r.collided_runs for r in rs)
-            line.append(f"{sum(r.works for r in rs)}/{len(rs)} complete; p95 {med}; {coll}/{sum(r.runs for r in rs)} "
-                        "collided")
+            line.append(
+                f"{sum(r.works for r in rs)}/{len(rs)} complete; p95 {med}; {coll}/{sum(r.runs for r in rs)} collided"
+            )
         out.append(line)
     return out
 

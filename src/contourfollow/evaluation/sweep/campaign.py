@@ -107,8 +107,9 @@ def _settings(data: Any, where: str) -> list[FaultSetting]:
             raise InputError(f"faults.{name}.fields in {where} must be a mapping")
         level_field = FAULTS[name].LEVEL
         if level_field in fields:
-            raise InputError(f"faults.{name}.fields in {where} must not set the level {level_field!r}; "
-                             "use default/ladder")
+            raise InputError(
+                f"faults.{name}.fields in {where} must not set the level {level_field!r}; use default/ladder"
+            )
         ladder = spec.get("ladder") or []
         if not isinstance(ladder, Sequence) or isinstance(ladder, str):
             raise InputError(f"faults.{name}.ladder in {where} must be a list of levels; got {ladder!r}")
@@ -174,8 +175,16 @@ def parse(data: Any, source: str = "campaign") -> Campaign:
         if "params" in ov:  # checked now rather than in every run
             from_dict(ov["params"] or {}, source=f"{source}: variants.{vname}.params")
         variants[str(vname)] = {("preset_name" if k == "preset" else k): v for k, v in ov.items()}
-    return Campaign(str(data.get("name", Path(source).stem)), str(data.get("description", "")), source,
-                    tuple(scenarios), seeds, duration, tuple(settings), variants)
+    return Campaign(
+        str(data.get("name", Path(source).stem)),
+        str(data.get("description", "")),
+        source,
+        tuple(scenarios),
+        seeds,
+        duration,
+        tuple(settings),
+        variants,
+    )
 
 
 def load(path: str | Path) -> Campaign:
@@ -186,8 +195,9 @@ def load(path: str | Path) -> Campaign:
     return parse(read_yaml(p), str(p))
 
 
-def expand(c: Campaign, *, seeds: int | None = None, ladder_seeds: int | None = None,
-           max_duration_s: float | None = None) -> list[RunSpec]:
+def expand(
+    c: Campaign, *, seeds: int | None = None, ladder_seeds: int | None = None, max_duration_s: float | None = None
+) -> list[RunSpec]:
     """Every run of the campaign, seed by seed.
 
     ``seeds`` keeps the first N seeds, ``ladder_seeds`` the first M of those for the ladder levels (the baseline
@@ -210,6 +220,11 @@ def expand(c: Campaign, *, seeds: int | None = None, ladder_seeds: int | None = 
         durations[sc] = dur
     # seed-major: a campaign stopped early has covered every scenario and setting for its first seeds
     ladder = set(chosen[:ladder_seeds] if ladder_seeds is not None else chosen)
-    return [RunSpec(sc, vname, dict(ov), setting, int(seed), durations[sc])
-            for seed in chosen for sc in c.scenarios for vname, ov in c.variants.items() for setting in c.settings
-            if setting.is_default or seed in ladder]
+    return [
+        RunSpec(sc, vname, dict(ov), setting, int(seed), durations[sc])
+        for seed in chosen
+        for sc in c.scenarios
+        for vname, ov in c.variants.items()
+        for setting in c.settings
+        if setting.is_default or seed in ladder
+    ]

@@ -31,8 +31,9 @@ def run_one(spec: RunSpec) -> Row:
     from contourfollow.scenarios import load, runner
 
     t0 = time.perf_counter()
-    out = runner.run(load(spec.scenario), spec.seed, duration_s=spec.duration_s, faults=spec.setting.faults,
-                     **spec.overrides)
+    out = runner.run(
+        load(spec.scenario), spec.seed, duration_s=spec.duration_s, faults=spec.setting.faults, **spec.overrides
+    )
     fails = runner.check_acceptance(out)
     judged = runner.judged_failures(out, spec.duration_s, fails)
     doc = out.metrics.to_dict()
@@ -42,11 +43,21 @@ def run_one(spec: RunSpec) -> Row:
         last = out.result.pose_true[-1:, :2]
         hit = "world" if float(out.env.clearance(last)[0]) < out.result.radius_m else "moving obstacle"
     row: Row = {
-        "key": spec.key, "scenario": out.scenario.name, "variant": spec.variant, "fault": spec.setting.fault,
-        "fault_level": spec.setting.level, "is_default": int(spec.setting.is_default),
-        "faults": spec.setting.label, "seed": spec.seed, "duration_s": float(out.result.duration_s),
-        "broke": int(bool(judged)), "broke_by": ",".join(runner.failure_kinds(judged)), "fails": "; ".join(fails),
-        "wall_s": time.perf_counter() - t0, "metrics_json": json.dumps(doc), "collided_with": hit,
+        "key": spec.key,
+        "scenario": out.scenario.name,
+        "variant": spec.variant,
+        "fault": spec.setting.fault,
+        "fault_level": spec.setting.level,
+        "is_default": int(spec.setting.is_default),
+        "faults": spec.setting.label,
+        "seed": spec.seed,
+        "duration_s": float(out.result.duration_s),
+        "broke": int(bool(judged)),
+        "broke_by": ",".join(runner.failure_kinds(judged)),
+        "fails": "; ".join(fails),
+        "wall_s": time.perf_counter() - t0,
+        "metrics_json": json.dumps(doc),
+        "collided_with": hit,
     }
     for k, v in flatten(doc).items():
         row.setdefault(k, v)
@@ -84,8 +95,9 @@ def _dask(specs: Sequence[RunSpec], address: str) -> Iterator[Row]:
     try:
         from distributed import Client, as_completed
     except ImportError:
-        raise InputError("--scheduler needs dask.distributed; install the extra: pip install 'contourfollow[sweep]'") \
-            from None
+        raise InputError(
+            "--scheduler needs dask.distributed; install the extra: pip install 'contourfollow[sweep]'"
+        ) from None
     try:
         client = Client(address, timeout=CONNECT_TIMEOUT_S)
     except (OSError, TimeoutError, ValueError) as exc:
@@ -99,8 +111,9 @@ def _dask(specs: Sequence[RunSpec], address: str) -> Iterator[Row]:
         client.close()
 
 
-def execute(specs: Sequence[RunSpec], on_row: Callable[[Row], None], *, workers: int = 1,
-            scheduler: str | None = None) -> None:
+def execute(
+    specs: Sequence[RunSpec], on_row: Callable[[Row], None], *, workers: int = 1, scheduler: str | None = None
+) -> None:
     """Run ``specs`` and call ``on_row`` with each row as it finishes (in this process).
 
     ``workers`` local processes (1: in this process, no pool), or the Dask cluster at ``scheduler``.
@@ -118,6 +131,7 @@ def execute(specs: Sequence[RunSpec], on_row: Callable[[Row], None], *, workers:
     interrupted = threading.Event()
     previous = None
     if threading.current_thread() is threading.main_thread():
+
         def on_sigint(signum: int, frame: object) -> None:
             interrupted.set()
             raise KeyboardInterrupt

@@ -114,16 +114,19 @@ class BridgeCore:
 
     def __init__(self, scenario: Scenario, settings: BridgeSettings) -> None:
         if scenario.faults:
-            raise InputError(f"scenario {scenario.name} has simulated faults; ros-sim simulates none (its own "
-                             "faults on the wire are --scan-stop-at, --odom-stop-at, --odom-jump-at)")
+            raise InputError(
+                f"scenario {scenario.name} has simulated faults; ros-sim simulates none (its own "
+                "faults on the wire are --scan-stop-at, --odom-stop-at, --odom-jump-at)"
+            )
         self.scenario, self.settings = scenario, settings
         self.env = runner.build_env(scenario)
         self.robot = build_dataclass(RobotParams, scenario.robot, f"{scenario.source}: robot")
         self.lidar = build_dataclass(LidarParams, scenario.lidar, f"{scenario.source}: lidar")
         self.odometry = build_dataclass(OdometryModel, scenario.odometry, f"{scenario.source}: odometry")
         params = runner.controller_params(scenario)
-        self.params = dataclasses.replace(params, limits=dataclasses.replace(
-            params.limits, accel_max_mps2=self.robot.accel_max_mps2))
+        self.params = dataclasses.replace(
+            params, limits=dataclasses.replace(params.limits, accel_max_mps2=self.robot.accel_max_mps2)
+        )
         self.dt_s = float(self.params.dt_s)
         self.start = runner.pick_start(scenario, self.env, self.params, self.robot, settings.seed, None)
         streams = np.random.SeedSequence(int(settings.seed)).spawn(1)[0].spawn(2)
@@ -172,10 +175,13 @@ class BridgeCore:
         odom = self.odom[0].copy()
         if 0.0 <= s.odom_jump_at_s <= t:
             odom[0] += s.odom_jump_m
-        return {"t_s": t, "pose": Pose2D(*self.pose[0]),
-                "scan": None if 0.0 <= s.scan_stop_at_s <= t else scan,
-                "odom": None if 0.0 <= s.odom_stop_at_s <= t else Pose2D(*(float(v) for v in odom)),
-                "twist": Command(float(self.v_prev[0]), float(self.w_prev[0]))}
+        return {
+            "t_s": t,
+            "pose": Pose2D(*self.pose[0]),
+            "scan": None if 0.0 <= s.scan_stop_at_s <= t else scan,
+            "odom": None if 0.0 <= s.odom_stop_at_s <= t else Pose2D(*(float(v) for v in odom)),
+            "twist": Command(float(self.v_prev[0]), float(self.w_prev[0])),
+        }
 
     def tick(self) -> None:
         """Apply the last command over one period from the current state, record the row, advance the state."""
@@ -191,8 +197,9 @@ class BridgeCore:
         if self.cmd_fresh:
             self.fresh_ticks += 1
         cmd = self.cmd
-        v_app, w_app = limit_command(np.array([cmd.v_mps]), np.array([cmd.omega_radps]), self.v_prev, self.w_prev,
-                                     self.dt_s, self.robot)
+        v_app, w_app = limit_command(
+            np.array([cmd.v_mps]), np.array([cmd.omega_radps]), self.v_prev, self.w_prev, self.dt_s, self.robot
+        )
         st = self.status
         side = -1 if st.get("side") == "left" else 1
         r = self.rows
@@ -205,16 +212,24 @@ class BridgeCore:
         r.side_sign.append(side)
         r.d_wall_est_m.append(_num(st.get("d_wall_est_m")))
         r.theta_err_rad.append(_num(st.get("theta_err_rad")))
-        r.true_distance_m.append(float(np.asarray(self.env.side_distance(p, np.array([float(side)]),
-                                                                         self.lidar.range_max_m)).reshape(-1)[0]))
+        r.true_distance_m.append(
+            float(np.asarray(self.env.side_distance(p, np.array([float(side)]), self.lidar.range_max_m)).reshape(-1)[0])
+        )
         r.clearance_m.append(clear)
         r.saturated.append(bool(st.get("saturated", False)))
         if self._last_scan is not None:
             from contourfollow.io.rosbag import BagStep
 
-            self.bag_steps.append(BagStep(t, self._last_scan, Pose2D(*self.odom[0]),
-                                          Command(float(self.v_prev[0]), float(self.w_prev[0])), cmd,
-                                          json.dumps(st, separators=(",", ":")) if st else "{}"))
+            self.bag_steps.append(
+                BagStep(
+                    t,
+                    self._last_scan,
+                    Pose2D(*self.odom[0]),
+                    Command(float(self.v_prev[0]), float(self.w_prev[0])),
+                    cmd,
+                    json.dumps(st, separators=(",", ":")) if st else "{}",
+                )
+            )
         self.cmd_fresh = False
         if not contact:  # a robot in contact stays where it is (as the simulator stops the run there)
             self.pose = integrate_unicycle(p, v_app, w_app, self.dt_s)
@@ -233,27 +248,56 @@ class BridgeCore:
         arr = lambda rows, w=None: np.array(rows, float).reshape((n, w) if w else (n,))  # noqa: E731
         cmd, app = arr(r.cmd, 2), arr(r.applied, 2)
         return RunResult(
-            t_s=np.arange(n) * self.dt_s, pose_true=arr(r.pose_true, 3), pose_odom=arr(r.pose_odom, 3),
-            v_cmd_mps=cmd[:, 0], omega_cmd_radps=cmd[:, 1], v_applied_mps=app[:, 0], omega_applied_radps=app[:, 1],
-            mode=mode, side_sign=np.array(r.side_sign, np.int8), d_wall_est_m=arr(r.d_wall_est_m),
-            theta_err_rad=arr(r.theta_err_rad), d_err_m=arr(r.d_wall_est_m) - self.params.d_des_m,
-            theta_wall_rad=np.full(n, np.nan), true_distance_m=arr(r.true_distance_m), clearance_m=arr(r.clearance_m),
-            saturated=np.array(r.saturated, bool), switch_t_s=change * self.dt_s,
-            switch_from=mode[change - 1] if n else np.zeros(0, np.int8), switch_to=mode[change] if n else mode,
-            switch_reason=tuple("" for _ in change), collided=self.collisions > 0, collisions=self.collisions,
-            collision_t_s=self.collision_t_s, scan_points_xy=np.zeros((0, 2), np.float32), dt_s=self.dt_s,
+            t_s=np.arange(n) * self.dt_s,
+            pose_true=arr(r.pose_true, 3),
+            pose_odom=arr(r.pose_odom, 3),
+            v_cmd_mps=cmd[:, 0],
+            omega_cmd_radps=cmd[:, 1],
+            v_applied_mps=app[:, 0],
+            omega_applied_radps=app[:, 1],
+            mode=mode,
+            side_sign=np.array(r.side_sign, np.int8),
+            d_wall_est_m=arr(r.d_wall_est_m),
+            theta_err_rad=arr(r.theta_err_rad),
+            d_err_m=arr(r.d_wall_est_m) - self.params.d_des_m,
+            theta_wall_rad=np.full(n, np.nan),
+            true_distance_m=arr(r.true_distance_m),
+            clearance_m=arr(r.clearance_m),
+            saturated=np.array(r.saturated, bool),
+            switch_t_s=change * self.dt_s,
+            switch_from=mode[change - 1] if n else np.zeros(0, np.int8),
+            switch_to=mode[change] if n else mode,
+            switch_reason=tuple("" for _ in change),
+            collided=self.collisions > 0,
+            collisions=self.collisions,
+            collision_t_s=self.collision_t_s,
+            scan_points_xy=np.zeros((0, 2), np.float32),
+            dt_s=self.dt_s,
             radius_m=float(self.robot.radius_m),
-            metadata={"name": self.scenario.name, "seed": int(self.settings.seed), "live": True,
-                      "d_des_m": self.params.d_des_m, "v_mps": self.params.v_mps,
-                      "fresh_command_share": self.fresh_ticks / n if n else math.nan})
+            metadata={
+                "name": self.scenario.name,
+                "seed": int(self.settings.seed),
+                "live": True,
+                "d_des_m": self.params.d_des_m,
+                "v_mps": self.params.v_mps,
+                "fresh_command_share": self.fresh_ticks / n if n else math.nan,
+            },
+        )
 
     def node_parameters(self) -> dict[str, Any]:
         """The ``contourfollow-ros`` parameters that make it the scenario's controller."""
         p, m = self.params, self.lidar.mount
-        return {"d_des_m": p.d_des_m, "v_mps": p.v_mps, "side": str(p.side),
-                "accel_max_mps2": float(p.limits.accel_max_mps2 or 0.0), "laser_x_m": m.x_m, "laser_y_m": m.y_m,
-                "laser_yaw_rad": m.theta_rad, "use_sim_time": self.settings.sim_time,
-                "cmd_vel_stamped": self.settings.cmd_vel_stamped}
+        return {
+            "d_des_m": p.d_des_m,
+            "v_mps": p.v_mps,
+            "side": str(p.side),
+            "accel_max_mps2": float(p.limits.accel_max_mps2 or 0.0),
+            "laser_x_m": m.x_m,
+            "laser_y_m": m.y_m,
+            "laser_yaw_rad": m.theta_rad,
+            "use_sim_time": self.settings.sim_time,
+            "cmd_vel_stamped": self.settings.cmd_vel_stamped,
+        }
 
 
 def _num(value: Any) -> float:
@@ -263,8 +307,15 @@ def _num(value: Any) -> float:
 # --------------------------------------------------------------------- rclpy glue
 
 
-def run_bridge(rclpy: Any, core: BridgeCore, *, record: Path | None = None, bag: Path | None = None,
-               args: list[str] | None = None, say: Any = print) -> None:
+def run_bridge(
+    rclpy: Any,
+    core: BridgeCore,
+    *,
+    record: Path | None = None,
+    bag: Path | None = None,
+    args: list[str] | None = None,
+    say: Any = print,
+) -> None:
     """Run ``core`` as a ROS 2 node until its duration, SIGINT or SIGTERM; then write ``record`` (``.npz`` of the
     :class:`RunResult`, with a ``.json`` of its metrics beside it) and ``bag``."""
     from geometry_msgs.msg import Twist, TwistStamped
@@ -293,9 +344,11 @@ def run_bridge(rclpy: Any, core: BridgeCore, *, record: Path | None = None, bag:
 
                 clock_pub = node.create_publisher(Clock, "/clock", 10)
             cmd_type = TwistStamped if s.cmd_vel_stamped else Twist
-            cmd_sub = node.create_subscription(cmd_type, s.cmd_vel_topic,
-                                               lambda m: core.on_cmd(rosmsg.twist_to_command(m)), 10)
+            cmd_sub = node.create_subscription(
+                cmd_type, s.cmd_vel_topic, lambda m: core.on_cmd(rosmsg.twist_to_command(m)), 10
+            )
             node.create_subscription(String, s.status_topic, lambda m: core.on_status(m.data), 10)
+
             def stamp_s() -> float:
                 return core.t_s if s.sim_time else node.get_clock().now().nanoseconds / 1e9
 
@@ -316,8 +369,12 @@ def run_bridge(rclpy: Any, core: BridgeCore, *, record: Path | None = None, bag:
                     scan_pub.publish(rosmsg.scan_to_msg(scan, types, frame_id="laser"))
 
             waited = time.monotonic()
-            while stop.signum is None and rclpy.ok() and time.monotonic() - waited < s.wait_s and not (
-                    scan_pub.get_subscription_count() and cmd_sub.get_publisher_count()):
+            while (
+                stop.signum is None
+                and rclpy.ok()
+                and time.monotonic() - waited < s.wait_s
+                and not (scan_pub.get_subscription_count() and cmd_sub.get_publisher_count())
+            ):
                 rclpy.spin_once(node, timeout_sec=0.05)
             if scan_pub.get_subscription_count() and cmd_sub.get_publisher_count():
                 settle = time.monotonic()
@@ -329,10 +386,12 @@ def run_bridge(rclpy: Any, core: BridgeCore, *, record: Path | None = None, bag:
             publish()
             period_s = core.dt_s / s.rate
             next_s = wall0 + period_s
-            say(f"ros-sim: {core.scenario.name} from ({core.start.x_m:.2f}, {core.start.y_m:.2f}, "
+            say(
+                f"ros-sim: {core.scenario.name} from ({core.start.x_m:.2f}, {core.start.y_m:.2f}, "
                 f"{math.degrees(core.start.theta_rad):.0f} deg), dt {core.dt_s:g} s at {s.rate:g}x real time "
                 f"({'simulated /clock' if s.sim_time else 'wall clock'}); {s.scan_topic} {s.odom_topic} <- "
-                f"{s.cmd_vel_topic}")
+                f"{s.cmd_vel_topic}"
+            )
             while stop.signum is None and rclpy.ok():
                 if s.duration_s and core.t_s >= s.duration_s - 1e-9:
                     break
@@ -367,16 +426,28 @@ def _write_outputs(core: BridgeCore, record: Path | None, bag: Path | None, say:
         from contourfollow.evaluation import metrics as metrics_mod
 
         result.to_npz(record)
-        m = metrics_mod.compute(result, scenario=core.scenario.name, seed=core.settings.seed,
-                                d_des_m=core.params.d_des_m, lap_centre_xy=core.scenario.lap_centre)
+        m = metrics_mod.compute(
+            result,
+            scenario=core.scenario.name,
+            seed=core.settings.seed,
+            d_des_m=core.params.d_des_m,
+            lap_centre_xy=core.scenario.lap_centre,
+        )
         out = runner.RunOutput(core.scenario, core.params, core.env, core.start, result, m)
-        doc = {"scenario": core.scenario.name, "duration_s": result.duration_s, "steps": result.n_steps,
-               "collisions": m.collisions, "settled_p95_m": m.distance_error_m.p95,
-               "settled_p95_limit_m": runner.settled_p95_limit_m(out), "path_length_m": m.path_length_m,
-               "laps": m.laps, "final_pose": result.pose_true[-1].tolist() if result.n_steps else None,
-               "fresh_command_share": result.metadata["fresh_command_share"],
-               "mode_shares": mode_shares(result.mode),
-               "acceptance_failures": runner.judged_failures(out, core.settings.duration_s or None)}
+        doc = {
+            "scenario": core.scenario.name,
+            "duration_s": result.duration_s,
+            "steps": result.n_steps,
+            "collisions": m.collisions,
+            "settled_p95_m": m.distance_error_m.p95,
+            "settled_p95_limit_m": runner.settled_p95_limit_m(out),
+            "path_length_m": m.path_length_m,
+            "laps": m.laps,
+            "final_pose": result.pose_true[-1].tolist() if result.n_steps else None,
+            "fresh_command_share": result.metadata["fresh_command_share"],
+            "mode_shares": mode_shares(result.mode),
+            "acceptance_failures": runner.judged_failures(out, core.settings.duration_s or None),
+        }
         record.with_suffix(".json").write_text(json.dumps(doc, indent=1, default=float) + "\n")
         say(f"ros-sim: {result.n_steps} steps recorded in {record}")
     if bag is not None and core.bag_steps:
@@ -413,12 +484,21 @@ def _ros_types() -> Any:
     from sensor_msgs.msg import LaserScan
     from std_msgs.msg import Header
 
-    names = {"builtin_interfaces/msg/Time": Time, "std_msgs/msg/Header": Header, rosmsg.LASER_SCAN: LaserScan,
-             rosmsg.ODOMETRY: Odometry, "geometry_msgs/msg/Point": Point, "geometry_msgs/msg/Quaternion": Quaternion,
-             "geometry_msgs/msg/Pose": Pose, "geometry_msgs/msg/PoseWithCovariance": PoseWithCovariance,
-             rosmsg.TWIST: Twist, "geometry_msgs/msg/TwistWithCovariance": TwistWithCovariance,
-             "geometry_msgs/msg/Vector3": Vector3, "geometry_msgs/msg/Transform": Transform,
-             rosmsg.TRANSFORM_STAMPED: TransformStamped}
+    names = {
+        "builtin_interfaces/msg/Time": Time,
+        "std_msgs/msg/Header": Header,
+        rosmsg.LASER_SCAN: LaserScan,
+        rosmsg.ODOMETRY: Odometry,
+        "geometry_msgs/msg/Point": Point,
+        "geometry_msgs/msg/Quaternion": Quaternion,
+        "geometry_msgs/msg/Pose": Pose,
+        "geometry_msgs/msg/PoseWithCovariance": PoseWithCovariance,
+        rosmsg.TWIST: Twist,
+        "geometry_msgs/msg/TwistWithCovariance": TwistWithCovariance,
+        "geometry_msgs/msg/Vector3": Vector3,
+        "geometry_msgs/msg/Transform": Transform,
+        rosmsg.TRANSFORM_STAMPED: TransformStamped,
+    }
     tf = None
     try:
         from tf2_msgs.msg import TFMessage

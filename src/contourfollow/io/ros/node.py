@@ -47,10 +47,14 @@ from contourfollow.io.recording import poses_at
 from contourfollow.types import STOP, Command, Mode, Pose2D, Side, Status
 
 PROG = "contourfollow-ros"
-ROS_PACKAGES = ("ros-jazzy-rclpy[fastrtps] ros-jazzy-sensor-msgs ros-jazzy-nav-msgs ros-jazzy-geometry-msgs "
-                "ros-jazzy-std-msgs ros-jazzy-rosgraph-msgs")
-MISSING_RCLPY = (f"{PROG}: error: rclpy is not installed: source /opt/ros/jazzy/setup.bash, or on Python 3.12 "
-                 f"pip install {ROS_PACKAGES}")
+ROS_PACKAGES = (
+    "ros-jazzy-rclpy[fastrtps] ros-jazzy-sensor-msgs ros-jazzy-nav-msgs ros-jazzy-geometry-msgs "
+    "ros-jazzy-std-msgs ros-jazzy-rosgraph-msgs"
+)
+MISSING_RCLPY = (
+    f"{PROG}: error: rclpy is not installed: source /opt/ros/jazzy/setup.bash, or on Python 3.12 "
+    f"pip install {ROS_PACKAGES}"
+)
 
 
 @dataclass(frozen=True)
@@ -91,6 +95,11 @@ class NodeSettings:
             value = float(getattr(self, name))
             if not (math.isfinite(value) and value > 0.0):
                 raise InputError(f"parameter {name} must be > 0; got {value}")
+        if not self.watchdog_period_s < self.scan_timeout_s:
+            raise InputError(
+                f"parameter watchdog_period_s must be < scan_timeout_s ({self.scan_timeout_s}); "
+                f"got {self.watchdog_period_s}"
+            )
         for name in ("d_des_m", "v_mps", "accel_max_mps2"):
             value = float(getattr(self, name))
             if not (math.isfinite(value) and value >= 0.0):
@@ -105,8 +114,10 @@ class NodeSettings:
             if not isinstance(data, dict):
                 raise InputError(f"parameter file {path} must hold a mapping of parameters; got {type(data).__name__}")
             p = from_dict(data, base=p, source=str(path))
-        changes: dict[str, Any] = {"side": self.side,
-                                   "laser_mount": Pose2D(self.laser_x_m, self.laser_y_m, self.laser_yaw_rad)}
+        changes: dict[str, Any] = {
+            "side": self.side,
+            "laser_mount": Pose2D(self.laser_x_m, self.laser_y_m, self.laser_yaw_rad),
+        }
         if self.d_des_m > 0.0:
             changes["d_des_m"] = self.d_des_m
         limits: dict[str, Any] = {}
@@ -147,8 +158,9 @@ class NodeCore:
     Command(v_mps=0.0, omega_radps=0.0)
     """
 
-    def __init__(self, settings: NodeSettings | None = None, odom_window_s: float = 2.0,
-                 log: Callable[[str], None] | None = None) -> None:
+    def __init__(
+        self, settings: NodeSettings | None = None, odom_window_s: float = 2.0, log: Callable[[str], None] | None = None
+    ) -> None:
         self.settings = settings or NodeSettings()
         self.params = self.settings.follower_params()
         self.follower = ContourFollower(self.params)
@@ -182,8 +194,10 @@ class NodeCore:
             elif t >= t_last and jump_m > self.settings.odom_jump_m:
                 self._restart()
                 self._odom_fault = f"odometry jumped {jump_m:.2f} m between two messages"
-                self.log(f"{self._odom_fault} (> odom_jump_m {self.settings.odom_jump_m:g} m): stopping, "
-                         "the behaviour starts afresh")
+                self.log(
+                    f"{self._odom_fault} (> odom_jump_m {self.settings.odom_jump_m:g} m): stopping, "
+                    "the behaviour starts afresh"
+                )
         k = bisect.bisect_right(self._odom_t, t)
         self._odom_t.insert(k, t)
         self._odom_p.insert(k, (pose.x_m, pose.y_m, pose.theta_rad))
@@ -217,11 +231,16 @@ class NodeCore:
         return NodeOutput(cmd, rosmsg.status_to_json(status, stamp, self.follower.turn_response), stamp)
 
     def on_timer(self, now_s: float) -> NodeOutput | None:
-        """Watchdog: a stop when no scan arrived for ``scan_timeout_s`` (or none yet), else None."""
+        """Watchdog: a stop when no scan arrived for ``scan_timeout_s`` (or none yet), else None.
+
+        The timer ticks every ``watchdog_period_s``: it stops the robot at the first tick after which the next one
+        would come later than ``scan_timeout_s`` after the last scan, so that the stop is never late.
+        """
         last = self._last_scan_s
-        if last is not None and now_s < last - self.settings.scan_timeout_s:  # the clock started again
+        s = self.settings
+        if last is not None and now_s < last - s.scan_timeout_s:  # the clock started again
             self._last_scan_s = last = None
-        if last is not None and now_s - last <= self.settings.scan_timeout_s:
+        if last is not None and now_s - last <= s.scan_timeout_s - s.watchdog_period_s:
             return None
         self._stale = True
         why = "no scan received yet" if last is None else f"no scan for {now_s - last:.2f} s"
@@ -238,10 +257,17 @@ class NodeCore:
         self.follower.reset()
 
     def _ignore_scan(self, error: str) -> None:
-        kind = ("wrong number of ranges" if "ranges but its angles" in error
-                else "zero angle_increment" if "angle_increment_rad must be non-zero" in error
-                else "non-finite angle or range limit" if "must be finite" in error else "bad range limits"
-                if "range_min_m" in error else "malformed")
+        kind = (
+            "wrong number of ranges"
+            if "ranges but its angles" in error
+            else "zero angle_increment"
+            if "angle_increment_rad must be non-zero" in error
+            else "non-finite angle or range limit"
+            if "must be finite" in error
+            else "bad range limits"
+            if "range_min_m" in error
+            else "malformed"
+        )
         count = self.ignored_scans.get(kind, 0)
         self.ignored_scans[kind] = count + 1
         if count == 0:
@@ -251,8 +277,13 @@ class NodeCore:
         """Odometry pose at ``t_s`` (interpolated within 1 s gaps, else the nearest within the tolerance)."""
         if not self._odom_t:
             return None
-        row = poses_at(np.array([t_s]), np.asarray(self._odom_t), np.asarray(self._odom_p),
-                       tolerance_s=self.settings.odom_tolerance_s, max_interp_gap_s=1.0)[0]
+        row = poses_at(
+            np.array([t_s]),
+            np.asarray(self._odom_t),
+            np.asarray(self._odom_p),
+            tolerance_s=self.settings.odom_tolerance_s,
+            max_interp_gap_s=1.0,
+        )[0]
         return Pose2D(*(float(v) for v in row)) if np.all(np.isfinite(row)) else None
 
     def _stop(self, reason: str, t_s: float) -> NodeOutput:
@@ -299,9 +330,16 @@ def _message_types() -> Any:
     from geometry_msgs.msg import Twist, TwistStamped, Vector3
     from std_msgs.msg import Header, String
 
-    return SimpleNamespace(types={rosmsg.TWIST: Twist, rosmsg.TWIST_STAMPED: TwistStamped,
-                                  "geometry_msgs/msg/Vector3": Vector3, rosmsg.STRING: String,
-                                  "std_msgs/msg/Header": Header, "builtin_interfaces/msg/Time": Time})
+    return SimpleNamespace(
+        types={
+            rosmsg.TWIST: Twist,
+            rosmsg.TWIST_STAMPED: TwistStamped,
+            "geometry_msgs/msg/Vector3": Vector3,
+            rosmsg.STRING: String,
+            "std_msgs/msg/Header": Header,
+            "builtin_interfaces/msg/Time": Time,
+        }
+    )
 
 
 class _StopRequest:
@@ -365,12 +403,15 @@ def run_node(rclpy: Any, args: Sequence[str] | None = None) -> None:
                     status_pub.publish(rosmsg.string_msg(out.status_json, types))
 
             node.create_subscription(Odometry, s.odom_topic, core.on_odom, qos_profile_sensor_data)
-            node.create_subscription(LaserScan, s.scan_topic, lambda msg: publish(core.on_scan(msg, now_s())),
-                                     qos_profile_sensor_data)
+            node.create_subscription(
+                LaserScan, s.scan_topic, lambda msg: publish(core.on_scan(msg, now_s())), qos_profile_sensor_data
+            )
             node.create_timer(s.watchdog_period_s, lambda: publish(core.on_timer(now_s())))
             p = core.params
-            log.info(f"contour following: side {p.side}, d_des {p.d_des_m:g} m, v {p.v_mps:g} m/s "
-                     f"(preset {s.preset}); {s.scan_topic} + {s.odom_topic} -> {s.cmd_vel_topic}")
+            log.info(
+                f"contour following: side {p.side}, d_des {p.d_des_m:g} m, v {p.v_mps:g} m/s "
+                f"(preset {s.preset}); {s.scan_topic} + {s.odom_topic} -> {s.cmd_vel_topic}"
+            )
             try:
                 while stop.signum is None and rclpy.ok():
                     rclpy.spin_once(node, timeout_sec=0.05)
