@@ -1,11 +1,11 @@
-# Every fault on every paper scenario (`contourfollow list`), 20 seeds, at the default fault level of issue #6 and
-# on a ladder of levels to find where each fault starts to break a run. Run and report with:
+# Every fault on every paper scenario (`contourfollow list`), 20 seeds, at each fault's default level and on a
+# ladder of levels to find where each fault starts to break a run. Run and report with:
 #
-#   contourfollow sweep campaigns/robustness.yaml --out contourfollow-out/robustness --report ROBUSTNESS.md
+#   contourfollow sweep campaigns/robustness.yaml --out docs/robustness --report ROBUSTNESS.md
 #
-# (add --seeds N, --ladder-seeds M for a smaller campaign: the report says so). Levels are the fault's level field
-# (sim/faults.py). The shipped ROBUSTNESS.md was made with --out docs/robustness --seeds 20 --ladder-seeds 2; its
-# results are in docs/robustness/results.sqlite, so adding --resume to that command rebuilds the report at once.
+# (7,680 runs, a few minutes on two cores; add --seeds N, --ladder-seeds M for a smaller campaign: the report
+# says so). Levels are the fault's level field (sim/faults.py). The results go to docs/robustness/results.sqlite
+# (not committed): adding --resume to the command rebuilds the report from them at once.
 name: robustness
 description: every fault on every paper scenario, default levels and ladders
 scenarios: [straight-wall, smooth-wall, near-circle, box, office, door-trap, corridor-obstacles, blocked-corridor]  # the paper's eight
