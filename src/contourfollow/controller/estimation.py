@@ -19,7 +19,8 @@ import math
 import numpy as np
 from numba import njit
 
-from contourfollow.controller.geometry import circular_mean, count_finite, pairwise_sum, wrap_angle
+from contourfollow.controller.geometry import circular_mean, count_finite, pairwise_sum
+from contourfollow.controller.geometry import wrap_angle_scalar as wrap_angle
 from contourfollow.controller.state import (
     P_KF_GATE,
     P_KF_MU,

@@ -18,8 +18,7 @@ _PI = math.pi
 _TWO_PI = 2.0 * math.pi
 
 
-@vectorize(["float64(float64)"], cache=True)
-def wrap_angle(a: float) -> float:
+def _wrap_angle(a: float) -> float:
     """An angle (or an array of angles) wrapped to (-pi, pi]: as it is when inside, else pi - mod(pi - a, 2 pi)
     with numpy's floating-point mod (the sign of the divisor).
 
@@ -39,8 +38,7 @@ def wrap_angle(a: float) -> float:
     return _PI - m
 
 
-@vectorize(["float64(float64, float64)"], cache=True)
-def norm(x: float, y: float) -> float:
+def _norm(x: float, y: float) -> float:
     """Length of ``(x, y)``: ``sqrt(x^2 + y^2)``, and ``hypot`` only where the squares would overflow or underflow
     (within two ulps of ``hypot`` and several times cheaper than glibc's correctly rounded one).
 
@@ -54,6 +52,14 @@ def norm(x: float, y: float) -> float:
         if s > 1e-290:
             return math.sqrt(s)
     return math.hypot(x, y)
+
+
+# one source each, compiled twice: scalar functions the kernels inline, and ufuncs for Python (scalars or arrays)
+wrap_angle_scalar = njit(cache=True, inline="always")(_wrap_angle)
+norm_scalar = njit(cache=True, inline="always")(_norm)
+wrap_angle = vectorize(["float64(float64)"], cache=True)(_wrap_angle)
+norm = vectorize(["float64(float64, float64)"], cache=True)(_norm)
+wrap_angle.__doc__, norm.__doc__ = _wrap_angle.__doc__, _norm.__doc__
 
 
 @njit(cache=True)

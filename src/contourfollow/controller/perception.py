@@ -18,7 +18,8 @@ from dataclasses import dataclass
 import numpy as np
 from numba import njit
 
-from contourfollow.controller.geometry import norm, wrap_angle
+from contourfollow.controller.geometry import norm_scalar as norm
+from contourfollow.controller.geometry import wrap_angle_scalar as wrap_angle
 from contourfollow.controller.laws import stopping_distance
 from contourfollow.controller.params import FollowerParams, GuardZoneParams
 from contourfollow.types import Pose2D, Scan, Side, WallObservation

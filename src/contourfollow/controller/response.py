@@ -21,7 +21,7 @@ import math
 import numpy as np
 from numba import njit
 
-from contourfollow.controller.geometry import wrap_angle
+from contourfollow.controller.geometry import wrap_angle_scalar as wrap_angle
 from contourfollow.controller.state import S_RESP_COMMAND, S_RESP_HEADING, S_RESP_RATE, S_RESP_SXX, S_RESP_SXY, S_RESP_T
 
 STEP_MIN_RADPS = 0.03

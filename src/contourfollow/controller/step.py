@@ -15,7 +15,8 @@ from numba import njit, prange
 
 from contourfollow.controller import estimation as kf
 from contourfollow.controller import response as _kresponse
-from contourfollow.controller.geometry import circular_mean, count_finite, pairwise_sum, wrap_angle
+from contourfollow.controller.geometry import circular_mean, count_finite, pairwise_sum
+from contourfollow.controller.geometry import wrap_angle_scalar as wrap_angle
 from contourfollow.controller.laws import (
     circle_rate,
     circle_reference,

@@ -30,7 +30,8 @@ import math
 import numpy as np
 from numba import njit
 
-from contourfollow.controller.geometry import norm, wrap_angle
+from contourfollow.controller.geometry import norm_scalar as norm
+from contourfollow.controller.geometry import wrap_angle_scalar as wrap_angle
 from contourfollow.controller.state import (
     CIRCLE,
     P_SUP_ANGLE,

@@ -17,7 +17,7 @@ import numpy as np
 from numba import njit
 
 from contourfollow.controller.follower import FollowerBatch
-from contourfollow.controller.geometry import wrap_angle
+from contourfollow.controller.geometry import wrap_angle_scalar as wrap_angle
 from contourfollow.controller.state import (
     N_OB,
     N_OF,
