@@ -117,7 +117,9 @@ def test_a_signal_leaves_the_robot_standing(
         f"{t_last - sent:.3f} s after the signal"
     )
     assert code == 0 and "Traceback" not in log and f"stopped on {sig.name}: zero command sent" in log
-    assert (v_last, w_last) == (0.0, 0.0) and t_last >= sent and took < 3.0
+    # the zero command goes out within tens of milliseconds; the exit (rclpy's teardown) takes 2-3 s on a busy
+    # two-core machine
+    assert (v_last, w_last) == (0.0, 0.0) and sent <= t_last < sent + 0.5 and took < 8.0
 
 
 def test_scans_stop_and_the_node_stops_within_its_timeout(procs: Procs, listener: Listener, tmp_path: Path) -> None:

@@ -1,6 +1,6 @@
 """The real-map scenarios (willow, aces, sri-kwing): 600 s of contour following from 5 automatic starts each.
 
-Acceptance (issue 4), from each scenario's YAML, which holds the same settings as any bare map YAML
+Acceptance, from each scenario's YAML, which holds the same settings as any bare map YAML
 (``scenarios.MAP_DEFAULTS``, nothing tuned to these maps): no collision; path length >= 60 % of v x time; never
 60 s without moving 1 m; settled distance error p95 below 50 mm plus one cell of the map.
 sri-kwing (GPL-2.0) is not shipped: it is read from ../shared (or $CONTOURFOLLOW_SHARED_DIR) and skipped without it.

@@ -25,7 +25,7 @@ def test_bench_quick_writes_the_json_and_prints_the_tables(tmp_path: Path, capsy
         "One controller step()",
         "How the cost grows",
         "IR-SIM",
-        "Targets of issue 4",
+        "Targets",
     ):
         assert title in out
     if importlib.util.find_spec("irsim") is None:

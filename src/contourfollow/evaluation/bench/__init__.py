@@ -12,7 +12,7 @@ One run measures side by side (medians of repeats):
 
 Numba threads: every caster and the batch run with 1 thread, and again with 2 (``parallel=True``) when the machine
 has them. The JSON (written after every stage, atomically, so Ctrl-C keeps what was measured) holds the machine,
-date, versions, the command and all numbers; the table shows the targets of issue 4 against the measurements.
+date, versions, the command and all numbers; the table shows the speed targets against the measurements.
 """
 
 from __future__ import annotations
@@ -163,7 +163,7 @@ def _irsim(grid: Any, pose: Any, size: dict[str, Any]) -> dict[str, Any]:
 
 
 def target_checks(report: dict[str, Any]) -> dict[str, Any]:
-    """Each issue-4 target with the best measured value and whether it is met."""
+    """Each speed target with the best measured value and whether it is met."""
     from contourfollow.evaluation.bench.loop import NONE
 
     willow = max(
@@ -287,5 +287,5 @@ def tables(report: dict[str, Any]) -> list[tuple[str, list[str], list[list[str]]
             [k, _fmt(c["target"]), _fmt(c["measured"]), "yes" if c["met"] else "NO"]
             for k, c in report["checks"].items()
         ]
-        out.append(("Targets of issue 4", ["what", "target", "measured", "met"], rows))
+        out.append(("Targets", ["what", "target", "measured", "met"], rows))
     return out
