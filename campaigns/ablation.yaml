@@ -2,7 +2,7 @@
 # the project's corrections of the paper's filter and distance estimate, on the paper's eight scenarios and the
 # shipped building maps, 10 seeds each, no faults. The table of docs/theory.md ("Ablation") comes from:
 #
-#   contourfollow sweep campaigns/ablation.yaml --out contourfollow-out/ablation --report ABLATION.md
+#   contourfollow sweep campaigns/ablation.yaml --out docs/ablation --report docs/ablation/ABLATION.md
 #
 # Each variant changes one thing against `default`; the report lists for each the runs failing their acceptance
 # and the settled error.
