@@ -283,13 +283,11 @@ def nearest_side_point_of(
     return float(rho), float(beta)
 
 
-def guard_zone_of(
-    points: perception.ScanPoints, d_front_m: float, d_lat_m: float, min_points: int
-) -> tuple[bool, float, float]:
-    """``perception.guard_zone`` of a ScanPoints."""
+def guard_zone_of(points: perception.ScanPoints, d_front_m: float, d_lat_m: float) -> tuple[int, float, float]:
+    """``perception.guard_zone`` of a ScanPoints: (points in the zone, bearing and range of the nearest)."""
     xy = np.ascontiguousarray(points.xy_m, dtype=float)
-    hit, bearing, rng = perception.guard_zone(xy.shape[0], xy, d_front_m, d_lat_m, min_points)
-    return bool(hit), float(bearing), float(rng)
+    count, bearing, rng = perception.guard_zone(xy.shape[0], xy, d_front_m, d_lat_m)
+    return int(count), float(bearing), float(rng)
 
 
 def free_along_arc_of(xy_m: np.ndarray, v_mps: float, omega_radps: float, half_width_m: float) -> float:

@@ -147,19 +147,24 @@ class GuardZoneParams:
 
     ``d_front`` follows the current wall distance (the paper's choice), clipped to ``[d_front_min_m,
     d_front_max_m]``. ``d_lat_m`` must exceed the robot's half-width and stay below ``d_des``. The zone counts as
-    invaded when at least ``min_points`` end-points lie in it: a single return is what a spike (a false short
-    beam) gives, while anything solid 5 mm wide at 0.3 m spans two beams 1 degree apart.
+    invaded when at least ``instant_points`` end-points lie in it, or at least ``min_points`` in this scan and the
+    one before (``rules.guard_persistence``; off: ``min_points`` at once). Only supported returns count
+    (``rules.lone_returns``): a single false echo never does, two neighbouring false echoes that agree are rare
+    and do not come back in the next scan, while anything solid 5 mm wide at 0.3 m spans two beams 1 degree apart
+    and stays; three points are a real object, acted on in the scan that shows them.
     """
 
     d_lat_m: float = 0.28
     d_front_min_m: float = 0.32
     d_front_max_m: float = 0.6
     min_points: int = 2
+    instant_points: int = 3
 
     def __post_init__(self) -> None:
         _typed(self)
         _positive(self, "d_lat_m", "d_front_min_m", "d_front_max_m")
         _check(self, "min_points", self.min_points >= 1, ">= 1")
+        _check(self, "instant_points", self.instant_points >= self.min_points, ">= min_points")
         _check(self, "d_front_max_m", self.d_front_max_m >= self.d_front_min_m, ">= d_front_min_m")
 
 
@@ -293,6 +298,16 @@ class EngineeringRules:
     (docs/theory.md has the ablation table: what switching each off does to the paper scenarios and the real maps).
     A rule switched off takes its parameters' neutral values; the parameters keep their values for when it is on.
 
+    lone_returns : bool
+        A return that neither neighbouring beam supports (perception.drop_lone_returns) is missing, not an
+        obstacle: a false echo (a spike) cannot invade the guard zone, break the wall line or read as a corner.
+    guard_persistence : bool
+        Fewer than ``guard.instant_points`` points in the guard zone invade it only when the scan before had at
+        least ``guard.min_points`` there too (a real obstacle persists from one scan to the next, a false echo
+        does not).
+    loss_persistence : bool
+        While following, a loss of the wall (by any of the loss rules) needs the evidence of two scans in a row; the
+        scan in between compares d_000 and the fused distance with their values before it.
     close_gaps : bool
         A gap narrower than the guard zone (2 ``guard.d_lat_m``) between two supported returns is wall
         (perception.close_gaps): dotted glass walls, chair legs, SLAM specks.
@@ -330,6 +345,9 @@ class EngineeringRules:
         (non-finite odometry always stops the robot).
     """
 
+    lone_returns: bool = True
+    guard_persistence: bool = True
+    loss_persistence: bool = True
     close_gaps: bool = True
     jump_loss: bool = True
     drift_loss: bool = True

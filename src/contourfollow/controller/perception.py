@@ -28,9 +28,14 @@ _DEG = np.pi / 180.0
 _HALF_PI = np.pi / 2
 #: how far beyond the scanner's first or last beam a paper beam may be extrapolated (:func:`sample_range`)
 _MAX_EXTRAP_RAD = 20.0 * _DEG
+#: ... from the first or last return when at most this many beams beyond it are missing (a dropped end beam)
+_EDGE_MISSING_BEAMS = 2
 #: a depth jump between adjacent returns: farther apart than 0.05 m + 5 range increments (:func:`sample_range`)
 _JUMP_M = 0.05
 _JUMP_PER_RAD = 5.0
+#: the returns in a row an edge of a closed gap needs (:func:`close_gaps`): two neighbouring false echoes may
+#: agree, and a chord from them would be a false wall
+_EDGE_RUN = 3
 #: how near an end of the scan the nearest side point may not lie (:func:`nearest_side_point`)
 FOV_EDGE_RAD = 5.0 * _DEG
 
@@ -66,19 +71,57 @@ def _near(ranges: np.ndarray, a: int, b: int, inc: float, directions: np.ndarray
 
 
 @njit(cache=True)
+def _linked(ranges: np.ndarray, a: int, b: int, range_min: float, range_max: float, inc: float, d: np.ndarray) -> bool:
+    """Beams ``a`` and ``b`` both valid, their end-points within the depth-jump distance of each other."""
+    return (
+        0 <= a < ranges.size
+        and 0 <= b < ranges.size
+        and is_valid(ranges[a], range_min, range_max)
+        and is_valid(ranges[b], range_min, range_max)
+        and _near(ranges, a, b, inc, d)
+    )
+
+
+@njit(cache=True)
 def supported(
-    ranges: np.ndarray, k: int, range_min: float, range_max: float, inc: float, directions: np.ndarray
+    ranges: np.ndarray,
+    k: int,
+    range_min: float,
+    range_max: float,
+    inc: float,
+    directions: np.ndarray,
+    run: int,
 ) -> bool:
-    """The support of :func:`close_gaps` for beam ``k``: a valid return with a valid neighbouring beam near it."""
+    """Whether beam ``k`` is a valid return in a run of at least ``run`` neighbouring returns, each within the
+    depth-jump distance of the next (``run`` 2: a neighbour near it)."""
     if not is_valid(ranges[k], range_min, range_max):
         return False
-    if k > 0 and is_valid(ranges[k - 1], range_min, range_max) and _near(ranges, k - 1, k, inc, directions):
-        return True
-    return (
-        k + 1 < ranges.size
-        and is_valid(ranges[k + 1], range_min, range_max)
-        and _near(ranges, k, k + 1, inc, directions)
-    )
+    length = 1
+    a = k
+    while length < run and _linked(ranges, a - 1, a, range_min, range_max, inc, directions):
+        a -= 1
+        length += 1
+    b = k
+    while length < run and _linked(ranges, b, b + 1, range_min, range_max, inc, directions):
+        b += 1
+        length += 1
+    return length >= run
+
+
+@njit(cache=True)
+def drop_lone_returns(
+    ranges: np.ndarray, range_min: float, range_max: float, inc: float, directions: np.ndarray
+) -> np.ndarray:
+    """``ranges`` with every valid return that no neighbouring beam supports (:func:`supported`) made missing
+    (NaN): a false echo (a spike: dust, a reflection) lands away from both neighbours' end-points, while a real
+    surface seen by the scanner gives at least two neighbouring returns that agree."""
+    out = ranges.copy()
+    for k in range(ranges.size):
+        if is_valid(ranges[k], range_min, range_max) and not supported(
+            ranges, k, range_min, range_max, inc, directions, 2
+        ):
+            out[k] = math.nan
+    return out
 
 
 @njit(cache=True)
@@ -107,7 +150,7 @@ def close_gaps(
             if dx * dx + dy * dy <= jump * jump:
                 j += 1
                 continue
-        if not supported(ranges, j, range_min, range_max, inc, directions):  # a lone return: no edge
+        if not supported(ranges, j, range_min, range_max, inc, directions, _EDGE_RUN):  # no edge
             j += 1
             continue
         # beams more than asin(width / r_j) from beam j pass farther than width from its end-point
@@ -119,7 +162,7 @@ def close_gaps(
             rk = ranges[k]
             if is_valid(rk, range_min, range_max):
                 dx, dy = rk * directions[0, k] - xj, rk * directions[1, k] - yj
-                if dx * dx + dy * dy < w2 and supported(ranges, k, range_min, range_max, inc, directions):
+                if dx * dx + dy * dy < w2 and supported(ranges, k, range_min, range_max, inc, directions, _EDGE_RUN):
                     far = k
                     break
         if far < 0:
@@ -232,8 +275,9 @@ def sample_range(
     if abs(b[j] - phi) <= tol:
         return rb
     last = n_beams - 1
-    extrap = (phi < b[0] and b[0] - phi <= _MAX_EXTRAP_RAD and (beam[0] == 0 or beam[0] == last)) or (
-        phi > b[n - 1] and phi - b[n - 1] <= _MAX_EXTRAP_RAD and (beam[n - 1] == 0 or beam[n - 1] == last)
+    e = _EDGE_MISSING_BEAMS
+    extrap = (phi < b[0] and b[0] - phi <= _MAX_EXTRAP_RAD and min(beam[0], last - beam[0]) <= e) or (
+        phi > b[n - 1] and phi - b[n - 1] <= _MAX_EXTRAP_RAD and min(beam[n - 1], last - beam[n - 1]) <= e
     )
     inside = (b[i] < phi and phi < b[j]) or extrap
     dx, dy = pbx - pax, pby - pay
@@ -318,9 +362,9 @@ def loss_statistic(r: np.ndarray, px: np.ndarray, py: np.ndarray, window: int) -
 
 
 @njit(cache=True)
-def guard_zone(n: int, xy: np.ndarray, d_front: float, d_lat: float, min_points: int) -> tuple[bool, float, float]:
-    """(hit, bearing, range) of the nearest end-point in ``0 < x <= d_front, |y| <= d_lat``,
-    hit when at least ``min_points`` lie there."""
+def guard_zone(n: int, xy: np.ndarray, d_front: float, d_lat: float) -> tuple[int, float, float]:
+    """(count, bearing, range): how many end-points lie in ``0 < x <= d_front, |y| <= d_lat``, and the bearing
+    and range of the nearest of them (NaN when none does)."""
     best = math.inf
     bx = by = 0.0
     inside = 0
@@ -331,23 +375,36 @@ def guard_zone(n: int, xy: np.ndarray, d_front: float, d_lat: float, min_points:
             if inside == 0 or rq < best:
                 best, bx, by = rq, x, y
             inside += 1
-    if inside < max(1, min_points):
-        return False, math.nan, math.nan
-    return True, math.atan2(by, bx), best
+    if inside == 0:
+        return 0, math.nan, math.nan
+    return inside, math.atan2(by, bx), best
 
 
 @njit(cache=True)
-def _point_supported(n: int, xy: np.ndarray, beam: np.ndarray, inc: float, q: int, rq: float) -> bool:
-    """Whether end-point ``q`` (range ``rq``) is supported (see :func:`close_gaps`): a neighbouring beam's
-    end-point, adjacent in the scan, lies within the depth-jump distance of it."""
-    for o in (q - 1, q + 1):
-        if 0 <= o < n and abs(beam[o] - beam[q]) == 1:
-            ro = norm(xy[o, 0], xy[o, 1])
-            jump = _JUMP_M + _JUMP_PER_RAD * max(rq, ro) * inc
-            dx, dy = xy[o, 0] - xy[q, 0], xy[o, 1] - xy[q, 1]
-            if dx * dx + dy * dy <= jump * jump:
-                return True
-    return False
+def guard_invaded(count: int, count_before: int, min_points: int, instant_points: int) -> bool:
+    """The guard zone's verdict from the points in it now and in the scan before (GuardZoneParams): at least
+    ``instant_points`` now, or at least ``min_points`` now and before."""
+    return count >= instant_points or (count >= min_points and count_before >= min_points)
+
+
+@njit(cache=True)
+def _points_linked(xy: np.ndarray, beam: np.ndarray, inc: float, a: int, b: int) -> bool:
+    """End-points ``a`` and ``b`` of neighbouring beams, within the depth-jump distance of each other."""
+    if abs(beam[a] - beam[b]) != 1:
+        return False
+    ra, rb = norm(xy[a, 0], xy[a, 1]), norm(xy[b, 0], xy[b, 1])
+    jump = _JUMP_M + _JUMP_PER_RAD * max(ra, rb) * inc
+    dx, dy = xy[a, 0] - xy[b, 0], xy[a, 1] - xy[b, 1]
+    return dx * dx + dy * dy <= jump * jump
+
+
+@njit(cache=True)
+def _point_supported(n: int, xy: np.ndarray, beam: np.ndarray, inc: float, q: int) -> bool:
+    """:func:`supported` for end-point ``q`` of the sorted points: a neighbouring beam's end-point lies within the
+    depth-jump distance of it."""
+    return (q > 0 and _points_linked(xy, beam, inc, q - 1, q)) or (
+        q + 1 < n and _points_linked(xy, beam, inc, q, q + 1)
+    )
 
 
 @njit(cache=True)
@@ -363,7 +420,7 @@ def nearest_side_point(
         x, y = xy[q, 0], xy[q, 1]
         if sign * y < 0.0:  # the followed side only (and its ranges only)
             rq = norm(x, y)
-            if rq <= max_range and rq < best and _point_supported(n, xy, beam, inc, q, rq):
+            if rq <= max_range and rq < best and _point_supported(n, xy, beam, inc, q):
                 best, bx, by, bbeam = rq, x, y, beam[q]
     edge = edge_rad / inc
     if math.isinf(best) or bbeam < edge or n_beams - 1 - bbeam < edge:
@@ -432,7 +489,6 @@ def observe(
     d_des: float,
     d_front: float,
     d_lat: float,
-    min_points: int,
     last_beam: int,
     lost_window: int,
     min_valid: int,
@@ -444,9 +500,10 @@ def observe(
     py: np.ndarray,
     chord: np.ndarray,
     angles: np.ndarray,
-) -> tuple[float, float, bool, bool, bool, float, float]:
+) -> tuple[float, float, bool, bool, int, float, float]:
     """Fills the per-beam arrays (ranges, end-points, chords, wall angles) and returns
-    ``(d000, loss_statistic, wall_lost, wall_found, guard_hit, impact_angle, impact_range)``."""
+    ``(d000, loss_statistic, wall_lost, wall_found, guard_count, impact_angle, impact_range)`` (the guard zone's
+    :func:`guard_zone`: the points in it and the bearing, world frame, and range of the nearest)."""
     sample_side(n, xy, b, beam, inc, n_beams, side, r, px, py)
     beam_wall_angles(r, px, py, heading, angles)
     stat_near = loss_statistic(r, px, py, lost_window)
@@ -460,9 +517,9 @@ def observe(
         chord[k] = norm(px[k] - px[0], py[k] - py[0])
     lost = too_far or stat_near > th_high
     found = (not too_far) and valid >= min_valid and stat_full < th_low
-    hit, bearing, rng = guard_zone(n, xy, d_front, d_lat, min_points)
-    impact = wrap_angle(bearing + heading) if hit else math.nan
-    return d0, stat_near, lost, found, hit, impact, rng
+    count, bearing, rng = guard_zone(n, xy, d_front, d_lat)
+    impact = wrap_angle(bearing + heading) if count > 0 else math.nan
+    return d0, stat_near, lost, found, count, impact, rng
 
 
 # ------------------------------------------------------------------------------------------------------------------
@@ -505,20 +562,26 @@ def close_gaps_of(scan: Scan, mount: Pose2D, width_m: float) -> Scan:
     jump (as in :func:`sample_ranges`); its far edge is the first later return within ``width_m`` of the gap's
     near end-point. The beams between read where they cross the chord, unless they read nearer. On real maps
     this turns a dotted glass wall, a row of chair legs or the specks of SLAM noise into the contour round them.
-    Both edges must be supported, i.e. have a neighbouring return within the depth-jump distance: a lone return
-    is a false echo (a spike), and closing from it would widen one false point into a false wall.
+    Both edges must lie in a row of three returns, each within the depth-jump distance of the next: a lone
+    return is a false echo (a spike), two neighbouring false echoes may agree, and closing from them would widen
+    false points into a false wall. A thin post is an edge where it spans three beams (0.04 m at 1 degree: out
+    to about 1.1 m, or 35 degrees off the perpendicular of a dotted wall 0.4 m away).
 
     Examples
     --------
-    >>> ranges = np.array([1.0, 1.0, 9.0, 9.0, 1.0, 1.0])  # a 0.05 m slit in a wall
+    >>> ranges = np.array([1.0, 1.0, 1.0, 9.0, 9.0, 1.0, 1.0, 1.0])  # a 0.05 m slit in a wall
     >>> inc = 0.0175
-    >>> s = Scan(ranges, -2.5 * inc, inc, 0.02, 10.0)
+    >>> s = Scan(ranges, -3.5 * inc, inc, 0.02, 10.0)
     >>> close_gaps_of(s, Pose2D(0, 0, 0), 0.56).ranges_m.round(3).tolist()
-    [1.0, 1.0, 1.0, 1.0, 1.0, 1.0]
-    >>> ranges[1] = 0.5  # a lone false echo at the slit's edge: the slit stays open
-    >>> s = Scan(ranges, -2.5 * inc, inc, 0.02, 10.0)
+    [1.0, 1.0, 1.0, 1.0, 1.0, 1.0, 1.0, 1.0]
+    >>> ranges[2] = 0.5  # a false echo at the slit's edge: the slit stays open
+    >>> s = Scan(ranges, -3.5 * inc, inc, 0.02, 10.0)
     >>> close_gaps_of(s, Pose2D(0, 0, 0), 0.56).ranges_m.round(3).tolist()
-    [1.0, 0.5, 9.0, 9.0, 1.0, 1.0]
+    [1.0, 1.0, 0.5, 9.0, 9.0, 1.0, 1.0, 1.0]
+    >>> ranges[1:3] = [0.52, 0.5]  # two that agree: no edge either
+    >>> s = Scan(ranges, -3.5 * inc, inc, 0.02, 10.0)
+    >>> close_gaps_of(s, Pose2D(0, 0, 0), 0.56).ranges_m.round(3).tolist()
+    [1.0, 0.52, 0.5, 9.0, 9.0, 1.0, 1.0, 1.0]
     """
     inc = scan.angle_increment_rad
     directions = beam_directions(scan.n_beams, scan.angle_min_rad, inc, float(mount.theta_rad))
@@ -564,10 +627,11 @@ def observe_of(
     lat_margin_m: float = 0.0,
 ) -> WallObservation:
     """Everything one scan says about the wall on ``side`` (:func:`observe`; heading from odometry, for
-    world-frame angles), the guard zone grown by ``lat_margin_m``."""
+    world-frame angles), the guard zone grown by ``lat_margin_m`` (invaded on this scan alone: at least
+    ``guard.min_points`` in it)."""
     nl = params.kalman.last_beam_deg + 1
     r, px, py, chord, angles = (np.empty(nl) for _ in range(5))
-    d0, stat, lost, found, hit, impact, impact_r = observe(
+    d0, stat, lost, found, count, impact, impact_r = observe(
         points.bearing_rad.size,
         points.xy_m,
         points.bearing_rad,
@@ -579,7 +643,6 @@ def observe_of(
         params.d_des_m,
         d_front_m + lat_margin_m,
         params.guard.d_lat_m + lat_margin_m,
-        params.guard.min_points,
         params.kalman.last_beam_deg,
         params.loss.lost_window_deg,
         params.loss.min_valid_beams,
@@ -601,9 +664,9 @@ def observe_of(
         loss_statistic=float(stat),
         wall_lost=bool(lost),
         wall_found=bool(found),
-        guard_hit=bool(hit),
-        impact_angle_rad=float(impact),
-        impact_range_m=float(impact_r),
+        guard_hit=bool(count >= params.guard.min_points),
+        impact_angle_rad=float(impact) if count >= params.guard.min_points else math.nan,
+        impact_range_m=float(impact_r) if count >= params.guard.min_points else math.nan,
     )
 
 

@@ -99,8 +99,11 @@ NL_MAX = 46
     Q_CLOSE_GAPS,
     Q_SMALL_ORBIT,
     Q_CONTOUR_CIRCLE,
+    Q_DROP_LONE,
+    Q_GUARD_INSTANT,
+    Q_LOST_PERSIST,
     N_PI,
-) = range(16)
+) = range(19)
 
 # ------------------------------------------------------------------------------------------------- float state
 (
@@ -135,8 +138,10 @@ NL_MAX = 46
     S_RESP_COMMAND,
     S_RESP_SXY,
     S_RESP_SXX,
+    S_LOSS_T,
+    S_LOSS_HEADING,
     S_KF_MEAN,
-) = range(32)
+) = range(34)
 S_KF_R = S_KF_MEAN + NK_MAX
 S_KF_LOCAL = S_KF_R + NK_MAX
 S_KF_LOCAL_P = S_KF_LOCAL + NK_MAX
@@ -156,8 +161,10 @@ S_LAST_RANGES = S_KF_LOCAL_P + NK_MAX  # the last scan's ranges, up to the row's
     T_LAST_N,
     T_REPEATS,
     T_STAMP_REPEATS,
+    T_GUARD_PREV,
+    T_LOST_PREV,
     N_SI,
-) = range(13)
+) = range(15)
 
 # ----------------------------------------------------------------------------------------------- float outputs
 (
@@ -312,6 +319,7 @@ _INT_FIELDS: dict[str, int] = {
     "kalman.predict_rate": Q_PREDICT_RATE,
     "curvature_correction": Q_CURVATURE,
     "guard.min_points": Q_GUARD_MIN_POINTS,
+    "guard.instant_points": Q_GUARD_INSTANT,
 }
 # leaves encoded by hand below
 _ENCODED = (
@@ -393,9 +401,13 @@ def _packed(params: FollowerParams) -> tuple[np.ndarray, np.ndarray]:
 
 def _switch_off(rules: EngineeringRules, pf: np.ndarray, pi: np.ndarray) -> None:
     """The rules switched off: their flags, or their parameters' neutral values (one place for each rule)."""
+    pi[Q_DROP_LONE] = int(rules.lone_returns)
+    pi[Q_LOST_PERSIST] = int(rules.loss_persistence)
     pi[Q_CLOSE_GAPS] = int(rules.close_gaps)
     pi[Q_SMALL_ORBIT] = int(rules.small_orbit)
     pi[Q_CONTOUR_CIRCLE] = int(rules.contour_circle)
+    if not rules.guard_persistence:
+        pi[Q_GUARD_INSTANT] = pi[Q_GUARD_MIN_POINTS]
     if not rules.jump_loss:
         pf[P_LOSS_JUMP] = math.inf
     if not rules.drift_loss:

@@ -30,7 +30,9 @@ from contourfollow.controller.perception import (
     FOV_EDGE_RAD,
     beam_directions,
     close_gaps,
+    drop_lone_returns,
     free_along_arc,
+    guard_invaded,
     guard_zone,
     is_valid,
     nearest_side_point,
@@ -161,7 +163,6 @@ def choose_side(
             pf[P_D_DES],
             pf[P_D_DES],
             pf[P_GUARD_LAT],
-            pi[Q_GUARD_MIN_POINTS],
             pi[Q_LAST_BEAM],
             pi[Q_LOST_WINDOW],
             pi[Q_MIN_VALID],
@@ -396,6 +397,8 @@ def step(
     n_beams, inc_abs = ranges.size, abs(inc)
     if directions.shape[1] != n_beams:
         directions = beam_directions(n_beams, angle_min, inc, pf[P_MOUNT_TH])
+    if pi[Q_DROP_LONE]:
+        ranges = drop_lone_returns(ranges, range_min, range_max, inc_abs, directions)
     if pi[Q_CLOSE_GAPS]:
         ranges = close_gaps(ranges, range_min, range_max, inc_abs, directions, 2.0 * pf[P_GUARD_LAT])
     n, xy, b, beam = scan_points(
@@ -416,7 +419,7 @@ def step(
     d_front = pf[P_D_FRONT]
     nl = pi[Q_LAST_BEAM] + 1
     r, px, py, chord, angles = np.empty(nl), np.empty(nl), np.empty(nl), np.empty(nl), np.empty(nl)
-    d0, stat, lost, found, hit, impact, impact_r = observe(
+    d0, stat, lost, found, count, impact, impact_r = observe(
         n,
         xy,
         b,
@@ -428,7 +431,6 @@ def step(
         pf[P_D_DES],
         d_front,
         pf[P_GUARD_LAT],
-        pi[Q_GUARD_MIN_POINTS],
         pi[Q_LAST_BEAM],
         pi[Q_LOST_WINDOW],
         pi[Q_MIN_VALID],
@@ -441,14 +443,22 @@ def step(
         chord,
         angles,
     )
+    min_points = pi[Q_GUARD_MIN_POINTS]
+    hit = guard_invaded(count, si[T_GUARD_PREV], min_points, pi[Q_GUARD_INSTANT])
+    si[T_GUARD_PREV] = count
+    if count < min_points:
+        impact = impact_r = math.nan
     grown = hit
-    if mode_now == REORIENT:
+    if mode_now == REORIENT:  # leaving it wants the grown zone clear of even a scan's weak evidence
         margin = pf[P_SUP_MARGIN]
-        grown = guard_zone(n, xy, d_front + margin, pf[P_GUARD_LAT] + margin, pi[Q_GUARD_MIN_POINTS])[0]
+        grown = guard_zone(n, xy, d_front + margin, pf[P_GUARD_LAT] + margin)[0] >= min_points
 
     last_d000 = sf[S_LAST_D000]
     jumped = math.isfinite(last_d000) and math.isfinite(d0) and abs(d0 - last_d000) > pf[P_LOSS_JUMP]
-    sf[S_LAST_D000] = d0
+    # evidence a single beam can give (a missing d_000, a jump, a nearer point) waits for a second scan, and the
+    # circle then starts from where the first was seen; a line that breaks up, a d_000 beyond the loss distance or
+    # a fused distance drifting out does not wait (rules.loss_persistence)
+    strong = lost and math.isfinite(d0)
     if jumped and not lost:
         lost, found = True, False
     z = np.empty(pi[Q_LAST_BEAM] - pi[Q_FIRST_BEAM] + 1)
@@ -467,19 +477,24 @@ def step(
     has_est = estimate(pf, pi, sf, si, z, px, py, angles, d0, heading, t, est)
     d_wall = est[E_D_WALL] if has_est else math.nan
     last_d_wall = sf[S_LAST_D_WALL]
-    if (
-        mode_now == WF
-        and math.isfinite(last_d_wall)
-        and math.isfinite(d_wall)
-        and not lost
-        and (abs(d_wall - last_d_wall) > pf[P_LOSS_JUMP] or last_d_wall <= pf[P_LOSS_DRIFT] * pf[P_D_DES] < d_wall)
-    ):
-        lost, found = True, False  # the fused distance jumped or drifted out
+    if mode_now == WF and math.isfinite(last_d_wall) and math.isfinite(d_wall) and not lost:
+        drifted = last_d_wall <= pf[P_LOSS_DRIFT] * pf[P_D_DES] < d_wall  # a smooth drift: no need to wait
+        if drifted or abs(d_wall - last_d_wall) > pf[P_LOSS_JUMP]:
+            lost, found, strong = True, False, drifted  # the fused distance jumped or drifted out
     if mode_now == WF and math.isfinite(d_wall) and not lost:  # a side point nearer than the wall line
         rho = nearest_side_point(n, xy, beam, inc_abs, n_beams, sign, pf[P_LOSS_MAX_FACTOR] * pf[P_D_DES], 0.0)[0]
         if rho < d_wall - pf[P_LOSS_NEARER]:
             lost, found = True, False
-    sf[S_LAST_D_WALL] = d_wall
+    # after a first scan of weak evidence, d_000 and the fused distance keep the values they are compared with
+    # (a false echo then leaves no trace)
+    lost_now = lost
+    lost = lost_now and (strong or mode_now != WF or si[T_LOST_PREV] == 1 or not pi[Q_LOST_PERSIST])
+    if not (mode_now == WF and lost_now and not lost):
+        sf[S_LAST_D000] = d0
+        sf[S_LAST_D_WALL] = d_wall
+    if not si[T_LOST_PREV]:
+        sf[S_LOSS_T], sf[S_LOSS_HEADING] = t, heading
+    si[T_LOST_PREV] = lost_now and mode_now == WF
     radius = pf[P_SUP_SMALL_ORBIT]
     if si[T_SUP_SEARCHING]:
         sf[S_ORBIT_X] = math.nan
@@ -507,6 +522,8 @@ def step(
         small,
         _kresponse.fraction(sf) >= pf[P_SUP_CRISP],
     )
+    if switched and si[T_SUP_REASON] == W_WALL_LOST:  # the circle from the loss's first evidence
+        sf[S_SUP_ENTERED], sf[S_SUP_THETA0] = sf[S_LOSS_T], sf[S_LOSS_HEADING]
     if switched and si[T_SUP_MODE] == WF:
         for k in range(z.size):  # a new wall: the angles without the curvature correction
             z[k] = angles[pi[Q_FIRST_BEAM] + k]
@@ -517,7 +534,7 @@ def step(
     v, w, saturated = clip(pf, v_raw, w_raw)
     if pi[Q_GOVERN] and si[T_SUP_MODE] == CIRCLE and v > 0.0:  # the speed governor (rules.speed_governor)
         v = min(v, stopping_speed(free_along_arc(n, xy, v, w, pf[P_GUARD_LAT]), pf[P_ACCEL], pf[P_DT]))
-    if has_est and si[T_SUP_MODE] == WF and not lost:
+    if has_est and si[T_SUP_MODE] == WF and not lost_now:
         sf[S_LAST_D_ERR] = est[E_D_ERR]
     sf[S_T_PREV] = t
     _kresponse.commanded(sf, w)

@@ -38,8 +38,8 @@ def test_a_dotted_wall_reads_as_the_line_through_its_posts() -> None:
     scan = _scan_of_posts(posts, -0.42, 0.02)
     closed = perception.close_gaps_of(scan, Pose2D(0, 0, 0), WIDTH)
     a = -math.pi / 2 + INC * np.arange(181)
-    side = np.abs(np.degrees(a) + 90.0) <= 45.0  # beams within 45 deg of the perpendicular (further on, beams
-    # 1 deg apart skip whole 0.04 m posts at the grazing angle, and the gaps between the posts they hit are wide)
+    side = np.abs(np.degrees(a) + 90.0) <= 35.0  # beams within 35 deg of the perpendicular (further on, a post
+    # spans fewer than the three beams an edge needs, and beams 1 deg apart skip whole posts at the grazing angle)
     line = 0.4 / np.abs(np.sin(a[side]))
     assert np.isinf(scan.ranges_m[side]).mean() > 0.5
     assert np.isfinite(closed.ranges_m[side]).all()

@@ -76,6 +76,8 @@ def test_a_point_nearer_than_the_wall_line_is_a_loss_of_the_wall(
         assert status.mode is Mode.WALL_FOLLOWING
         assert status.estimate.d_wall_m == pytest.approx(0.7, abs=1e-6)
     _, status = ctrl.step(_wall_scan(0.7, near_m), Pose2D(0.15, 0.0, 0.0), 0.5)
+    assert status.mode is Mode.WALL_FOLLOWING  # one point, one scan: not yet evidence enough
+    _, status = ctrl.step(_wall_scan(0.7, near_m), Pose2D(0.18, 0.0, 0.0), 0.6)
     assert (status.mode is Mode.CIRCLE) is lost, status.switch_reason
     if lost:
         assert status.switch_reason == "wall lost: performing the circle"

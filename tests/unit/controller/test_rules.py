@@ -45,6 +45,9 @@ NEUTRAL = {
     "speed_governor": ("pi", L.Q_GOVERN, 0),
     "watchdog": ("pf", L.P_SCAN_TIMEOUT, math.inf),
     "close_gaps": ("pi", L.Q_CLOSE_GAPS, 0),
+    "lone_returns": ("pi", L.Q_DROP_LONE, 0),
+    "guard_persistence": ("pi", L.Q_GUARD_INSTANT, FollowerParams().guard.min_points),
+    "loss_persistence": ("pi", L.Q_LOST_PERSIST, 0),
     "small_orbit": ("pi", L.Q_SMALL_ORBIT, 0),
     "contour_circle": ("pi", L.Q_CONTOUR_CIRCLE, 0),
 }

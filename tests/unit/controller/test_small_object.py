@@ -124,11 +124,16 @@ def test_one_return_in_the_guard_zone_is_not_enough() -> None:
     far = [(2.0, -1.0), (2.0, 1.0)]
     one = _points(far + [(0.3, 0.0)])
     two = _points(far + [(0.3, 0.0), (0.3, 0.006)])
-    assert guard_zone_of(one, 0.4, 0.28, 2) == (
-        False,
-        pytest.approx(math.nan, nan_ok=True),
-        pytest.approx(math.nan, nan_ok=True),
-    )
-    assert guard_zone_of(one, 0.4, 0.28, 1)[0]
-    hit, bearing, rng = guard_zone_of(two, 0.4, 0.28, 2)
-    assert hit and bearing == pytest.approx(0.0) and rng == pytest.approx(0.3)
+    three = _points(far + [(0.3, 0.0), (0.3, 0.006), (0.3, -0.006)])
+    g = preset("default").guard  # min_points 2, instant_points 3
+    counts = {k: guard_zone_of(p, 0.4, 0.28)[0] for k, p in (("one", one), ("two", two), ("three", three))}
+    assert counts == {"one": 1, "two": 2, "three": 3}
+    invaded = perception.guard_invaded
+    assert not invaded(counts["one"], counts["one"], g.min_points, g.instant_points)
+    # two points invade the zone only when the scan before had two as well; three at once
+    assert not invaded(counts["two"], 0, g.min_points, g.instant_points)
+    assert invaded(counts["two"], counts["two"], g.min_points, g.instant_points)
+    assert invaded(counts["three"], 0, g.min_points, g.instant_points)
+    _, bearing, rng = guard_zone_of(two, 0.4, 0.28)
+    assert bearing == pytest.approx(0.0) and rng == pytest.approx(0.3)
+    assert math.isnan(guard_zone_of(_points(far), 0.4, 0.28)[2])

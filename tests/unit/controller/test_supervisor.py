@@ -312,10 +312,12 @@ def test_no_chattering_at_the_found_threshold() -> None:
     f = ContourFollower(PARAMS)
     f.step(make_scan(BASE, -math.pi / 2, DEG, stamp_s=0.0), POSE, 0.0)
     lost = BASE.copy()
-    lost[:6] = np.inf  # the near beams see nothing: wall lost -> circle, d~_lost = 0
+    lost[:6] = np.inf  # the near beams see nothing: a second scan confirms it, wall lost -> circle, d~_lost = 0
     _, st = f.step(make_scan(lost, -math.pi / 2, DEG, stamp_s=0.1), POSE, 0.1)
+    assert st.mode is WF
+    _, st = f.step(make_scan(lost, -math.pi / 2, DEG, stamp_s=0.2), POSE, 0.2)
     assert st.mode is CI and "wall lost" in st.switch_reason
-    switches, above, below, modes = _count_switches(f, beams, far, 0.2, 200, LAST, PARAMS.loss.threshold_low)
+    switches, above, below, modes = _count_switches(f, beams, far, 0.3, 200, LAST, PARAMS.loss.threshold_low)
     assert above > 20 and below > 20, "the statistic must really sit on the threshold"
     assert switches <= 1, [m.name for m in modes]
 
