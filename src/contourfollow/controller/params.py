@@ -308,6 +308,13 @@ class EngineeringRules:
     loss_persistence : bool
         While following, a loss of the wall (by any of the loss rules) needs the evidence of two scans in a row; the
         scan in between compares d_000 and the fused distance with their values before it.
+    blind_hold : bool
+        A scan without any return or +inf (a blackout) says nothing: the current behaviour goes on from the last
+        estimate (the heading along the wall, the circle, the turn), its speed falling to zero at
+        ``scan_timeout_s``, instead of reading as a lost wall.
+    fill_perpendicular : bool
+        A missing perpendicular beam reads on the line through the loss window's other returns, when they lie on
+        one (perception.fill_perpendicular): one dropped beam is not a lost wall.
     close_gaps : bool
         A gap narrower than the guard zone (2 ``guard.d_lat_m``) between two supported returns is wall
         (perception.close_gaps): dotted glass walls, chair legs, SLAM specks.
@@ -348,6 +355,8 @@ class EngineeringRules:
     lone_returns: bool = True
     guard_persistence: bool = True
     loss_persistence: bool = True
+    blind_hold: bool = True
+    fill_perpendicular: bool = True
     close_gaps: bool = True
     jump_loss: bool = True
     drift_loss: bool = True

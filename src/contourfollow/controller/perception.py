@@ -28,7 +28,8 @@ _DEG = np.pi / 180.0
 _HALF_PI = np.pi / 2
 #: how far beyond the scanner's first or last beam a paper beam may be extrapolated (:func:`sample_range`)
 _MAX_EXTRAP_RAD = 20.0 * _DEG
-#: ... from the first or last return when at most this many beams beyond it are missing (a dropped end beam)
+#: missing beams a sampled range may bridge: between two returns (a chord across them), or beyond the first or
+#: last return of the scan (extrapolated)
 _EDGE_MISSING_BEAMS = 2
 #: a depth jump between adjacent returns: farther apart than 0.05 m + 5 range increments (:func:`sample_range`)
 _JUMP_M = 0.05
@@ -61,25 +62,27 @@ def beam_directions(n_beams: int, angle_min: float, inc: float, mount_th: float)
 
 @njit(cache=True)
 def _near(ranges: np.ndarray, a: int, b: int, inc: float, directions: np.ndarray) -> bool:
-    """End-points of beams ``a`` and ``b`` (both valid) within the depth-jump distance of each other."""
+    """End-points of beams ``a`` and ``b`` (both valid) within the depth-jump distance of each other (for beams
+    ``|a - b|`` increments apart)."""
     ra: float = ranges[a]
     rb: float = ranges[b]
     dx: float = rb * directions[0, b] - ra * directions[0, a]
     dy: float = rb * directions[1, b] - ra * directions[1, a]
-    jump = _JUMP_M + _JUMP_PER_RAD * max(ra, rb) * inc
+    jump = _JUMP_M + _JUMP_PER_RAD * max(ra, rb) * inc * abs(a - b)
     return dx * dx + dy * dy <= jump * jump
 
 
 @njit(cache=True)
-def _linked(ranges: np.ndarray, a: int, b: int, range_min: float, range_max: float, inc: float, d: np.ndarray) -> bool:
-    """Beams ``a`` and ``b`` both valid, their end-points within the depth-jump distance of each other."""
-    return (
-        0 <= a < ranges.size
-        and 0 <= b < ranges.size
-        and is_valid(ranges[a], range_min, range_max)
-        and is_valid(ranges[b], range_min, range_max)
-        and _near(ranges, a, b, inc, d)
-    )
+def _next_return(ranges: np.ndarray, k: int, step: int, range_min: float, range_max: float) -> int:
+    """The next beam from ``k`` in direction ``step`` (+1 or -1) with a valid return, across at most
+    ``_EDGE_MISSING_BEAMS`` beams without one; -1 when there is none."""
+    for g in range(1, _EDGE_MISSING_BEAMS + 2):
+        q = k + step * g
+        if q < 0 or q >= ranges.size:
+            return -1
+        if is_valid(ranges[q], range_min, range_max):
+            return q
+    return -1
 
 
 @njit(cache=True)
@@ -92,19 +95,20 @@ def supported(
     directions: np.ndarray,
     run: int,
 ) -> bool:
-    """Whether beam ``k`` is a valid return in a run of at least ``run`` neighbouring returns, each within the
-    depth-jump distance of the next (``run`` 2: a neighbour near it)."""
+    """Whether beam ``k`` is a valid return in a run of at least ``run`` returns, each within the depth-jump
+    distance of the next (``run`` 2: a neighbour near it); beams without a return in between (up to
+    ``_EDGE_MISSING_BEAMS`` in a row) are passed over: missing is not free space."""
     if not is_valid(ranges[k], range_min, range_max):
         return False
     length = 1
-    a = k
-    while length < run and _linked(ranges, a - 1, a, range_min, range_max, inc, directions):
-        a -= 1
-        length += 1
-    b = k
-    while length < run and _linked(ranges, b, b + 1, range_min, range_max, inc, directions):
-        b += 1
-        length += 1
+    for step in (-1, 1):
+        a = k
+        while length < run:
+            q = _next_return(ranges, a, step, range_min, range_max)
+            if q < 0 or not _near(ranges, a, q, inc, directions):
+                break
+            a = q
+            length += 1
     return length >= run
 
 
@@ -281,9 +285,10 @@ def sample_range(
     )
     inside = (b[i] < phi and phi < b[j]) or extrap
     dx, dy = pbx - pax, pby - pay
-    adjacent = abs(beam[j] - beam[i]) == 1
-    close = (b[j] - b[i]) <= 3.0 * inc + tol
-    no_jump = norm(dx, dy) <= _JUMP_M + _JUMP_PER_RAD * max(ra, rb) * inc
+    gap = abs(beam[j] - beam[i])  # two missing beams between them at most: missing is not free space
+    adjacent = 1 <= gap <= _EDGE_MISSING_BEAMS + 1
+    close = (b[j] - b[i]) <= (_EDGE_MISSING_BEAMS + 1) * inc + tol
+    no_jump = norm(dx, dy) <= _JUMP_M + _JUMP_PER_RAD * max(ra, rb) * inc * gap
     den = cos_phi * dy - sin_phi * dx
     if not (inside and adjacent and close and no_jump and abs(den) > 1e-12):
         return math.nan
@@ -318,10 +323,11 @@ def beam_wall_angles(r: np.ndarray, px: np.ndarray, py: np.ndarray, heading: flo
 
 
 @njit(cache=True)
-def line_residual(r: np.ndarray, px: np.ndarray, py: np.ndarray, m: int) -> tuple[float, int]:
-    """RMS perpendicular residual (m) of the valid end-points of beams 0..m-1 about their total-least-squares
-    line and the number of returns. The smallest singular value of the centred points is their spread along
-    the normal of the principal axis (one Jacobi rotation diagonalises the 2 x 2 scatter exactly)."""
+def fit_line(r: np.ndarray, px: np.ndarray, py: np.ndarray, m: int) -> tuple[float, float, float, float, int]:
+    """``(cx, cy, angle, rms, count)``: the total-least-squares line of the valid end-points of beams 0..m-1 (its
+    centroid and direction), their RMS perpendicular residual (m) about it and their number (``rms`` inf with
+    fewer than three). The smallest singular value of the centred points is their spread along the normal of the
+    principal axis (one Jacobi rotation diagonalises the 2 x 2 scatter exactly)."""
     count = 0
     sx = sy = 0.0
     for k in range(m):
@@ -330,7 +336,7 @@ def line_residual(r: np.ndarray, px: np.ndarray, py: np.ndarray, m: int) -> tupl
             sx += px[k]
             sy += py[k]
     if count < 3:
-        return math.inf, count
+        return math.nan, math.nan, math.nan, math.inf, count
     cx, cy = sx / count, sy / count
     sxx = syy = sxy = 0.0
     for k in range(m):
@@ -346,7 +352,33 @@ def line_residual(r: np.ndarray, px: np.ndarray, py: np.ndarray, m: int) -> tupl
         if math.isfinite(r[k]):
             e = (px[k] - cx) * nx + (py[k] - cy) * ny
             ss += e * e
-    return math.sqrt(ss) / math.sqrt(count), count
+    return cx, cy, th, math.sqrt(ss) / math.sqrt(count), count
+
+
+@njit(cache=True)
+def line_residual(r: np.ndarray, px: np.ndarray, py: np.ndarray, m: int) -> tuple[float, int]:
+    """RMS perpendicular residual (m) of the valid end-points of beams 0..m-1 about their total-least-squares
+    line (:func:`fit_line`) and the number of returns."""
+    rms, count = fit_line(r, px, py, m)[3:]
+    return rms, count
+
+
+@njit(cache=True)
+def fill_perpendicular(r: np.ndarray, px: np.ndarray, py: np.ndarray, side: int, window: int, th_low: float) -> None:
+    """A missing perpendicular range ``r[0]`` read on the line of the other returns of beams 0..``window``, when at
+    least three lie on a line (residual / range below ``th_low``, the 'found' threshold): a dropped beam is
+    missing information, not a corner (in place)."""
+    if math.isfinite(r[0]):
+        return
+    cx, cy, th, rms, _ = fit_line(r, px, py, window + 1)
+    row = 0 if side == 1 else 1
+    c0, s0 = _PHI_COS[row, 0], _PHI_SIN[row, 0]
+    den = c0 * math.sin(th) - s0 * math.cos(th)
+    if not math.isfinite(rms) or abs(den) < 1e-9:
+        return
+    t = (cx * math.sin(th) - cy * math.cos(th)) / den
+    if t > 0.0 and rms < th_low * t:
+        r[0], px[0], py[0] = t, t * c0, t * s0
 
 
 @njit(cache=True)
@@ -495,6 +527,7 @@ def observe(
     th_high: float,
     th_low: float,
     max_factor: float,
+    fill_d0: bool,
     r: np.ndarray,
     px: np.ndarray,
     py: np.ndarray,
@@ -505,6 +538,8 @@ def observe(
     ``(d000, loss_statistic, wall_lost, wall_found, guard_count, impact_angle, impact_range)`` (the guard zone's
     :func:`guard_zone`: the points in it and the bearing, world frame, and range of the nearest)."""
     sample_side(n, xy, b, beam, inc, n_beams, side, r, px, py)
+    if fill_d0:
+        fill_perpendicular(r, px, py, side, lost_window, th_low)
     beam_wall_angles(r, px, py, heading, angles)
     stat_near = loss_statistic(r, px, py, lost_window)
     stat_full = loss_statistic(r, px, py, last_beam)
@@ -649,6 +684,7 @@ def observe_of(
         params.loss.threshold_high,
         params.loss.threshold_low,
         params.loss.max_distance_factor,
+        params.rules.fill_perpendicular,
         r,
         px,
         py,

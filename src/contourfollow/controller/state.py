@@ -102,8 +102,10 @@ NL_MAX = 46
     Q_DROP_LONE,
     Q_GUARD_INSTANT,
     Q_LOST_PERSIST,
+    Q_BLIND_HOLD,
+    Q_FILL_D0,
     N_PI,
-) = range(19)
+) = range(21)
 
 # ------------------------------------------------------------------------------------------------- float state
 (
@@ -403,6 +405,8 @@ def _switch_off(rules: EngineeringRules, pf: np.ndarray, pi: np.ndarray) -> None
     """The rules switched off: their flags, or their parameters' neutral values (one place for each rule)."""
     pi[Q_DROP_LONE] = int(rules.lone_returns)
     pi[Q_LOST_PERSIST] = int(rules.loss_persistence)
+    pi[Q_BLIND_HOLD] = int(rules.blind_hold)
+    pi[Q_FILL_D0] = int(rules.fill_perpendicular)
     pi[Q_CLOSE_GAPS] = int(rules.close_gaps)
     pi[Q_SMALL_ORBIT] = int(rules.small_orbit)
     pi[Q_CONTOUR_CIRCLE] = int(rules.contour_circle)

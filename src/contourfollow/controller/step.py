@@ -54,6 +54,21 @@ E_THETA, E_RATE, E_D_WALL, E_THETA_ERR, E_D_ERR, E_VAR = range(6)
 
 
 @njit(cache=True)
+def count_returns(ranges: np.ndarray, range_min: float, range_max: float) -> tuple[int, bool]:
+    """``(valid returns, usable)``: a scan is usable when some beam has a return or reads +inf (no return within
+    range: free space); a scan of NaNs and out-of-range values says nothing (a blackout)."""
+    n_valid = 0
+    usable = False
+    for k in range(ranges.size):
+        if is_valid(ranges[k], range_min, range_max):
+            n_valid += 1
+            usable = True
+        elif ranges[k] == math.inf:
+            usable = True
+    return n_valid, usable
+
+
+@njit(cache=True)
 def watchdog(
     pf: np.ndarray,
     pi: np.ndarray,
@@ -72,14 +87,7 @@ def watchdog(
     if not (math.isfinite(ox) and math.isfinite(oy) and math.isfinite(oth)):
         return W_ODOMETRY, 0
     nb = ranges.size
-    usable = False
-    n_valid = 0
-    for k in range(nb):
-        if is_valid(ranges[k], range_min, range_max):
-            n_valid += 1
-            usable = True
-        elif ranges[k] == math.inf:
-            usable = True
+    n_valid, usable = count_returns(ranges, range_min, range_max)
     if not usable:
         if t - sf[S_LAST_VALID_S] > pf[P_SCAN_TIMEOUT]:
             return W_NO_SCAN, 0
@@ -169,6 +177,7 @@ def choose_side(
             pf[P_LOSS_HIGH],
             pf[P_LOSS_LOW],
             pf[P_LOSS_MAX_FACTOR],
+            pi[Q_FILL_D0] != 0,
             r,
             px,
             py,
@@ -437,6 +446,7 @@ def step(
         pf[P_LOSS_HIGH],
         pf[P_LOSS_LOW],
         pf[P_LOSS_MAX_FACTOR],
+        pi[Q_FILL_D0] != 0,
         r,
         px,
         py,
@@ -452,6 +462,12 @@ def step(
     if mode_now == REORIENT:  # leaving it wants the grown zone clear of even a scan's weak evidence
         margin = pf[P_SUP_MARGIN]
         grown = guard_zone(n, xy, d_front + margin, pf[P_GUARD_LAT] + margin)[0] >= min_points
+    # a scan without a return or a +inf says nothing (a blackout): the behaviour goes on from what the controller
+    # knew, slowing to a stop at scan_timeout_s, when the watchdog stops the robot (rules.blind_hold)
+    blind = pi[Q_BLIND_HOLD] != 0 and si[T_SUP_SET] != 0 and not count_returns(ranges, range_min, range_max)[1]
+    if blind:
+        lost = found = hit = grown = False
+        impact = impact_r = math.nan
 
     last_d000 = sf[S_LAST_D000]
     jumped = math.isfinite(last_d000) and math.isfinite(d0) and abs(d0 - last_d000) > pf[P_LOSS_JUMP]
@@ -489,7 +505,7 @@ def step(
     # (a false echo then leaves no trace)
     lost_now = lost
     lost = lost_now and (strong or mode_now != WF or si[T_LOST_PREV] == 1 or not pi[Q_LOST_PERSIST])
-    if not (mode_now == WF and lost_now and not lost):
+    if not blind and not (mode_now == WF and lost_now and not lost):
         sf[S_LAST_D000] = d0
         sf[S_LAST_D_WALL] = d_wall
     if not si[T_LOST_PREV]:
@@ -502,7 +518,7 @@ def step(
         track_orbit(sf, ox, oy, heading, radius)
     small = pi[Q_SMALL_ORBIT] != 0 and orbit_closed(sf, radius)
     raw = wrap_angle(circular_mean(z, z.size) - heading) if count_finite(z, z.size) > 0 else math.nan
-    switched = transition(
+    switched = not blind and transition(
         pf,
         sf,
         si,
@@ -532,6 +548,8 @@ def step(
         has_est = estimate_from_state(pf, pi, sf, si, px, py, angles, d0, heading, est)
     v_raw, w_raw = law(pf, pi, sf, si, has_est, est, heading, t, sign, n, xy, beam, inc_abs, n_beams)
     v, w, saturated = clip(pf, v_raw, w_raw)
+    if blind:
+        v *= max(0.0, 1.0 - (t - sf[S_LAST_VALID_S]) / pf[P_SCAN_TIMEOUT])
     if pi[Q_GOVERN] and si[T_SUP_MODE] == CIRCLE and v > 0.0:  # the speed governor (rules.speed_governor)
         v = min(v, stopping_speed(free_along_arc(n, xy, v, w, pf[P_GUARD_LAT]), pf[P_ACCEL], pf[P_DT]))
     if has_est and si[T_SUP_MODE] == WF and not lost_now:

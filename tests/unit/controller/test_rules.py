@@ -48,6 +48,8 @@ NEUTRAL = {
     "lone_returns": ("pi", L.Q_DROP_LONE, 0),
     "guard_persistence": ("pi", L.Q_GUARD_INSTANT, FollowerParams().guard.min_points),
     "loss_persistence": ("pi", L.Q_LOST_PERSIST, 0),
+    "blind_hold": ("pi", L.Q_BLIND_HOLD, 0),
+    "fill_perpendicular": ("pi", L.Q_FILL_D0, 0),
     "small_orbit": ("pi", L.Q_SMALL_ORBIT, 0),
     "contour_circle": ("pi", L.Q_CONTOUR_CIRCLE, 0),
 }

@@ -94,12 +94,18 @@ def test_chord_between_off_grid_beams_is_exact_on_a_line() -> None:
     np.testing.assert_allclose(perception.sample_ranges_of(pts, alphas), 0.5 / np.cos(alphas), rtol=1e-12)
 
 
-def test_gap_between_beams_is_no_return() -> None:
-    """Neighbouring returns that are not adjacent beams (a missing beam between them) do not make a chord."""
+def test_a_chord_bridges_two_missing_beams_and_no_more() -> None:
+    """Missing beams are missing information: the chord between two returns spans up to two beams without a
+    return (exact on a straight wall); across three it is no return."""
     pose = Pose2D(0.0, 0.5, 0.0)
     inc, amin = 0.5 * DEG, -100.25 * DEG  # beams at ... -90.25, -89.75 ...: alpha 0 needs a chord
     r = scan_of_lines(pose, [(0.0, 1.0, 0.0)], amin + inc * np.arange(400))
     i = int(round((-89.75 * DEG - amin) / inc))
-    r[i] = np.nan
-    out = perception.sample_ranges_of(perception.points_of(Scan(r, amin, inc, 0.02, 8.0), NO_MOUNT), np.array([0.0]))
-    assert np.isnan(out[0])
+    ranges = {}
+    for missing in (1, 2, 3):
+        cut = r.copy()
+        cut[i : i + missing] = np.nan
+        points = perception.points_of(Scan(cut, amin, inc, 0.02, 8.0), NO_MOUNT)
+        ranges[missing] = float(perception.sample_ranges_of(points, np.array([0.0]))[0])
+    assert ranges[1] == pytest.approx(0.5, abs=1e-12) and ranges[2] == pytest.approx(0.5, abs=1e-12)
+    assert np.isnan(ranges[3])
