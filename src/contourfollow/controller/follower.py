@@ -210,8 +210,19 @@ class ContourFollower:
             impact_range_m=float(of[L.O_IMPACT_RANGE]),
         )
         cmd = Command(float(of[L.O_V]), float(of[L.O_OMEGA]))
+        notes: tuple[str, ...] = ()
+        if oi[L.R_PROTECT] == L.PROTECT_SLOW:
+            notes = (f"protective zone: slowed for an obstacle {of[L.O_PROTECT_FREE]:.2f} m along the path",)
         return cmd, Status(
-            mode, side, est, obs, reason, float(of[L.O_LAST_SWITCH]), bool(oi[L.R_SATURATED]), float(of[L.O_LYAP])
+            mode,
+            side,
+            est,
+            obs,
+            reason,
+            float(of[L.O_LAST_SWITCH]),
+            bool(oi[L.R_SATURATED]),
+            float(of[L.O_LYAP]),
+            notes,
         )
 
     @classmethod

@@ -289,6 +289,28 @@ class RobotLimits:
 
 
 @dataclass(frozen=True)
+class ProtectiveZoneParams:
+    """The protective zone (``rules.protective_stop``), in the spirit of a safety scanner's protective field.
+
+    The zone is the ground the robot's footprint (a disc of ``footprint_radius_m``) sweeps along the arc its
+    command drives, as far as it needs to stop ``margin_m`` short of what it would touch, from its speed at
+    ``limits.accel_max_mps2`` (1 m/s^2 when that is unknown): it grows with the speed and bends with the turn. An obstacle in it holds the
+    speed to what can still stop short of it (the turn rate scaled with it, so that the path stays the same arc),
+    and below ``min_speed_mps`` the robot stops (``Mode.STOPPED``, the reason in ``Status``) until the zone is
+    clear. Turning on the spot a round robot sweeps no new ground: nothing there to stop for.
+    """
+
+    footprint_radius_m: float = 0.25
+    margin_m: float = 0.05
+    min_speed_mps: float = 0.02
+
+    def __post_init__(self) -> None:
+        _typed(self)
+        _positive(self, "footprint_radius_m", "min_speed_mps")
+        _check(self, "margin_m", self.margin_m >= 0.0, ">= 0")
+
+
+@dataclass(frozen=True)
 class EngineeringRules:
     """The rules the project adds to the paper's controller, each of which can be switched off (all on by default).
 
@@ -315,6 +337,8 @@ class EngineeringRules:
     fill_perpendicular : bool
         A missing perpendicular beam reads on the line through the loss window's other returns, when they lie on
         one (perception.fill_perpendicular): one dropped beam is not a lost wall.
+    protective_stop : bool
+        An obstacle in the protective zone (``protect``) slows and then stops the robot.
     close_gaps : bool
         A gap narrower than the guard zone (2 ``guard.d_lat_m``) between two supported returns is wall
         (perception.close_gaps): dotted glass walls, chair legs, SLAM specks.
@@ -357,6 +381,7 @@ class EngineeringRules:
     loss_persistence: bool = True
     blind_hold: bool = True
     fill_perpendicular: bool = True
+    protective_stop: bool = True
     close_gaps: bool = True
     jump_loss: bool = True
     drift_loss: bool = True
@@ -399,6 +424,8 @@ class FollowerParams:
     curvature_correction : bool
         Correct each chord angle of eq. 3 for the wall's curvature, estimated as theta_wall'/v: on a curved wall
         the chord from beam 0 to beam i is rotated by half the arc it spans (docs/theory.md).
+    protect : ProtectiveZoneParams
+        The robot's footprint and the protective zone round it.
     rules : EngineeringRules
         The rules added to the paper's controller, each of which can be switched off.
     """
@@ -420,6 +447,7 @@ class FollowerParams:
     loss: LossParams = field(default_factory=LossParams)
     supervisor: SupervisorParams = field(default_factory=SupervisorParams)
     limits: RobotLimits = field(default_factory=RobotLimits)
+    protect: ProtectiveZoneParams = field(default_factory=ProtectiveZoneParams)
     rules: EngineeringRules = field(default_factory=EngineeringRules)
 
     def __post_init__(self) -> None:
@@ -430,6 +458,11 @@ class FollowerParams:
             _positive(self, "circle_radius_m")
         _check(self, "v_mps", self.v_mps <= self.limits.v_max_mps, f"<= limits.v_max_mps ({self.limits.v_max_mps})")
         _check(self, "d_des_m", self.d_des_m > self.guard.d_lat_m, f"> guard.d_lat_m ({self.guard.d_lat_m})")
+        if not self.guard.d_lat_m > self.protect.footprint_radius_m:
+            raise InputError(
+                f"guard.d_lat_m of FollowerParams must be > protect.footprint_radius_m "
+                f"({self.protect.footprint_radius_m}); got {self.guard.d_lat_m}"
+            )
         _check(self, "frozen_scan_count", self.frozen_scan_count >= 2, ">= 2")
         _check(self, "distance_estimator", self.distance_estimator in ("line", "eq12"), "'line' or 'eq12'")
         if not isinstance(self.laser_mount, Pose2D) or not self.laser_mount.is_finite():

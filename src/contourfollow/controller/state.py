@@ -79,8 +79,11 @@ NL_MAX = 46
     P_SUP_RETARGET_CRISP,
     P_SUP_CRISP,
     P_SUP_PLAIN_AFTER,
+    P_FOOTPRINT,
+    P_PROTECT_MARGIN,
+    P_PROTECT_MIN_V,
     N_PF,
-) = range(49)
+) = range(52)
 
 # -------------------------------------------------------------------------------------------- integer parameters
 (
@@ -104,8 +107,9 @@ NL_MAX = 46
     Q_LOST_PERSIST,
     Q_BLIND_HOLD,
     Q_FILL_D0,
+    Q_PROTECT,
     N_PI,
-) = range(21)
+) = range(22)
 
 # ------------------------------------------------------------------------------------------------- float state
 (
@@ -184,8 +188,9 @@ S_LAST_RANGES = S_KF_LOCAL_P + NK_MAX  # the last scan's ranges, up to the row's
     O_LOSS_STAT,
     O_IMPACT_ANGLE,
     O_IMPACT_RANGE,
+    O_PROTECT_FREE,
     N_OF,
-) = range(15)
+) = range(16)
 
 # --------------------------------------------------------------------------------------------- integer outputs
 (
@@ -199,8 +204,12 @@ S_LAST_RANGES = S_KF_LOCAL_P + NK_MAX  # the last scan's ranges, up to the row's
     R_WALL_LOST,
     R_WALL_FOUND,
     R_GUARD_HIT,
+    R_PROTECT,
     N_OI,
-) = range(11)
+) = range(12)
+
+# what the protective zone did to the command (R_PROTECT)
+PROTECT_NONE, PROTECT_SLOW, PROTECT_STOP = range(3)
 
 # rows of the observation buffer (NL_MAX columns each)
 B_PX, B_PY, B_CHORD, B_ANGLE, N_OB = range(5)
@@ -225,7 +234,8 @@ RIGHT, LEFT = 1, -1
     W_FROZEN_TURNING,
     W_SMALL_OBJECT,
     W_STUCK,
-) = range(14)
+    W_PROTECT_STOP,
+) = range(15)
 
 _REASONS = {
     W_NONE: "",
@@ -242,6 +252,7 @@ _REASONS = {
     W_FROZEN_TURNING: "scanner frozen: {count} identical scans while turning",  # arg: the count
     W_SMALL_OBJECT: "went once round within {orbit:g} m: a contour too small to follow, driving on",
     W_STUCK: "no progress: within {orbit:g} m for {stuck:g} s, following the {side} side",  # arg: the new side
+    W_PROTECT_STOP: "protective stop: an obstacle {mm} mm along the path",  # arg: the free length, mm
 }
 
 
@@ -261,6 +272,7 @@ def _reason_text(code: int, arg: int, timeout_s: float, orbit_m: float, stuck_s:
         orbit=orbit_m,
         stuck=stuck_s,
         side="right" if arg == RIGHT else "left",
+        mm=arg,
     )
 
 
@@ -310,6 +322,9 @@ _FLOAT_FIELDS: dict[str, int] = {
     "supervisor.plain_zone_after_rad": P_SUP_PLAIN_AFTER,
     "limits.v_max_mps": P_V_MAX,
     "limits.omega_max_radps": P_OMEGA_MAX,
+    "protect.footprint_radius_m": P_FOOTPRINT,
+    "protect.margin_m": P_PROTECT_MARGIN,
+    "protect.min_speed_mps": P_PROTECT_MIN_V,
 }
 _INT_FIELDS: dict[str, int] = {
     "kalman.first_beam_deg": Q_FIRST_BEAM,
@@ -394,7 +409,7 @@ def _packed(params: FollowerParams) -> tuple[np.ndarray, np.ndarray]:
     pf[P_V_CIRCLE] = circle_speed(params.v_mps, params.radius_m, params.limits.omega_max_radps)
     accel = params.limits.accel_max_mps2
     pi[Q_GOVERN] = int(accel is not None)
-    pf[P_ACCEL] = 1.0 if accel is None else accel  # unused without Q_GOVERN
+    pf[P_ACCEL] = 1.0 if accel is None else accel  # the protective zone's deceleration when none is known
     _switch_off(params.rules, pf, pi)
     if np.isnan(pf).any():  # every column is set; a NaN here is a packing bug
         raise AssertionError(f"unpacked parameter columns: {np.flatnonzero(np.isnan(pf)).tolist()}")
@@ -407,6 +422,7 @@ def _switch_off(rules: EngineeringRules, pf: np.ndarray, pi: np.ndarray) -> None
     pi[Q_LOST_PERSIST] = int(rules.loss_persistence)
     pi[Q_BLIND_HOLD] = int(rules.blind_hold)
     pi[Q_FILL_D0] = int(rules.fill_perpendicular)
+    pi[Q_PROTECT] = int(rules.protective_stop)
     pi[Q_CLOSE_GAPS] = int(rules.close_gaps)
     pi[Q_SMALL_ORBIT] = int(rules.small_orbit)
     pi[Q_CONTOUR_CIRCLE] = int(rules.contour_circle)

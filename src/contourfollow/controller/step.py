@@ -374,6 +374,20 @@ def clip(pf: np.ndarray, v: float, omega: float) -> tuple[float, float, bool]:
 
 
 @njit(cache=True)
+def protective_zone(pf: np.ndarray, pi: np.ndarray, n: int, xy: np.ndarray, v: float, w: float) -> tuple[int, float]:
+    """``(what, free)``: the length (m) the footprint can drive along the command's arc and still stop the margin
+    short of what it would touch, and whether the command may keep its speed (PROTECT_NONE), must slow to what stops within it
+    (PROTECT_SLOW) or must stop (PROTECT_STOP: below ``protect.min_speed_mps``) (ProtectiveZoneParams)."""
+    if not pi[Q_PROTECT] or not v > 0.0:
+        return PROTECT_NONE, math.inf
+    free = free_along_arc(n, xy, v, w, pf[P_FOOTPRINT]) - pf[P_PROTECT_MARGIN]
+    allowed = stopping_speed(free, pf[P_ACCEL], pf[P_DT])
+    if allowed >= v:
+        return PROTECT_NONE, free
+    return (PROTECT_STOP if allowed < pf[P_PROTECT_MIN_V] else PROTECT_SLOW), free
+
+
+@njit(cache=True)
 def step(
     pf: np.ndarray,
     pi: np.ndarray,
@@ -552,6 +566,12 @@ def step(
         v *= max(0.0, 1.0 - (t - sf[S_LAST_VALID_S]) / pf[P_SCAN_TIMEOUT])
     if pi[Q_GOVERN] and si[T_SUP_MODE] == CIRCLE and v > 0.0:  # the speed governor (rules.speed_governor)
         v = min(v, stopping_speed(free_along_arc(n, xy, v, w, pf[P_GUARD_LAT]), pf[P_ACCEL], pf[P_DT]))
+    protect, free = protective_zone(pf, pi, n, xy, v, w)
+    if protect == PROTECT_STOP:
+        v = w = 0.0
+    elif protect == PROTECT_SLOW:
+        w *= stopping_speed(free, pf[P_ACCEL], pf[P_DT]) / v
+        v = stopping_speed(free, pf[P_ACCEL], pf[P_DT])
     if has_est and si[T_SUP_MODE] == WF and not lost_now:
         sf[S_LAST_D_ERR] = est[E_D_ERR]
     sf[S_T_PREV] = t
@@ -567,6 +587,9 @@ def step(
     oi[R_HAS_EST], oi[R_HAS_OBS] = has_est, 1
     oi[R_REASON], oi[R_REASON_ARG] = si[T_SUP_REASON], si[T_SUP_REASON_ARG]
     oi[R_WALL_LOST], oi[R_WALL_FOUND], oi[R_GUARD_HIT] = lost, found, hit
+    oi[R_PROTECT], of[O_PROTECT_FREE] = protect, free
+    if protect == PROTECT_STOP:  # the behaviour is kept for when the zone is clear again
+        oi[R_MODE], oi[R_REASON], oi[R_REASON_ARG] = STOPPED, W_PROTECT_STOP, int(round(1000.0 * max(free, 0.0)))
     if want_obs:
         ob[B_PX, :nl], ob[B_PY, :nl], ob[B_CHORD, :nl], ob[B_ANGLE, :nl] = px, py, chord, angles
 

@@ -146,9 +146,11 @@ def run(
     odom = build_dataclass(OdometryModel, scenario.odometry, f"{scenario.source}: odometry")
     if fparams.v_mps > robot.v_max_mps:
         raise InputError(f"speed {fparams.v_mps} m/s exceeds the robot's v_max_mps {robot.v_max_mps}")
-    # the controller is told the simulated robot's deceleration (its speed governor: RobotLimits)
+    # the controller is told the simulated robot's deceleration (its speed governor: RobotLimits) and footprint
     fparams = dataclasses.replace(
-        fparams, limits=dataclasses.replace(fparams.limits, accel_max_mps2=robot.accel_max_mps2)
+        fparams,
+        limits=dataclasses.replace(fparams.limits, accel_max_mps2=robot.accel_max_mps2),
+        protect=dataclasses.replace(fparams.protect, footprint_radius_m=robot.radius_m),
     )
     pose = pick_start(scenario, env, fparams, robot, seed, start)
     ctrl = controller if controller is not None else ContourFollower(fparams)

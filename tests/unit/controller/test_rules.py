@@ -50,6 +50,7 @@ NEUTRAL = {
     "loss_persistence": ("pi", L.Q_LOST_PERSIST, 0),
     "blind_hold": ("pi", L.Q_BLIND_HOLD, 0),
     "fill_perpendicular": ("pi", L.Q_FILL_D0, 0),
+    "protective_stop": ("pi", L.Q_PROTECT, 0),
     "small_orbit": ("pi", L.Q_SMALL_ORBIT, 0),
     "contour_circle": ("pi", L.Q_CONTOUR_CIRCLE, 0),
 }
