@@ -6,7 +6,13 @@ geometry (the nearest obstacle point on the followed side of the robot), never f
 *Settled* (``distance_error_m``): a wall-following sample counts once the transient after the switch into wall
 following is over: at least ``settle_min_s`` has passed since the switch, and the controller's own estimate of
 |d~| has come within ``settle_band_m`` at least once since the switch (a rule a real robot could apply too). The
-same statistics over all wall-following samples, transients included, are ``distance_error_all_m``.
+same statistics over all wall-following samples, transients included, are ``distance_error_all_m``, and the share
+of all recorded steps that are settled samples is ``settled_fraction`` (low when the robot keeps leaving the wall:
+a run that chatters between modes settles rarely, however well its few settled samples sit).
+
+``collisions`` counts contact onsets; ``collisions_robot_moving`` those the robot drove into (its own move over
+the step brought it towards what it touched) and ``collisions_robot_stopped`` those where an obstacle ran into a
+robot standing, turning on the spot or moving away (see :class:`~contourfollow.sim.result.RunResult`).
 """
 
 from __future__ import annotations
@@ -62,9 +68,12 @@ class Metrics:
     side: str
     collided: bool
     collisions: int
+    collisions_robot_moving: int
+    collisions_robot_stopped: int
     min_clearance_m: float
     distance_error_m: ErrorStats
     distance_error_all_m: ErrorStats
+    settled_fraction: float
     time_in_mode_s: dict[str, float]
     switches: int
     max_abs_omega_radps: float
@@ -174,9 +183,12 @@ def compute(
         side=side,
         collided=bool(result.collided),
         collisions=int(result.collisions),
+        collisions_robot_moving=int(result.collisions_robot_moving),
+        collisions_robot_stopped=int(result.collisions_robot_stopped),
         min_clearance_m=float(np.nanmin(result.clearance_m - result.radius_m)) if result.n_steps else math.nan,
         distance_error_m=ErrorStats.of(err[settled]),
         distance_error_all_m=ErrorStats.of(err[wf]),
+        settled_fraction=float(np.count_nonzero(settled) / settled.size) if settled.size else math.nan,
         time_in_mode_s=time_in_mode,
         switches=int(result.switch_t_s.size),
         max_abs_omega_radps=float(np.nanmax(np.abs(omega))) if omega.size else 0.0,

@@ -2,7 +2,8 @@
 
 One step of robot ``j`` at ``t = i dt``:
 
-* :func:`sense` -- clearance and contact (the time of first contact by bisection), the scan the controller gets:
+* :func:`sense` -- clearance and contact (the time of first contact by bisection; each contact onset counted as
+  the robot's own move into it or as something running into the robot), the scan the controller gets:
   cast from the laser's pose (of ``latency`` earlier, with the moving disc of then) in the laser's world (glass
   removed), noise and REP-117 coding, the scan faults; it records the true and odometry poses;
 * the controller: the compiled follower (:func:`contourfollow.sim._kctrl.control`, in :func:`run_steps`) or a
@@ -28,8 +29,9 @@ from numba import njit, prange
 
 from contourfollow.sim._kctrl import C_MODE, C_OMEGA, C_SAT, C_SIDE, C_V, control, directions, scratch
 from contourfollow.sim._kfaults import F_LAG, F_LATENCY, disc_at, lag, pose_at, remember, scan_faults, slip_keep
-from contourfollow.sim._kstep import cast_scan as cast_world
 from contourfollow.sim._kstep import (
+    APPROACH_MIN_MPS,
+    approach,
     clearance,
     code_range,
     contact_time,
@@ -39,13 +41,14 @@ from contourfollow.sim._kstep import (
     side_distance,
     unicycle,
 )
+from contourfollow.sim._kstep import cast_scan as cast_world
 
 
 @njit(cache=True)
 def sense(j, i, wd, ws, cfg, st, rng, fst, rec, scr):
     """Contact check and scan of robot ``j`` at step ``i`` (the ranges in ``scr[0][j]``, the stamp in ``st[10]``)."""
     dt, lid, beams, beam_cs, rob, odo, fp, stop = cfg
-    pose, odom, last_pose, v_prev, w_prev, in_contact, active, collisions, collision_t, n_rec, stamp, clear = st
+    pose, odom, last_pose, v_prev, w_prev, in_contact, active, collisions, collision_t, n_rec, stamp, clear, kinds = st
     ep, last_r, last_stamp, has_last, start, hist_t, hist_p, hist_v, hist_n = fst
     t = i * dt
     x, y, th = pose[j, 0], pose[j, 1], pose[j, 2]
@@ -54,6 +57,9 @@ def sense(j, i, wd, ws, cfg, st, rng, fst, rec, scr):
     contact = c_now < rob[4]
     if contact and not in_contact[j]:
         collisions[j] += 1
+        # the robot's own contact (kinds[j, 0]) or something ran into it (kinds[j, 1])
+        moved = approach(wd, disc, last_pose[j, 0], last_pose[j, 1], x, y) > APPROACH_MIN_MPS * dt
+        kinds[j, 0 if moved else 1] += 1
         if math.isnan(collision_t[j]):
             if i == 0:
                 collision_t[j] = 0.0
@@ -105,7 +111,7 @@ def act(j, i, slot, wd, cfg, st, rng, fst, rec, scr, cmd, kept):
     """Limits, records and motion of robot ``j`` at step ``i`` from its command row ``cmd[j]``; ``slot >= 0``: keep
     the scan's end-points in ``kept[j, slot]``."""
     dt, lid, beams, beam_cs, rob, odo, fp, stop = cfg
-    pose, odom, last_pose, v_prev, w_prev, in_contact, active, collisions, collision_t, n_rec, stamp, clear = st
+    pose, odom, last_pose, v_prev, w_prev, in_contact, active, collisions, collision_t, n_rec, stamp, clear, kinds = st
     ep, last_r, last_stamp, has_last, start, hist_t, hist_p, hist_v, hist_n = fst
     rf, pose_true, pose_odom, mode, side, saturated = rec
     t = i * dt
@@ -240,7 +246,7 @@ def run_steps_parallel(i0, i1, every, wd, ws, cfg, st, rng, fst, rec, scr, bank,
     w0, w1, w2, w3, w4, w5, w6, w7, w8, w9 = wd
     z0, z1, z2, z3, z4, z5, z6, z7, z8, z9 = ws
     c0, c1, c2, c3, c4, c5, c6, c7 = cfg
-    s0, s1, s2, s3, s4, s5, s6, s7, s8, s9, s10, s11 = st
+    s0, s1, s2, s3, s4, s5, s6, s7, s8, s9, s10, s11, s12 = st
     g0, g1, g2 = rng
     f0, f1, f2, f3, f4, f5, f6, f7, f8 = fst
     (r0, r1, r2, r3, r4, r5, r6, r7, r8, r9), p1, p2, p3, p4, p5 = rec
@@ -255,7 +261,7 @@ def run_steps_parallel(i0, i1, every, wd, ws, cfg, st, rng, fst, rec, scr, bank,
             (w0, w1, w2, w3, w4, w5, w6, w7, w8, w9),
             (z0, z1, z2, z3, z4, z5, z6, z7, z8, z9),
             (c0, c1, c2, c3, c4, c5, c6, c7),
-            (s0, s1, s2, s3, s4, s5, s6, s7, s8, s9, s10, s11),
+            (s0, s1, s2, s3, s4, s5, s6, s7, s8, s9, s10, s11, s12),
             (g0, g1, g2),
             (f0, f1, f2, f3, f4, f5, f6, f7, f8),
             ((r0, r1, r2, r3, r4, r5, r6, r7, r8, r9), p1, p2, p3, p4, p5),

@@ -5,7 +5,8 @@
 * :func:`odometry_input` -- the noisy, scaled command the odometry integrates;
 * :func:`code_range` -- noise and REP-117 coding of one beam;
 * :func:`clearance`, :func:`side_distance`, :func:`cast_scan` -- the world's queries for one robot, a moving disc
-  included; :func:`contact_time` -- the bisection for the moment of first contact within a step.
+  included; :func:`contact_time` -- the bisection for the moment of first contact within a step;
+  :func:`approach` -- how far a step's move went towards the nearest obstacle point (who moved into a contact).
 
 A world is the tuple ``(kind, safe, feat_r, feat_c, gf, segs, start, items, sf, si)`` made by
 :func:`contourfollow.sim.loop.world_arrays`: an occupancy grid (``kind`` GRID: padded ``safe``/feature arrays and
@@ -30,6 +31,11 @@ from contourfollow.sim._numba_kernels import nearest_one
 
 GRID, SEGMENTS, EMPTY = 0, 1, 2
 BISECT_ITERS = 30
+#: a contact is the robot's own when the robot's move over the step it began in went towards the touched obstacle
+#: faster than this, m/s: more than rounding, far less than any speed a controller commands
+APPROACH_MIN_MPS = 1e-3
+#: half the step of the central differences that give the direction to the nearest obstacle point, m
+GRAD_STEP_M = 1e-4
 _EPS = np.finfo(np.float64).eps
 
 
@@ -209,6 +215,24 @@ def contact_time(wd, disc, x, y, th, v, w, dt, radius):
         else:
             lo = mid
     return hi
+
+
+@njit(cache=True)
+def approach(wd, disc, x0: float, y0: float, x1: float, y1: float) -> float:
+    """How far the move from ``(x0, y0)`` to ``(x1, y1)`` went towards the obstacle nearest to ``(x1, y1)``, m.
+
+    The move's component along the unit vector from ``(x1, y1)`` to its nearest obstacle point (the clearance's
+    negative gradient, by central differences of ``GRAD_STEP_M``); positive: towards it. Where the clearance has
+    no clear slope there (the centre inside an obstacle), the drop of the clearance from ``(x0, y0)`` to
+    ``(x1, y1)`` with the world held as it is.
+    """
+    h = GRAD_STEP_M
+    gx = clearance(wd, disc, x1 + h, y1) - clearance(wd, disc, x1 - h, y1)
+    gy = clearance(wd, disc, x1, y1 + h) - clearance(wd, disc, x1, y1 - h)
+    g = math.hypot(gx, gy)
+    if g > h:  # a slope above 1/2 (it is 1 outside the obstacles)
+        return -((x1 - x0) * gx + (y1 - y0) * gy) / g
+    return clearance(wd, disc, x0, y0) - clearance(wd, disc, x1, y1)
 
 
 # --- row kernels behind the public numpy functions of robot.py and lidar.py ------------------------------------

@@ -107,7 +107,8 @@ def run(
     progress: Callable[[float], None] | None,
 ) -> dict[str, Any]:
     """Run the loop; returns the records (``rec``, ``pose_true``, ``pose_odom``, ``mode``, ``side``, ``saturated``),
-    ``n_rec``, ``collisions``, ``collision_t``, the switch ``events`` and the kept ``points`` of each robot."""
+    ``n_rec``, ``collisions`` (split into ``collisions_robot_moving`` and ``collisions_robot_stopped``),
+    ``collision_t``, the switch ``events`` and the kept ``points`` of each robot."""
     from numba.typed import List
 
     from contourfollow.sim import _kctrl
@@ -163,6 +164,7 @@ def run(
         np.zeros(n_rob, np.int64),
         np.zeros(n_rob),
         np.zeros(n_rob),
+        np.zeros((n_rob, 2), np.int64),  # contact onsets: the robot moved into it, something ran into the robot
     )
     h = fault.history_rows()
     fst = (
@@ -184,6 +186,8 @@ def run(
         n_rec=st[9],
         collisions=st[7],
         collision_t=st[8],
+        collisions_robot_moving=st[12][:, 0],
+        collisions_robot_stopped=st[12][:, 1],
         events=[[] for _ in range(n_rob)],
         points=[[] for _ in range(n_rob)],
     )

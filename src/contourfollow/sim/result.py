@@ -9,6 +9,8 @@ from typing import Any
 
 import numpy as np
 
+from contourfollow.errors import InputError
+
 # (column name, RunResult attribute, column of a 2D attribute or None, printf format)
 _CSV_COLUMNS: tuple[tuple[str, str, int | None, str], ...] = (
     ("t_s", "t_s", None, "%.6f"),
@@ -33,6 +35,8 @@ _CSV_COLUMNS: tuple[tuple[str, str, int | None, str], ...] = (
     ("saturated", "saturated", None, "%d"),
 )
 
+_SPLIT = ("collisions_robot_moving", "collisions_robot_stopped")  # absent from files written before the split
+
 
 @dataclass(frozen=True, eq=False)
 class RunResult:
@@ -45,7 +49,9 @@ class RunResult:
 
     Switch events are parallel arrays: at ``switch_t_s[j]`` the mode went from ``switch_from[j]`` to
     ``switch_to[j]`` (``Mode`` values) for ``switch_reason[j]``. ``collision_t_s`` is the first contact time,
-    refined inside the step by bisection (``NaN`` without a collision); ``collisions`` counts contact onsets.
+    refined inside the step by bisection (``NaN`` without a collision); ``collisions`` counts contact onsets, the
+    sum of ``collisions_robot_moving`` (the robot's own move over the step brought it towards what it touched) and
+    ``collisions_robot_stopped`` (an obstacle ran into a robot standing, turning on the spot or moving away).
     ``scan_points_xy`` holds world-frame laser end-points of every ``scan_points_every``-th scan (float32).
     """
 
@@ -71,6 +77,8 @@ class RunResult:
     switch_reason: tuple[str, ...]
     collided: bool
     collisions: int
+    collisions_robot_moving: int
+    collisions_robot_stopped: int
     collision_t_s: float
     scan_points_xy: np.ndarray
     dt_s: float
@@ -78,6 +86,12 @@ class RunResult:
     metadata: dict[str, Any] = field(default_factory=dict)
 
     def __post_init__(self) -> None:
+        parts = (self.collisions_robot_moving, self.collisions_robot_stopped)
+        if min(parts) < 0 or sum(parts) != self.collisions:
+            raise InputError(
+                f"collisions_robot_moving + collisions_robot_stopped of RunResult must be collisions "
+                f"({self.collisions}), each >= 0; got {parts[0]} + {parts[1]}"
+            )
         for f in fields(self):
             value = getattr(self, f.name)
             if isinstance(value, np.ndarray):
@@ -122,6 +136,9 @@ class RunResult:
         with np.load(path, allow_pickle=False) as z:
             kw: dict[str, Any] = {}
             for f in fields(cls):
+                if f.name in _SPLIT and f.name not in z.files:  # written before the split: every contact the robot's
+                    kw[f.name] = int(z["collisions"]) if f.name == "collisions_robot_moving" else 0
+                    continue
                 a = z[f.name]
                 if f.name == "metadata":
                     kw[f.name] = json.loads(str(a))
@@ -129,7 +146,7 @@ class RunResult:
                     kw[f.name] = tuple(str(s) for s in a)
                 elif f.name in ("collided",):
                     kw[f.name] = bool(a)
-                elif f.name == "collisions":
+                elif f.name in ("collisions", *_SPLIT):
                     kw[f.name] = int(a)
                 elif f.name in ("collision_t_s", "dt_s", "radius_m"):
                     kw[f.name] = float(a)

@@ -13,7 +13,10 @@ odometry (:mod:`contourfollow.sim._kfaults`); without faults nothing changes. Th
 (:mod:`contourfollow.sim._kloop`, driven by :mod:`contourfollow.sim.loop`); a controller that is a plain Python
 object is stepped between its compiled sensing and actuation phases.
 
-A robot whose disc touches geometry (clearance < radius) has collided; by default its run ends there.
+A robot whose disc touches geometry (clearance < radius) has collided; by default its run ends there. Each contact
+onset is the robot's own (``collisions_robot_moving``: its move over the step the contact began in went towards
+the touched obstacle, faster than 1 mm/s) or not (``collisions_robot_stopped``: the moving disc ran into a robot
+standing, turning on the spot or moving away).
 
 Randomness: ``seed`` makes a :class:`numpy.random.SeedSequence`; robot ``j`` of a batch uses child ``j`` (split into
 a lidar and an odometry stream), so robot 0 of :func:`simulate_batch` reproduces :func:`simulate` with the same seed.
@@ -232,6 +235,7 @@ def simulate_batch(
     floats, pose_true, pose_odom, mode, side, saturated = out["rec"]
     rec = dict(zip(loop.REC_NAMES, floats, strict=True))
     n_rec, collisions, collision_t = out["n_rec"], out["collisions"], out["collision_t"]
+    moving, stopped = out["collisions_robot_moving"], out["collisions_robot_stopped"]
     results = []
     for j in range(n_rob):
         m = int(n_rec[j])
@@ -261,6 +265,8 @@ def simulate_batch(
                 switch_reason=tuple(e[3] for e in ev),
                 collided=bool(collisions[j] > 0),
                 collisions=int(collisions[j]),
+                collisions_robot_moving=int(moving[j]),
+                collisions_robot_stopped=int(stopped[j]),
                 collision_t_s=float(collision_t[j]),
                 scan_points_xy=pts,
                 dt_s=float(dt_s),

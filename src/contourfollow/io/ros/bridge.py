@@ -32,6 +32,7 @@ import numpy as np
 from contourfollow.errors import InputError
 from contourfollow.io import rosmsg
 from contourfollow.scenarios import Scenario, build_dataclass, runner
+from contourfollow.sim._kstep import APPROACH_MIN_MPS
 from contourfollow.sim.lidar import LidarParams, simulate_scans, to_scan
 from contourfollow.sim.result import RunResult
 from contourfollow.sim.robot import OdometryModel, RobotParams, advance_odometry, integrate_unicycle, limit_command
@@ -141,6 +142,8 @@ class BridgeCore:
         self.cmd_fresh = False  # a command arrived since the last tick
         self.status: dict[str, Any] = {}
         self.collisions = 0
+        self.collisions_robot_moving = 0  # the robot moved into the contact (the world holds still here)
+        self._clear_before = math.nan  # the clearance of the tick before, m
         self.collision_t_s = math.nan
         self._in_contact = False
         self.fresh_ticks = 0  # ticks whose command answered the previous scan
@@ -191,9 +194,13 @@ class BridgeCore:
         contact = clear < self.robot.radius_m
         if contact and not self._in_contact:
             self.collisions += 1
+            # a still world: a contact is the robot's own when its last move took clearance away
+            if self._clear_before - clear > APPROACH_MIN_MPS * self.dt_s:
+                self.collisions_robot_moving += 1
             if math.isnan(self.collision_t_s):
                 self.collision_t_s = t
         self._in_contact = contact
+        self._clear_before = clear
         if self.cmd_fresh:
             self.fresh_ticks += 1
         cmd = self.cmd
@@ -270,6 +277,8 @@ class BridgeCore:
             switch_reason=tuple("" for _ in change),
             collided=self.collisions > 0,
             collisions=self.collisions,
+            collisions_robot_moving=self.collisions_robot_moving,
+            collisions_robot_stopped=self.collisions - self.collisions_robot_moving,
             collision_t_s=self.collision_t_s,
             scan_points_xy=np.zeros((0, 2), np.float32),
             dt_s=self.dt_s,
@@ -439,6 +448,8 @@ def _write_outputs(core: BridgeCore, record: Path | None, bag: Path | None, say:
             "duration_s": result.duration_s,
             "steps": result.n_steps,
             "collisions": m.collisions,
+            "collisions_robot_moving": m.collisions_robot_moving,
+            "collisions_robot_stopped": m.collisions_robot_stopped,
             "settled_p95_m": m.distance_error_m.p95,
             "settled_p95_limit_m": runner.settled_p95_limit_m(out),
             "path_length_m": m.path_length_m,
