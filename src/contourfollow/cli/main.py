@@ -246,12 +246,18 @@ def param_overrides(items: Sequence[str] | None) -> dict[str, Any]:
 
 
 def _with_acceptance(out: Any, duration_s: float | None) -> Any:
-    """The run with its scenario's acceptance verdict in the metrics (``acceptance``: passed, failures, and whether
-    progress was judged: not when ``--duration`` cut the run short of the scenario's duration)."""
+    """The run with its scenario's acceptance verdict in the metrics (``acceptance``: passed, failures, the
+    :class:`~contourfollow.scenarios.Acceptance` fields they failed, and whether progress was judged: not when
+    ``--duration`` cut the run short of the scenario's duration)."""
     from contourfollow.scenarios import runner
 
     fails = runner.judged_failures(out, duration_s)
-    verdict = {"passed": not fails, "failures": fails, "progress_judged": runner.progress_judged(out, duration_s)}
+    verdict = {
+        "passed": not fails,
+        "failures": fails,
+        "criteria_failed": [what for what, msg in runner.acceptance_failures(out) if msg in fails],
+        "progress_judged": runner.progress_judged(out, duration_s),
+    }
     return _with_extra(out, "acceptance", verdict)
 
 

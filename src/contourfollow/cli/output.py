@@ -103,6 +103,12 @@ def _mm(stats: ErrorStats) -> str:
     return f"{1e3 * stats.mean:.1f} / {1e3 * stats.p95:.1f} / {1e3 * stats.max:.1f} mm  (n = {stats.n})"
 
 
+def _share(fraction: float, n_steps: int) -> str:
+    if not math.isfinite(fraction):
+        return "n/a"
+    return f"{100.0 * fraction:.2f} % of steps ({round(fraction * n_steps)} of {n_steps})"
+
+
 def _num(value: float, fmt: str, unit: str) -> str:
     return f"{value:{fmt}} {unit}" if math.isfinite(value) else "n/a"
 
@@ -118,10 +124,15 @@ def summary_rows(
         ("duration", f"{m.duration_s:g} s"),
         ("side", m.side),
         ("desired distance", f"{d_des_m:g} m"),
-        ("collided", f"{'yes' if m.collided else 'no'} ({m.collisions} collision{'s' if m.collisions != 1 else ''})"),
+        (
+            "collided",
+            f"{'yes' if m.collided else 'no'} ({m.collisions} collision{'s' if m.collisions != 1 else ''}: "
+            f"{m.collisions_robot_moving} robot moving, {m.collisions_robot_stopped} robot stopped)",
+        ),
         ("min clearance", _num(m.min_clearance_m, ".3f", "m")),
         ("settled error mean/p95/max", _mm(m.distance_error_m)),
         ("all wall-following error mean/p95/max", _mm(m.distance_error_all_m)),
+        ("settled share", _share(m.settled_fraction, n_steps)),
         ("time wall following", f"{t.get('wall_following', 0.0):.1f} s"),
         ("time re-orientation", f"{t.get('reorientation', 0.0):.1f} s"),
         ("time circle", f"{t.get('circle', 0.0):.1f} s"),

@@ -11,13 +11,17 @@ A scenario file (``scenarios/*.yaml`` here, or the user's own) has the keys::
     controller: {preset: NAME, ...FollowerParams fields}
     robot: {...RobotParams fields}   lidar: {...LidarParams fields}   odometry: {...OdometryModel fields}
     lap_centre: [x, y]            # optional: laps are counted around it
-    acceptance: {settled_p95_max_m, collisions_max, min_laps, reach: [x, y, radius], return_to: [x, y, radius],
-                 min_path_fraction, max_idle_s}
+    acceptance: {settled_p95_max_m, collisions_max, min_settled_fraction, all_p95_max_m, min_laps,
+                 reach: [x, y, radius], return_to: [x, y, radius], min_path_fraction, max_idle_s}
     faults: {dropout: 0.1, latency: {latency_s: 0.2}, ...}   # optional: sensor and robot faults (sim.faults)
 
-``acceptance.settled_p95_cells`` adds that many cells of the map to ``settled_p95_max_m``. A ROS map_server YAML
-given instead of a scenario runs with the :data:`MAP_DEFAULTS` (0.3 m/s, 0.4 m, auto start, 600 s; accepted when
-settled p95 < 50 mm + one cell, path >= 60 % of v t, never 60 s without moving 1 m).
+``acceptance.settled_p95_cells`` adds that many cells of the map to ``settled_p95_max_m``. ``collisions_max``
+bounds the collisions the robot drove into (``collisions_robot_moving``; one where an obstacle ran into it is
+reported, not held against the controller). ``min_settled_fraction`` and ``all_p95_max_m`` (defaults in
+:class:`Acceptance`) judge the whole run: the share of steps that are settled wall following, and the p95 of the
+distance error over all wall-following samples, transients included. A ROS map_server YAML given instead of a
+scenario runs with the :data:`MAP_DEFAULTS` (0.3 m/s, 0.4 m, auto start, 600 s; accepted when settled p95 < 50 mm
++ one cell, settled share >= 2.5 %, path >= 60 % of v t, never 60 s without moving 1 m).
 Unknown keys are errors that name the file and the key and suggest the closest known one.
 """
 
@@ -63,22 +67,62 @@ _ACCEPT_KEYS = (
     "max_idle_s",
     "idle_distance_m",
     "settled_p95_cells",
+    "min_settled_fraction",
+    "all_p95_max_m",
 )
 
 
 @dataclass(frozen=True)
 class Acceptance:
-    """Thresholds a scenario's runs must meet (checked by the scenario tests)."""
+    """Thresholds a scenario's runs must meet (checked by :func:`contourfollow.scenarios.runner.check_acceptance`).
+
+    ``min_settled_fraction`` and ``all_p95_max_m`` hold a run to its whole length, so that a few settled samples
+    cannot pass a run that chatters between modes. Their defaults come from the no-fault runs of the paper's eight
+    scenarios (10 seeds each) and of the building maps (20 seeds each), which all pass them:
+
+    * ``min_settled_fraction`` 0.3: those paper runs have 0.61 (office) to 0.99 (near-circle) of their steps
+      settled; a run of the office at 1 m/s that switches 451 times in 320 s has 0.0003. The maps, where doors and
+      furniture keep interrupting the walls, have 0.056 to 0.45 and are held to 0.025 (:data:`MAP_DEFAULTS`).
+    * ``all_p95_max_m`` 0.2 m: the p95 of the error over all wall-following samples is 0.12 m at most (the
+      straight wall, whose start is 0.3 m off on purpose), 0.07 m on the other paper scenarios and 0.09 m on the
+      maps; that office run at 1 m/s has 0.35 m.
+    """
 
     settled_p95_max_m: float = 0.05
     settled_p95_cells: float = 0.0  # added to settled_p95_max_m, in cells of the map (0 for segment worlds)
-    collisions_max: int = 0
+    collisions_max: int = 0  # collisions the robot drove into (collisions_robot_moving)
+    min_settled_fraction: float = 0.3  # share of all steps that are settled wall-following samples
+    all_p95_max_m: float | None = 0.2  # p95 of the error over all wall-following samples (None: not judged)
     min_laps: float | None = None
     reach: tuple[float, float, float] | None = None  # (x, y, radius): reached at some time
     return_to: tuple[float, float, float] | None = None  # reached after ``reach``
     min_path_fraction: float | None = None  # path length >= this * v * duration
     max_idle_s: float | None = None  # never this long without moving idle_distance_m
     idle_distance_m: float = 1.0
+
+    def __post_init__(self) -> None:
+        _number(self, "settled_p95_max_m", 0.0)
+        _number(self, "settled_p95_cells", 0.0)
+        value = self.collisions_max
+        if isinstance(value, bool) or not isinstance(value, int) or value < 0:
+            raise InputError(f"collisions_max of acceptance must be an integer >= 0; got {value!r}")
+        _number(self, "min_settled_fraction", 0.0, 1.0)
+        _number(self, "all_p95_max_m", 0.0, optional=True)
+        _number(self, "min_laps", 0.0, optional=True)
+        _number(self, "min_path_fraction", 0.0, optional=True)
+        _number(self, "max_idle_s", 0.0, optional=True)
+        _number(self, "idle_distance_m", 0.0)
+
+
+def _number(acc: Acceptance, name: str, lo: float, hi: float = math.inf, optional: bool = False) -> None:
+    """Check that field ``name`` of ``acc`` is a finite number in ``[lo, hi]`` (or None when ``optional``)."""
+    value = getattr(acc, name)
+    if value is None and optional:
+        return
+    ok = not isinstance(value, bool) and isinstance(value, (int, float)) and math.isfinite(value)
+    if not (ok and lo <= value <= hi):
+        span = f"in [{lo:g}, {hi:g}]" if math.isfinite(hi) else f">= {lo:g}"
+        raise InputError(f"{name} of acceptance must be a number {span}{' or null' if optional else ''}; got {value!r}")
 
 
 @dataclass(frozen=True)
@@ -113,7 +157,13 @@ MAP_DEFAULTS: dict[str, Any] = {
     "v_mps": 0.3,
     "d_des_m": 0.4,
     "seeds": 5,
-    "acceptance": {"settled_p95_max_m": 0.05, "settled_p95_cells": 1.0, "min_path_fraction": 0.6, "max_idle_s": 60.0},
+    "acceptance": {
+        "settled_p95_max_m": 0.05,
+        "settled_p95_cells": 1.0,
+        "min_settled_fraction": 0.025,  # see Acceptance: the maps' no-fault runs have 0.056 and more
+        "min_path_fraction": 0.6,
+        "max_idle_s": 60.0,
+    },
 }
 
 
@@ -248,11 +298,19 @@ def _from_dict(data: dict[str, Any], path: Path) -> Scenario:
         lap_centre=cast("tuple[float, float]", _tuple(data["lap_centre"], 2, "lap_centre", path))
         if "lap_centre" in data
         else None,
-        acceptance=Acceptance(**acc_kw),
+        acceptance=_acceptance(acc_kw, path),
         unavailable=unavailable,
         seeds=int(data.get("seeds", 10)),
         faults=FaultSet.parse(data.get("faults"), f"{path}: faults"),
     )
+
+
+def _acceptance(kw: dict[str, Any], source: Path) -> Acceptance:
+    """:class:`Acceptance` from a scenario file's ``acceptance`` mapping; a bad value names the file."""
+    try:
+        return Acceptance(**kw)
+    except InputError as exc:
+        raise InputError(f"{source}: {exc}") from None
 
 
 def _resolve_map(text: str, scenario_path: Path) -> tuple[Path, str | None]:

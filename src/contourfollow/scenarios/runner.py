@@ -194,11 +194,25 @@ def pick_start(
     return auto_start(env, rng, params.d_des_m, side, robot.radius_m)
 
 
+#: the acceptance criteria (:class:`~contourfollow.scenarios.Acceptance` fields) that judge progress
+PROGRESS_CRITERIA = ("min_laps", "reach", "return_to", "min_path_fraction", "max_idle_s")
+#: the acceptance failures that say the run was not accurate, by how their message starts ("settled distance
+#: error p95 ...", "settled share ...", "wall-following distance error p95 ...")
+_ACCURACY_PREFIXES = ("settled", "wall-following")
+
+
 def failure_kinds(fails: Sequence[str]) -> list[str]:
-    """What acceptance failures say broke, in order: ``collision``, ``accuracy`` (settled p95) or ``progress``."""
+    """What acceptance failures say broke, in order: ``collision``, ``accuracy`` (settled p95, settled share,
+    wall-following p95) or ``progress``."""
     kinds = []
     for f in fails:
-        kind = "collision" if f.startswith("collisions") else "accuracy" if f.startswith("settled") else "progress"
+        kind = (
+            "collision"
+            if f.startswith("collisions")
+            else "accuracy"
+            if f.startswith(_ACCURACY_PREFIXES)
+            else "progress"
+        )
         if kind not in kinds:
             kinds.append(kind)
     return kinds
@@ -219,42 +233,81 @@ def judged_failures(out: RunOutput, duration_s: float | None, fails: Sequence[st
 
 
 def check_acceptance(out: RunOutput) -> list[str]:
-    """The scenario's acceptance thresholds this run failed (empty when it passed)."""
+    """The scenario's acceptance thresholds this run failed (empty when it passed), one message each."""
+    return [message for _, message in acceptance_failures(out)]
+
+
+def acceptance_failures(out: RunOutput) -> list[tuple[str, str]]:
+    """``(criterion, message)`` of each acceptance threshold this run failed: the criterion is the
+    :class:`~contourfollow.scenarios.Acceptance` field (``collisions_max``, ``settled_p95_max_m``,
+    ``min_settled_fraction``, ``all_p95_max_m``, ``min_laps``, ``reach``, ``return_to``, ``min_path_fraction``,
+    ``max_idle_s``), the message says what was measured against what."""
     acc, m, r = out.scenario.acceptance, out.metrics, out.result
-    fails = []
-    if m.collisions > acc.collisions_max:
-        fails.append(f"collisions {m.collisions} > {acc.collisions_max}")
+    fails: list[tuple[str, str]] = []
+    if m.collisions_robot_moving > acc.collisions_max:
+        fails.append(
+            (
+                "collisions_max",
+                f"collisions with the robot moving {m.collisions_robot_moving} > {acc.collisions_max} "
+                f"(and {m.collisions_robot_stopped} with the robot stopped, hit by a moving obstacle)",
+            )
+        )
     p95 = m.distance_error_m.p95
     limit = settled_p95_limit_m(out)
     if math.isnan(p95):  # every sample is in a transient or outside wall following
         fails.append(
-            f"settled distance error p95 undefined: no settled sample (the robot never settled on a "
-            f"wall; limit {limit:.4f} m)"
+            (
+                "settled_p95_max_m",
+                f"settled distance error p95 undefined: no settled sample (the robot never settled on a "
+                f"wall; limit {limit:.4f} m)",
+            )
         )
     elif not p95 <= limit:
-        fails.append(f"settled distance error p95 {p95:.4f} m > {limit:.4f} m")
+        fails.append(("settled_p95_max_m", f"settled distance error p95 {p95:.4f} m > {limit:.4f} m"))
+    share = m.settled_fraction
+    if not share >= acc.min_settled_fraction:
+        fails.append(
+            (
+                "min_settled_fraction",
+                f"settled share {share:.4f} < {acc.min_settled_fraction:g} ({round(share * r.n_steps)} of "
+                f"{r.n_steps} steps settled wall following; {m.switches} mode switches)",
+            )
+        )
+    all_p95 = m.distance_error_all_m.p95
+    if acc.all_p95_max_m is not None and not all_p95 <= acc.all_p95_max_m:
+        what = "undefined: no wall-following sample" if math.isnan(all_p95) else f"{all_p95:.4f} m"
+        fails.append(
+            (
+                "all_p95_max_m",
+                f"wall-following distance error p95 (transients included) {what} > {acc.all_p95_max_m:.4f} m",
+            )
+        )
     if acc.min_laps is not None and not (m.laps >= acc.min_laps):
-        fails.append(f"laps {m.laps:.2f} < {acc.min_laps}")
+        fails.append(("min_laps", f"laps {m.laps:.2f} < {acc.min_laps}"))
     xy = r.pose_true[:, :2]
     reach_i = None
     if acc.reach is not None:
         hit = np.flatnonzero(np.hypot(xy[:, 0] - acc.reach[0], xy[:, 1] - acc.reach[1]) <= acc.reach[2])
         if hit.size == 0:
-            fails.append(f"never reached ({acc.reach[0]}, {acc.reach[1]})")
+            fails.append(("reach", f"never reached ({acc.reach[0]}, {acc.reach[1]})"))
         else:
             reach_i = int(hit[0])
     if acc.return_to is not None:
         tail = xy[reach_i:] if reach_i is not None else xy[:0]
         if not np.any(np.hypot(tail[:, 0] - acc.return_to[0], tail[:, 1] - acc.return_to[1]) <= acc.return_to[2]):
-            fails.append(f"never returned to ({acc.return_to[0]}, {acc.return_to[1]}) after the reach point")
+            fails.append(
+                ("return_to", f"never returned to ({acc.return_to[0]}, {acc.return_to[1]}) after the reach point")
+            )
     if acc.min_path_fraction is not None:
         need = acc.min_path_fraction * out.params.v_mps * r.duration_s
         if m.path_length_m < need:
-            fails.append(f"path length {m.path_length_m:.1f} m < {need:.1f} m")
+            fails.append(("min_path_fraction", f"path length {m.path_length_m:.1f} m < {need:.1f} m"))
     if acc.max_idle_s is not None:
         idle = longest_idle_s(r, acc.idle_distance_m)
         if idle > acc.max_idle_s:
-            fails.append(f"{idle:.0f} s without moving {acc.idle_distance_m:g} m (limit {acc.max_idle_s:g} s)")
+            fails.append(
+                ("max_idle_s", f"{idle:.0f} s without moving {acc.idle_distance_m:g} m (limit {acc.max_idle_s:g} s)")
+            )
     return fails
 
 

@@ -1,5 +1,5 @@
 """Who moved into a contact: the robot (``collisions_robot_moving``) or an obstacle that ran into it
-(``collisions_robot_stopped``), in the compiled loop, the result and the metrics."""
+(``collisions_robot_stopped``), in the compiled loop, the result, the metrics and the acceptance."""
 
 from __future__ import annotations
 
@@ -11,7 +11,7 @@ import pytest
 from contourfollow.errors import InputError
 from contourfollow.evaluation.metrics import compute
 from contourfollow.scenarios import load
-from contourfollow.scenarios.runner import run
+from contourfollow.scenarios.runner import check_acceptance, failure_kinds, run
 from contourfollow.sim import PERFECT_ODOMETRY, RobotParams, RunResult, Segment, build_world, simulate
 from contourfollow.sim.faults import FaultSet
 from contourfollow.types import Command, Mode, Pose2D, Scan, Side, Status
@@ -88,6 +88,31 @@ def test_the_compiled_follower_rear_ended_by_a_faster_disc_is_counted_as_stopped
     assert (r.collisions, r.collisions_robot_moving, r.collisions_robot_stopped) == (1, 0, 1)
     assert 4.0 < r.collision_t_s < 8.0 and r.v_applied_mps[-2] > 0.1  # caught up while driving on
     assert (m.collisions, m.collisions_robot_moving, m.collisions_robot_stopped) == (1, 0, 1)
+    assert "collision" not in failure_kinds(check_acceptance(out))  # hit from behind: not the controller's failure
+
+
+@pytest.mark.parametrize(
+    ("disc_mps", "moving", "stopped", "collision_fails"),
+    [
+        # slow: the robot sees it, stops and turns on the spot; the disc runs into the robot standing
+        (0.3, 0, 1, []),
+        # fast: the robot is still braking (0.1 m/s over the last step) when they meet; its own collision
+        (
+            1.0,
+            1,
+            0,
+            ["collisions with the robot moving 1 > 0 (and 0 with the robot stopped, hit by a moving obstacle)"],
+        ),
+    ],
+)
+def test_only_a_collision_the_robot_drove_into_fails_the_acceptance(
+    disc_mps: float, moving: int, stopped: int, collision_fails: list[str]
+) -> None:
+    disc = _disc(disc_mps, [[6.0, 0.5], [-40.0, 0.5]])  # head-on along the robot's line
+    out = run(load("straight-wall"), 0, duration_s=30.0, faults=disc)
+    m = out.metrics
+    assert (m.collisions, m.collisions_robot_moving, m.collisions_robot_stopped) == (1, moving, stopped)
+    assert [f for f in check_acceptance(out) if f.startswith("collisions")] == collision_fails
 
 
 def test_the_split_must_add_up_to_the_collisions(tmp_path) -> None:  # type: ignore[no-untyped-def]

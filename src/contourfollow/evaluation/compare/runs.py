@@ -24,7 +24,6 @@ import numpy as np
 
 from contourfollow.errors import InputError
 from contourfollow.evaluation.baselines import make_controller
-from contourfollow.evaluation.metrics import ErrorStats
 from contourfollow.io.inputs import did_you_mean
 from contourfollow.scenarios import Scenario, build_dataclass, builtin_names, load, runner
 from contourfollow.sim.grid import SHIPPED_MAPS, shipped_map
@@ -129,12 +128,8 @@ def at_speed(scenario: Scenario, speed: str, duration_s: float | None = None) ->
 
 def progress_failures(out: runner.RunOutput) -> list[str]:
     """The scenario's progress checks this run failed (laps, reach, return, path fraction, idle): the acceptance of
-    :func:`runner.check_acceptance` without its error and collision thresholds."""
-    neutral = dataclasses.replace(out.metrics, collisions=0, distance_error_m=ErrorStats(0.0, 0.0, 0.0, 0.0, 0))
-    acc = dataclasses.replace(out.scenario.acceptance, settled_p95_max_m=0.0, collisions_max=0)
-    return runner.check_acceptance(
-        dataclasses.replace(out, metrics=neutral, scenario=dataclasses.replace(out.scenario, acceptance=acc))
-    )
+    :func:`runner.check_acceptance` without its error, settled-share and collision thresholds."""
+    return [msg for what, msg in runner.acceptance_failures(out) if what in runner.PROGRESS_CRITERIA]
 
 
 def track_p95_m(out: runner.RunOutput) -> float:
@@ -159,6 +154,8 @@ def record(out: runner.RunOutput, controller: str, scenario: str, speed: str, ke
         "duration_s": m.duration_s,
         "collided": m.collided,
         "collisions": m.collisions,
+        "collisions_robot_moving": m.collisions_robot_moving,
+        "collisions_robot_stopped": m.collisions_robot_stopped,
         "settled_mean_m": m.distance_error_m.mean,
         "settled_p95_m": m.distance_error_m.p95,
         "settled_max_m": m.distance_error_m.max,
