@@ -88,6 +88,15 @@ def _rec(controller: str, seed: int, p95: float | None, collided: bool = False, 
     }
 
 
+def test_the_table_splits_the_collisions_by_who_moved() -> None:
+    hit = {**_rec("a", 0, None, collided=True), "collisions_robot_moving": 0, "collisions_robot_stopped": 1}
+    own = {**_rec("a", 1, None, collided=True), "collisions_robot_moving": 1, "collisions_robot_stopped": 0}
+    (row,) = table.aggregate([hit, own, _rec("a", 2, 0.01)], ["box"], ["paper"], ["a"])
+    assert (row.collisions, row.collisions_robot_moving, row.collisions_robot_stopped) == (2, 1, 1)
+    assert table.HEADERS[3:5] == ("collided", "collisions moving/stopped")
+    assert table.cells(row)[3:5] == ["2/3", "1/1"]
+
+
 def test_aggregate_takes_the_worst_seed_and_the_means() -> None:
     recs = [
         _rec("a", 0, 0.010),
@@ -103,7 +112,7 @@ def test_aggregate_takes_the_worst_seed_and_the_means() -> None:
     assert a.mode_fraction["wall_following"] == pytest.approx(0.6)
     assert a.saturated_fraction == pytest.approx(0.1) and a.domega_dt_radps2 == pytest.approx(2.0)
     assert a.failures == ("seed 2: collided",)
-    assert table.cells(a)[3:6] == ["1/3", "2/3", "10.0"]
+    assert table.cells(a)[3:7] == ["1/3", "1/0", "2/3", "10.0"]  # a record without the split: the robot's
     lines = table.where_it_stops(rows, ["paper"], ["a", "b"])
     assert lines[0] == "- **a** does not complete at the paper's speeds: box (1/3: collided 1)."
     assert lines[1] == "- **b** does not complete at the paper's speeds: box (1/1: laps 1.00 < 2.0)."

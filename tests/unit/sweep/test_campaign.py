@@ -228,3 +228,38 @@ def test_the_idle_failure_prints_its_numbers_alike_from_an_integer_or_a_float() 
         acc = dataclasses.replace(sc.acceptance, max_idle_s=idle_s, idle_distance_m=dist_m)
         out = run(dataclasses.replace(sc, acceptance=acc), 0, duration_s=10.0)  # 10 s at 0.15 m/s: 1.5 m
         assert [f for f in check_acceptance(out) if "without moving" in f] == ["10 s without moving 5 m (limit 1 s)"]
+
+
+def test_the_report_and_the_summary_split_the_collisions_by_who_moved() -> None:
+    from contourfollow.evaluation.sweep.report import group, markdown, summary_table
+
+    def row(seed: int, moving: int | None, stopped: int | None) -> dict:
+        r = {
+            "key": f"k{seed}",
+            "scenario": "s",
+            "variant": "default",
+            "fault": "moving_obstacle",
+            "fault_level": 0.2,
+            "is_default": 1,
+            "faults": "moving_obstacle=0.2",
+            "seed": seed,
+            "broke": int(bool(moving)),
+            "collided": int(bool(moving or stopped)),
+            "collisions": (moving or 0) + (stopped or 0),
+            "duration_s": 100.0,
+            "broke_by": "collision" if moving else "",
+            "distance_error_m__p95": 0.02,
+            "collided_with": "moving obstacle" if moving or stopped else "",
+        }
+        if moving is not None:  # a row recorded before the split has neither key
+            r.update(collisions_robot_moving=moving, collisions_robot_stopped=stopped)
+        return r
+
+    rows = [row(0, 0, 1), row(1, 1, 0), row(2, 0, 0), {**row(3, None, None), "collisions": 2, "collided": 1}]
+    g = group(rows)
+    assert (g.runs, g.collided, g.collisions_robot_moving, g.collisions_robot_stopped) == (4, 3, 3, 1)
+    header, lines = summary_table(rows)
+    assert header[4:6] == ["collisions", "moving/stopped"] and lines[0][4:6] == ["75 %", "3/1"]
+    text = markdown(rows, title="t", command="c", notes=[], plots=[])
+    assert "contacts: 3 with the robot moving, 1 with the robot stopped." in text
+    assert "| moving_obstacle | 0.2 | 4 | 3 | 3/1 | 1 | 0 | 0 | 20 | 20 |" in text  # broke: seed 1 only

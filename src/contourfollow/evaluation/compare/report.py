@@ -125,9 +125,11 @@ SCALING = (
 )
 
 COLUMN_NOTES = (
-    "- **collided**: runs with a collision (a run ends at its first contact); **completed**: runs without a collision "
-    "that passed the scenario's progress check (`Acceptance` in the scenario YAML, checked by "
-    "`runner.check_acceptance` without its error and collision thresholds).",
+    "- **collided**: runs with a collision (a run ends at its first contact); **collisions moving/stopped**: the "
+    "contacts the robot drove into / those where a moving obstacle ran into a robot standing, turning on the spot or "
+    "moving away (metrics.json `collisions_robot_moving`, `collisions_robot_stopped`); **completed**: runs without a "
+    "collision that passed the scenario's progress check (`Acceptance` in the scenario YAML, checked by "
+    "`runner.check_acceptance` without its error, settled-share and collision thresholds).",
     "- **settled mean/p95/max**: |true distance to the followed contour − d_des| over the samples each controller "
     "reports as settled wall following (metrics.json `distance_error_m`): the mean of the seeds' means, the worst "
     "seed's p95 and max. The PID and the wall-law-only baseline have no other mode, so their settled samples include "

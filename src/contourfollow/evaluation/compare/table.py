@@ -26,6 +26,8 @@ class Row:
     runs: int
     collided_runs: int
     collisions: int
+    collisions_robot_moving: int  # of ``collisions``: the robot drove into the obstacle
+    collisions_robot_stopped: int  # of ``collisions``: a moving obstacle ran into the robot
     completed_runs: int
     settled_mean_m: float
     settled_p95_m: float
@@ -57,6 +59,11 @@ def _mean(values: Sequence[float]) -> float:
 def _worst(values: Sequence[float]) -> float:
     a = _finite(values)
     return float(a.max()) if a.size else math.nan
+
+
+def _moving(rec: dict[str, Any]) -> int:
+    """The run's collisions with the robot moving (a record written before the split counts every one)."""
+    return int(rec.get("collisions_robot_moving", rec["collisions"]))
 
 
 def completed(rec: dict[str, Any]) -> bool:
@@ -93,6 +100,8 @@ def aggregate(
                         runs=len(rs),
                         collided_runs=sum(bool(r["collided"]) for r in rs),
                         collisions=sum(r["collisions"] for r in rs),
+                        collisions_robot_moving=sum(_moving(r) for r in rs),
+                        collisions_robot_stopped=sum(r["collisions"] - _moving(r) for r in rs),
                         completed_runs=sum(completed(r) for r in rs),
                         settled_mean_m=_mean([r["settled_mean_m"] for r in rs]),
                         settled_p95_m=_worst([r["settled_p95_m"] for r in rs]),
@@ -122,6 +131,7 @@ def _modes(f: dict[str, float]) -> str:
 #: (header, cell) of every column after scenario / speed / controller
 COLUMNS: tuple[tuple[str, Any], ...] = (
     ("collided", lambda r: f"{r.collided_runs}/{r.runs}"),
+    ("collisions moving/stopped", lambda r: f"{r.collisions_robot_moving}/{r.collisions_robot_stopped}"),
     ("completed", lambda r: f"{r.completed_runs}/{r.runs}"),
     ("settled mean (mm)", lambda r: _mm(r.settled_mean_m)),
     ("settled p95 (mm)", lambda r: _mm(r.settled_p95_m)),

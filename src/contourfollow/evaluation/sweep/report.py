@@ -1,9 +1,12 @@
 """What a sweep found: the summary table, per-fault statistics, the level where each fault starts to break a run,
 and the Markdown report (ROBUSTNESS.md is written by ``contourfollow sweep ... --report``, never by hand).
 
-A run *breaks* when it fails its scenario's acceptance: a collision, a settled distance-error p95 above the
-scenario's ``settled_p95_max_m`` (or no settled sample at all), or a progress failure (laps, reach / return,
-path length, idle time).
+A run *breaks* when it fails its scenario's acceptance: a collision the robot drove into, an accuracy failure (a
+settled distance-error p95 above the scenario's ``settled_p95_max_m`` or no settled sample at all, too small a
+share of settled steps, a wall-following p95 with transients above ``all_p95_max_m``), or a progress failure
+(laps, reach / return, path length, idle time). Collisions are counted twice over: the runs that collided, and
+their contacts split into those the robot drove into (``collisions_robot_moving``) and those where the moving
+obstacle ran into a robot standing, turning on the spot or moving away (``collisions_robot_stopped``).
 """
 
 from __future__ import annotations
@@ -27,6 +30,8 @@ class Group:
 
     runs: int
     collided: int
+    collisions_robot_moving: int  # contacts, summed over the runs
+    collisions_robot_stopped: int
     broke: int
     accuracy_fail: int
     progress_fail: int
@@ -46,6 +51,16 @@ class Group:
         return 1.0 - self.progress_fail / self.runs if self.runs else math.nan
 
 
+def _moving(row: Row) -> int:
+    """The run's contacts with the robot moving (a row recorded before the split counts every contact)."""
+    value = row.get("collisions_robot_moving")
+    return int((row.get("collisions") or 0) if value is None else value)
+
+
+def _stopped(row: Row) -> int:
+    return int(row.get("collisions_robot_stopped") or 0)
+
+
 def group(rows: Sequence[Row]) -> Group:
     p95 = np.array(
         [np.nan if r.get("distance_error_m__p95") is None else r["distance_error_m__p95"] for r in rows], float
@@ -54,6 +69,8 @@ def group(rows: Sequence[Row]) -> Group:
     return Group(
         runs=len(rows),
         collided=sum(1 for r in rows if r.get("collided")),
+        collisions_robot_moving=sum(_moving(r) for r in rows),
+        collisions_robot_stopped=sum(_stopped(r) for r in rows),
         broke=sum(1 for r in rows if r.get("broke")),
         accuracy_fail=sum(1 for r in rows if "accuracy" in (r.get("broke_by") or "")),
         progress_fail=sum(1 for r in rows if "progress" in (r.get("broke_by") or "")),
@@ -83,7 +100,18 @@ def _fault_name(fault: str) -> str:
 
 def summary_table(rows: Sequence[Row]) -> tuple[list[str], list[list[str]]]:
     """Header and rows of the end-of-sweep table: one line per (fault, level)."""
-    header = ["fault", "level", "default", "runs", "collisions", "broke", "completion", "p95 median mm", "p95 max mm"]
+    header = [
+        "fault",
+        "level",
+        "default",
+        "runs",
+        "collisions",
+        "moving/stopped",
+        "broke",
+        "completion",
+        "p95 median mm",
+        "p95 max mm",
+    ]
     lines = []
     for (fault, level, dflt), rs in sorted(by(rows, "fault", "fault_level", "is_default").items()):
         g = group(rs)
@@ -94,6 +122,7 @@ def summary_table(rows: Sequence[Row]) -> tuple[list[str], list[list[str]]]:
                 "yes" if dflt else "",
                 str(g.runs),
                 _pct(g.collision_rate),
+                f"{g.collisions_robot_moving}/{g.collisions_robot_stopped}",
                 _pct(g.broke_rate),
                 _pct(g.completion_rate),
                 _mm(g.p95_median_mm),
@@ -170,9 +199,16 @@ def plot_sweep(rows: Sequence[Row], out_dir: Any) -> list[Any]:
 
 def _cells(g: Group) -> str:
     return (
-        f"| {g.runs} | {g.collided} | {g.broke} | {g.accuracy_fail} | {g.progress_fail} | {_mm(g.p95_median_mm)} | "
-        f"{_mm(g.p95_max_mm)} |"
+        f"| {g.runs} | {g.collided} | {g.collisions_robot_moving}/{g.collisions_robot_stopped} | {g.broke} | "
+        f"{g.accuracy_fail} | {g.progress_fail} | {_mm(g.p95_median_mm)} | {_mm(g.p95_max_mm)} |"
     )
+
+
+#: the columns of :func:`_cells`
+_HEAD = (
+    "| runs | collisions | moving/stopped | broke | accuracy fails | progress fails | p95 median mm | p95 max mm |",
+    "|---|---|---|---|---|---|---|---|",
+)
 
 
 def markdown(
@@ -201,9 +237,13 @@ def markdown(
     lines += [f"- {n}" for n in notes]
     lines += [
         "",
-        "A run **breaks** when it fails its scenario's acceptance: a collision, a settled distance-error "
-        "p95 above the scenario's `settled_p95_max_m` (or no settled sample), or a progress failure (laps, "
-        "reach/return, path length, idle time). Rates are over scenarios x seeds.",
+        "A run **breaks** when it fails its scenario's acceptance: a collision the robot drove into, an accuracy "
+        "failure (a settled distance-error p95 above the scenario's `settled_p95_max_m` or no settled sample, a "
+        "share of settled steps below `min_settled_fraction`, a wall-following p95 with transients above "
+        "`all_p95_max_m`), or a progress failure (laps, reach/return, path length, idle time). **collisions** "
+        "counts the runs that collided; **moving/stopped** their contacts the robot drove into / those where the "
+        "moving obstacle ran into a robot standing, turning on the spot or moving away. Rates are over scenarios "
+        "x seeds.",
         "",
     ]
     durations = by(rows, "scenario")
@@ -238,8 +278,8 @@ def _variant_sections(rows: Sequence[Row], scenarios: Sequence[str], order: Sequ
         "",
         "## Variants (no faults)",
         "",
-        "| variant | runs | collisions | broke | accuracy fails | progress fails | p95 median mm | p95 max mm |",
-        "|---|---|---|---|---|---|---|---|",
+        "| variant " + _HEAD[0],
+        "|---" + _HEAD[1],
     ]
     lines += [f"| {v} " + _cells(group(groups[(v,)])) for v in order]
     lines += [
@@ -263,9 +303,11 @@ def _fault_sections(rows: Sequence[Row], faults: Sequence[str], scenarios: Seque
     hits = [r for r in dflt if r.get("collided")]
     lines += ["", "## Acceptance: collisions at the default fault levels", ""]
     if dflt:
+        g = group(dflt)
         lines.append(
             f"**{len(hits)} collisions in {len(dflt)} runs at the default levels"
-            f"{' (target: zero)' if hits else ' (target zero: met)'}.**"
+            f"{' (target: zero)' if hits else ' (target zero: met)'}; contacts: {g.collisions_robot_moving} with "
+            f"the robot moving, {g.collisions_robot_stopped} with the robot stopped.**"
         )
     for (scen, label), rs in sorted(by(hits, "scenario", "faults").items()):
         seeds_hit = ", ".join(str(r["seed"]) for r in sorted(rs, key=lambda r: r["seed"]))
@@ -274,10 +316,7 @@ def _fault_sections(rows: Sequence[Row], faults: Sequence[str], scenarios: Seque
             f"- {scen}, {label}: {len(rs)} of {len(by(dflt, 'scenario', 'faults')[(scen, label)])} seeds "
             f"({seeds_hit}){'; hit: ' + ', '.join(what) if what else ''}"
         )
-    head = (
-        "| runs | collisions | broke | accuracy fails | progress fails | p95 median mm | p95 max mm |",
-        "|---|---|---|---|---|---|---|",
-    )
+    head = _HEAD
     lines += ["", "| fault | default level " + head[0], "|---|---" + head[1]]
     for (fault, level), rs in sorted(by(dflt, "fault", "fault_level").items()):
         lines.append(f"| {fault} | {level:g} " + _cells(group(rs)))
