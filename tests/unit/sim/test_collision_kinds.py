@@ -53,6 +53,19 @@ def test_every_contact_onset_of_a_robot_driving_through_two_walls_is_its_own() -
     assert (r.collisions, r.collisions_robot_moving, r.collisions_robot_stopped) == (2, 2, 0)
 
 
+@pytest.mark.parametrize(("v_mps", "moving", "stopped"), [(0.5, 1, 0), (0.0, 0, 1)])
+def test_on_an_occupancy_grid_too(v_mps: float, moving: int, stopped: int) -> None:
+    from contourfollow.sim.grid import OccupancyGrid
+
+    occupied = np.zeros((100, 100), bool)  # 5 x 5 m of 0.05 m cells, walled by the outside
+    occupied[:, 80] = True  # a wall at x = 4.0 .. 4.05 m
+    grid = OccupancyGrid(occupied, 0.05)
+    disc = _disc(0.5, [[1.0, 4.5], [1.0, 0.5]])  # down x = 1 m, across where the robot stands when v = 0
+    r = simulate(grid, Constant(v_mps), Pose2D(1.0, 2.5, 0.0), duration_s=20, seed=0, robot=NO_LIMITS, faults=disc)
+    assert (r.collisions, r.collisions_robot_moving, r.collisions_robot_stopped) == (1, moving, stopped)
+    assert r.collision_t_s == pytest.approx(5.5 if v_mps else 3.1, abs=0.1)
+
+
 @pytest.mark.parametrize(
     ("v_mps", "omega_radps", "heading_rad", "moving", "stopped"),
     [
