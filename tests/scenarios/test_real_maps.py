@@ -2,7 +2,8 @@
 
 Acceptance, from each scenario's YAML, which holds the same settings as any bare map YAML
 (``scenarios.MAP_DEFAULTS``, nothing tuned to these maps): no collision; path length >= 60 % of v x time; never
-60 s without moving 1 m; settled distance error p95 below 50 mm plus one cell of the map.
+60 s without moving 1 m; settled distance error p95 below 50 mm plus one cell of the map; at least 2.5 % of the
+steps settled wall following; the p95 over all wall-following samples below 0.2 m.
 sri-kwing (GPL-2.0) is not shipped: it is read from ../shared (or $CONTOURFOLLOW_SHARED_DIR) and skipped without it.
 """
 
