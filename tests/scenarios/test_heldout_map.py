@@ -8,8 +8,8 @@ built from ``../shared/data/logs/intel-corrected.log.gz`` by
 ``contourfollow map-from-log`` (0.05 m cells, the command's default thresholds) into a temporary folder, and run as a
 bare map YAML, i.e. with ``scenarios.MAP_DEFAULTS`` (600 s, 0.3 m/s, 0.4 m, automatic seeded starts) and the same
 acceptance as ``test_real_maps.py``: no collision; path >= 60 % of v x time; never 60 s without moving 1 m; settled
-distance error p95 below 50 mm plus one cell; settled share >= 2.5 %; wall-following p95 < 0.2 m. The log is not shipped; without ``../shared`` (or
-``$CONTOURFOLLOW_SHARED_DIR``) these tests skip and say so.
+distance error p95 below 50 mm plus one cell; settled share >= 2.5 %; wall-following p95 < 0.2 m. The log is not
+shipped; without ``../shared`` (or ``$CONTOURFOLLOW_SHARED_DIR``) these tests skip and say so.
 """
 
 from __future__ import annotations

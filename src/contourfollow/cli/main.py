@@ -247,8 +247,8 @@ def param_overrides(items: Sequence[str] | None) -> dict[str, Any]:
 
 def _with_acceptance(out: Any, duration_s: float | None) -> Any:
     """The run with its scenario's acceptance verdict in the metrics (``acceptance``: passed, failures, the
-    :class:`~contourfollow.scenarios.Acceptance` fields they failed, and whether progress was judged: not when
-    ``--duration`` cut the run short of the scenario's duration)."""
+    :class:`~contourfollow.scenarios.Acceptance` fields they failed, and whether progress and the whole-run
+    criteria were judged: not when ``--duration`` cut the run short of the scenario's duration)."""
     from contourfollow.scenarios import runner
 
     fails = runner.judged_failures(out, duration_s)

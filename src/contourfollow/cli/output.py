@@ -150,7 +150,13 @@ def summary_rows(
     verdict = m.extra.get("acceptance")
     if verdict is not None:
         text = "passed" if verdict["passed"] else "FAILED: " + "; ".join(verdict["failures"])
-        rows.append(("acceptance", text + ("" if verdict["progress_judged"] else " (progress not judged: --duration)")))
+        rows.append(
+            (
+                "acceptance",
+                text
+                + ("" if verdict["progress_judged"] else " (progress and whole-run criteria not judged: --duration)"),
+            )
+        )
     rows += [(name, str(path)) for name, path in outputs]
     return rows
 

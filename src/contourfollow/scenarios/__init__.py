@@ -19,7 +19,8 @@ A scenario file (``scenarios/*.yaml`` here, or the user's own) has the keys::
 bounds the collisions the robot drove into (``collisions_robot_moving``; one where an obstacle ran into it is
 reported, not held against the controller). ``min_settled_fraction`` and ``all_p95_max_m`` (defaults in
 :class:`Acceptance`) judge the whole run: the share of steps that are settled wall following, and the p95 of the
-distance error over all wall-following samples, transients included. A ROS map_server YAML given instead of a
+distance error over all wall-following samples, transients included; like progress, they are judged on runs of
+the scenario's whole duration only (``runner.progress_judged``). A ROS map_server YAML given instead of a
 scenario runs with the :data:`MAP_DEFAULTS` (0.3 m/s, 0.4 m, auto start, 600 s; accepted when settled p95 < 50 mm
 + one cell, settled share >= 2.5 %, path >= 60 % of v t, never 60 s without moving 1 m).
 Unknown keys are errors that name the file and the key and suggest the closest known one.

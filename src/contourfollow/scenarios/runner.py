@@ -196,6 +196,8 @@ def pick_start(
 
 #: the acceptance criteria (:class:`~contourfollow.scenarios.Acceptance` fields) that judge progress
 PROGRESS_CRITERIA = ("min_laps", "reach", "return_to", "min_path_fraction", "max_idle_s")
+#: the criteria that need the scenario's whole duration (not judged on a run cut short: :func:`progress_judged`)
+WHOLE_RUN_CRITERIA = (*PROGRESS_CRITERIA, "min_settled_fraction", "all_p95_max_m")
 #: the acceptance failures that say the run was not accurate, by how their message starts ("settled distance
 #: error p95 ...", "settled share ...", "wall-following distance error p95 ...")
 _ACCURACY_PREFIXES = ("settled", "wall-following")
@@ -219,16 +221,21 @@ def failure_kinds(fails: Sequence[str]) -> list[str]:
 
 
 def progress_judged(out: RunOutput, duration_s: float | None) -> bool:
-    """Whether a run asked for ``duration_s`` can be judged on progress: not when that cuts it short of the
-    scenario's own duration (laps, reach and return, path length and idle time need the whole run)."""
+    """Whether a run asked for ``duration_s`` can be judged on progress and on the whole-run criteria: not when
+    that cuts it short of the scenario's own duration (laps, reach and return, path length and idle time need the
+    whole run, and the settled share and the wall-following p95 of a shortened run are mostly its first
+    transient)."""
     return duration_s is None or duration_s >= out.scenario.duration_s - 1e-9
 
 
 def judged_failures(out: RunOutput, duration_s: float | None, fails: Sequence[str] | None = None) -> list[str]:
-    """``fails`` (default: :func:`check_acceptance`), without the progress ones unless :func:`progress_judged`."""
-    fails = check_acceptance(out) if fails is None else list(fails)
+    """``fails`` (default: :func:`check_acceptance`), without those of :data:`WHOLE_RUN_CRITERIA` unless
+    :func:`progress_judged`."""
+    pairs = acceptance_failures(out)
+    fails = [message for _, message in pairs] if fails is None else list(fails)
     if not progress_judged(out, duration_s):
-        fails = [f for f in fails if failure_kinds([f]) != ["progress"]]
+        whole = {message for what, message in pairs if what in WHOLE_RUN_CRITERIA}
+        fails = [f for f in fails if f not in whole]
     return fails
 
 

@@ -97,18 +97,16 @@ def test_run_writes_outputs_and_summary(tmp_path, capsys: pytest.CaptureFixture[
     assert stderr == ""
     m = json.loads((out_dir / "metrics.json").read_text())
     assert m["scenario"] == "straight-wall" and m["seed"] == 3 and m["duration_s"] == 5.0
-    # 5 s is within the settling time and short of the scenario's 150 s: accuracy fails, progress is not judged;
-    # the start 0.3 m too far is all there is of the run: the wall-following p95 is that transient
+    # 5 s is within the settling time and short of the scenario's 150 s: the settled p95 fails; progress and the
+    # whole-run criteria are not judged (the 5 s are all approach from 0.3 m off: no settled step, p95 0.297 m)
     assert m["acceptance"] == {
         "passed": False,
         "progress_judged": False,
         "failures": [
             "settled distance error p95 undefined: no settled sample "
-            "(the robot never settled on a wall; limit 0.0200 m)",
-            "settled share 0.0000 < 0.3 (0 of 50 steps settled wall following; 2 mode switches)",
-            "wall-following distance error p95 (transients included) 0.2970 m > 0.2000 m",
+            "(the robot never settled on a wall; limit 0.0200 m)"
         ],
-        "criteria_failed": ["settled_p95_max_m", "min_settled_fraction", "all_p95_max_m"],
+        "criteria_failed": ["settled_p95_max_m"],
     }
     assert m["settled_fraction"] == 0.0 and m["distance_error_all_m"]["p95"] == pytest.approx(0.2970, abs=5e-5)
     assert (m["collisions"], m["collisions_robot_moving"], m["collisions_robot_stopped"]) == (0, 0, 0)
@@ -126,7 +124,7 @@ def test_run_writes_outputs_and_summary(tmp_path, capsys: pytest.CaptureFixture[
         "path length",
         "acceptance",
         "FAILED: settled distance error p95 undefined",
-        "settled share 0.0000 < 0.3",
+        "(progress and whole-run criteria not judged: --duration)",
         "collided no (0 collisions: 0 robot moving, 0 robot stopped)",
         "settled share 0.00 % of steps (0 of 50)",
         "metrics.json",

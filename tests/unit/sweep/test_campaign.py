@@ -213,7 +213,7 @@ def test_a_run_that_never_settles_fails_on_accuracy_with_a_message_that_says_so(
     assert fails[2].startswith("wall-following distance error p95 (transients included) 0.29")
     assert failure_kinds(fails) == ["accuracy", "progress"]  # progress: 2 s does not reach the end of the wall
     assert failure_kinds(fails[1:3]) == ["accuracy"]
-    assert judged_failures(out, 2.0) == fails[:3]  # asked for 2 s: progress is not judged
+    assert judged_failures(out, 2.0) == fails[:1]  # asked for 2 s: progress and the whole-run criteria are not judged
     assert judged_failures(out, None) == fails
 
 
