@@ -294,10 +294,11 @@ class ProtectiveZoneParams:
 
     The zone is the ground the robot's footprint (a disc of ``footprint_radius_m``) sweeps along the arc its
     command drives, as far as it needs to stop ``margin_m`` short of what it would touch, from its speed at
-    ``limits.accel_max_mps2`` (1 m/s^2 when that is unknown): it grows with the speed and bends with the turn. An obstacle in it holds the
-    speed to what can still stop short of it (the turn rate scaled with it, so that the path stays the same arc),
-    and below ``min_speed_mps`` the robot stops (``Mode.STOPPED``, the reason in ``Status``) until the zone is
-    clear. Turning on the spot a round robot sweeps no new ground: nothing there to stop for.
+    ``limits.accel_max_mps2`` (1 m/s^2 when that is unknown): it grows with the speed and bends with the turn.
+    An obstacle in it holds the speed to what can still stop short of it (the turn rate scaled with it, so that
+    the path stays the same arc), and below ``min_speed_mps`` the robot stops (``Mode.STOPPED``, the reason in
+    ``Status``) until the zone is clear. Turning on the spot a round robot sweeps no new ground: nothing there
+    to stop for.
     """
 
     footprint_radius_m: float = 0.25

@@ -421,12 +421,15 @@ def guard_invaded(count: int, count_before: int, min_points: int, instant_points
 
 @njit(cache=True)
 def _points_linked(xy: np.ndarray, beam: np.ndarray, inc: float, a: int, b: int) -> bool:
-    """End-points ``a`` and ``b`` of neighbouring beams, within the depth-jump distance of each other."""
-    if abs(beam[a] - beam[b]) != 1:
+    """End-points ``a`` and ``b`` of beams at most ``_EDGE_MISSING_BEAMS`` missing ones apart, within the depth-jump
+    distance of each other (as :func:`supported`)."""
+    gap = abs(beam[a] - beam[b])
+    if not 1 <= gap <= _EDGE_MISSING_BEAMS + 1:
         return False
     ra, rb = norm(xy[a, 0], xy[a, 1]), norm(xy[b, 0], xy[b, 1])
-    jump = _JUMP_M + _JUMP_PER_RAD * max(ra, rb) * inc
-    dx, dy = xy[a, 0] - xy[b, 0], xy[a, 1] - xy[b, 1]
+    jump: float = _JUMP_M + _JUMP_PER_RAD * max(ra, rb) * inc * gap
+    dx: float = xy[a, 0] - xy[b, 0]
+    dy: float = xy[a, 1] - xy[b, 1]
     return dx * dx + dy * dy <= jump * jump
 
 

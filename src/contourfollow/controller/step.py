@@ -375,9 +375,9 @@ def clip(pf: np.ndarray, v: float, omega: float) -> tuple[float, float, bool]:
 
 @njit(cache=True)
 def protective_zone(pf: np.ndarray, pi: np.ndarray, n: int, xy: np.ndarray, v: float, w: float) -> tuple[int, float]:
-    """``(what, free)``: the length (m) the footprint can drive along the command's arc and still stop the margin
-    short of what it would touch, and whether the command may keep its speed (PROTECT_NONE), must slow to what stops within it
-    (PROTECT_SLOW) or must stop (PROTECT_STOP: below ``protect.min_speed_mps``) (ProtectiveZoneParams)."""
+    """``(what, free)``: the length (m) the footprint can drive along the command's arc and still stop the
+    margin short of what it would touch, and whether the command may keep its speed (PROTECT_NONE), must slow to
+    what stops within it (PROTECT_SLOW) or must stop (PROTECT_STOP: below ``protect.min_speed_mps``)."""
     if not pi[Q_PROTECT] or not v > 0.0:
         return PROTECT_NONE, math.inf
     free = free_along_arc(n, xy, v, w, pf[P_FOOTPRINT]) - pf[P_PROTECT_MARGIN]
