@@ -464,19 +464,22 @@ def nearest_side_point(
 
 
 @njit(cache=True)
-def free_along_arc(n: int, xy: np.ndarray, v: float, omega: float, half_width: float) -> float:
-    """Free length of the path the command ``(v, omega)`` drives: the least arc length, minus ``half_width``,
-    to one of the first ``n`` end-points within ``half_width`` of the path ahead (robot frame; at most half a turn
-    ahead); inf when none is."""
+def arc_contacts(n: int, xy: np.ndarray, v: float, omega: float, half_width: float, within: float) -> tuple[float, int]:
+    """``(free, count)``: the free length of the path the command ``(v, omega)`` drives -- the least arc length,
+    minus ``half_width``, to one of the first ``n`` end-points within ``half_width`` of the path ahead (robot
+    frame; at most half a turn ahead; inf when none is) -- and how many end-points lie within ``within`` of
+    that start (arc length minus ``half_width`` at most ``within``)."""
     if not v > 0.0 or n == 0:
-        return math.inf
+        return math.inf, 0
     curvature = omega / v
     best = math.inf
+    count = 0
     if abs(curvature) < 1e-3:  # 1/m: a radius over 1 km is a straight line
         for i in range(n):
             if xy[i, 0] > 0.0 and abs(xy[i, 1]) <= half_width:
                 best = min(best, xy[i, 0])
-        return best - half_width
+                count += xy[i, 0] - half_width <= within
+        return best - half_width, count
     radius = 1.0 / curvature
     turn = math.copysign(1.0, radius)
     for i in range(n):
@@ -485,7 +488,14 @@ def free_along_arc(n: int, xy: np.ndarray, v: float, omega: float, half_width: f
             swept = ((math.atan2(y - radius, x) + math.copysign(_HALF_PI, radius)) * turn) % (2.0 * math.pi)
             if swept < math.pi:
                 best = min(best, abs(radius) * swept)
-    return best - half_width
+                count += abs(radius) * swept - half_width <= within
+    return best - half_width, count
+
+
+@njit(cache=True)
+def free_along_arc(n: int, xy: np.ndarray, v: float, omega: float, half_width: float) -> float:
+    """The free length of :func:`arc_contacts`."""
+    return arc_contacts(n, xy, v, omega, half_width, 0.0)[0]
 
 
 @njit(cache=True)

@@ -146,8 +146,12 @@ NL_MAX = 46
     S_RESP_SXX,
     S_LOSS_T,
     S_LOSS_HEADING,
+    S_PAUSE_T,
+    S_PROTECT_FREE,
+    S_PROTECT_V,
+    S_PROTECT_T,
     S_KF_MEAN,
-) = range(34)
+) = range(38)
 S_KF_R = S_KF_MEAN + NK_MAX
 S_KF_LOCAL = S_KF_R + NK_MAX
 S_KF_LOCAL_P = S_KF_LOCAL + NK_MAX
@@ -169,8 +173,11 @@ S_LAST_RANGES = S_KF_LOCAL_P + NK_MAX  # the last scan's ranges, up to the row's
     T_STAMP_REPEATS,
     T_GUARD_PREV,
     T_LOST_PREV,
+    T_PROTECT_PREV,
+    T_PAUSED,
+    T_THIN_PREV,
     N_SI,
-) = range(15)
+) = range(18)
 
 # ----------------------------------------------------------------------------------------------- float outputs
 (

@@ -23,11 +23,13 @@ from contourfollow.controller.laws import (
     heading_regulator,
     lyapunov,
     orbit_rate,
+    stopping_distance,
     stopping_speed,
     wall_following,
 )
 from contourfollow.controller.perception import (
     FOV_EDGE_RAD,
+    arc_contacts,
     beam_directions,
     close_gaps,
     drop_lone_returns,
@@ -49,6 +51,8 @@ FROZEN_TURN_RAD = math.radians(2.0)
 #: bounded (at most 5 kappa_path) where the robot's path curves about as tightly as d_des (its centre near the wall)
 MIN_CURVATURE_TRANSFER = 0.2
 _HALF_PI = 0.5 * math.pi
+#: the fastest an obstacle is taken to come towards the robot (m/s; faster: a jump in what the scan shows)
+_MAX_CLOSING_MPS = 2.0
 # estimate vector: theta_wall, theta_wall', d_wall, theta~, d~, P
 E_THETA, E_RATE, E_D_WALL, E_THETA_ERR, E_D_ERR, E_VAR = range(6)
 
@@ -120,14 +124,38 @@ def watchdog(
 
 
 @njit(cache=True)
+def pause(sf: np.ndarray, si: np.ndarray, t: float) -> None:
+    """The robot is held still from ``t`` (a watchdog or protective stop) with its behaviour kept."""
+    if not si[T_PAUSED]:
+        si[T_PAUSED] = 1
+        sf[S_PAUSE_T] = t
+
+
+@njit(cache=True)
+def resume(sf: np.ndarray, si: np.ndarray, t: float) -> None:
+    """After a pause the behaviour goes on where it was: the time held still counts neither as time in the
+    behaviour (the circle's reference, dwell times) nor as time without progress."""
+    if si[T_PAUSED]:
+        held = t - sf[S_PAUSE_T]
+        sf[S_SUP_ENTERED] += held
+        sf[S_PROGRESS_T] += held
+        si[T_PAUSED] = 0
+
+
+@njit(cache=True)
 def stopped_status(
     sf: np.ndarray, si: np.ndarray, reason: int, arg: int, t: float, of: np.ndarray, oi: np.ndarray
 ) -> None:
-    """The current behaviour ends (supervisor and filter forgotten)."""
-    si[T_SUP_SET] = 0
-    si[T_KF_INIT] = 0
-    sf[S_ORBIT_X] = math.nan
-    sf[S_PROGRESS_X] = math.nan
+    """The robot stops: with odometry that is not finite the current behaviour ends (supervisor and filter
+    forgotten: nothing it knew can be placed any more); for stale or frozen scans it is paused."""
+    if reason == W_ODOMETRY:
+        si[T_SUP_SET] = 0
+        si[T_KF_INIT] = 0
+        si[T_PAUSED] = 0
+        sf[S_ORBIT_X] = math.nan
+        sf[S_PROGRESS_X] = math.nan
+    else:
+        pause(sf, si, t)
     of[:] = math.nan
     of[O_V] = 0.0
     of[O_OMEGA] = 0.0
@@ -374,15 +402,34 @@ def clip(pf: np.ndarray, v: float, omega: float) -> tuple[float, float, bool]:
 
 
 @njit(cache=True)
-def protective_zone(pf: np.ndarray, pi: np.ndarray, n: int, xy: np.ndarray, v: float, w: float) -> tuple[int, float]:
+def protective_zone(
+    pf: np.ndarray, pi: np.ndarray, sf: np.ndarray, si: np.ndarray, n: int, xy: np.ndarray, v: float, w: float, t: float
+) -> tuple[int, float]:
     """``(what, free)``: the length (m) the footprint can drive along the command's arc and still stop the
     margin short of what it would touch, and whether the command may keep its speed (PROTECT_NONE), must slow to
-    what stops within it (PROTECT_SLOW) or must stop (PROTECT_STOP: below ``protect.min_speed_mps``)."""
+    what stops within it (PROTECT_SLOW) or must stop (PROTECT_STOP: below ``protect.min_speed_mps``). The points
+    in the zone are evidence as the guard zone's are (guard.instant_points at once, guard.min_points in two
+    scans running). An obstacle that comes nearer faster than the robot drives (the free length shrinking from
+    one scan to the next by more than the robot's own speed) is moving towards it: the length it covers while
+    the robot stops is not free."""
+    free_before, v_before, t_before = sf[S_PROTECT_FREE], sf[S_PROTECT_V], sf[S_PROTECT_T]
+    sf[S_PROTECT_T], sf[S_PROTECT_V], sf[S_PROTECT_FREE] = t, v, math.inf
     if not pi[Q_PROTECT] or not v > 0.0:
+        si[T_PROTECT_PREV] = 0
         return PROTECT_NONE, math.inf
-    free = free_along_arc(n, xy, v, w, pf[P_FOOTPRINT]) - pf[P_PROTECT_MARGIN]
-    allowed = stopping_speed(free, pf[P_ACCEL], pf[P_DT])
-    if allowed >= v:
+    accel, dt = pf[P_ACCEL], pf[P_DT]
+    reach = stopping_distance(v, accel, dt)
+    free, count = arc_contacts(n, xy, v, w, pf[P_FOOTPRINT], 2.0 * reach + pf[P_PROTECT_MARGIN])
+    free -= pf[P_PROTECT_MARGIN]
+    sf[S_PROTECT_FREE] = free
+    closing = 0.0
+    if math.isfinite(free) and math.isfinite(free_before) and t > t_before:
+        closing = min(max((free_before - free) / (t - t_before) - v_before, 0.0), _MAX_CLOSING_MPS)
+    free -= closing * (dt + v / accel)
+    seen = guard_invaded(count, si[T_PROTECT_PREV], pi[Q_GUARD_MIN_POINTS], pi[Q_GUARD_INSTANT])
+    si[T_PROTECT_PREV] = count
+    allowed = stopping_speed(free, accel, dt)
+    if not seen or allowed >= v:
         return PROTECT_NONE, free
     return (PROTECT_STOP if allowed < pf[P_PROTECT_MIN_V] else PROTECT_SLOW), free
 
@@ -417,6 +464,7 @@ def step(
         stopped_status(sf, si, reason, arg, t, of, oi)
         _kresponse.commanded(sf, 0.0)
         return
+    resume(sf, si, t)
     n_beams, inc_abs = ranges.size, abs(inc)
     if directions.shape[1] != n_beams:
         directions = beam_directions(n_beams, angle_min, inc, pf[P_MOUNT_TH])
@@ -486,9 +534,13 @@ def step(
     last_d000 = sf[S_LAST_D000]
     jumped = math.isfinite(last_d000) and math.isfinite(d0) and abs(d0 - last_d000) > pf[P_LOSS_JUMP]
     # evidence a single beam can give (a missing d_000, a jump, a nearer point) waits for a second scan, and the
-    # circle then starts from where the first was seen; a line that breaks up, a d_000 beyond the loss distance or
-    # a fused distance drifting out does not wait (rules.loss_persistence)
-    strong = lost and math.isfinite(d0)
+    # circle then starts from where the first was seen; a line that breaks up, a d_000 beyond the loss distance,
+    # a fused distance drifting out, or a missing d_000 after a scan whose loss window was already half without
+    # returns (an open corner passes the beams ahead first) does not wait (rules.loss_persistence)
+    window = pi[Q_LOST_WINDOW] + 1
+    thin = 2 * count_finite(r, window) <= window  # half the loss window without a return, as an open corner gives
+    strong = lost and (math.isfinite(d0) or (thin and si[T_THIN_PREV] == 1))
+    si[T_THIN_PREV] = thin
     if jumped and not lost:
         lost, found = True, False
     z = np.empty(pi[Q_LAST_BEAM] - pi[Q_FIRST_BEAM] + 1)
@@ -566,9 +618,10 @@ def step(
         v *= max(0.0, 1.0 - (t - sf[S_LAST_VALID_S]) / pf[P_SCAN_TIMEOUT])
     if pi[Q_GOVERN] and si[T_SUP_MODE] == CIRCLE and v > 0.0:  # the speed governor (rules.speed_governor)
         v = min(v, stopping_speed(free_along_arc(n, xy, v, w, pf[P_GUARD_LAT]), pf[P_ACCEL], pf[P_DT]))
-    protect, free = protective_zone(pf, pi, n, xy, v, w)
+    protect, free = protective_zone(pf, pi, sf, si, n, xy, v, w, t)
     if protect == PROTECT_STOP:
         v = w = 0.0
+        pause(sf, si, t)
     elif protect == PROTECT_SLOW:
         w *= stopping_speed(free, pf[P_ACCEL], pf[P_DT]) / v
         v = stopping_speed(free, pf[P_ACCEL], pf[P_DT])
