@@ -183,7 +183,7 @@ class ContourFollower:
         mode = Mode(int(oi[L.R_MODE]))
         side = Side.RIGHT if oi[L.R_SIDE] == L.RIGHT else Side.LEFT
         reason = L.reason_text(oi[L.R_REASON], oi[L.R_REASON_ARG], self.params)
-        if mode is Mode.STOPPED:
+        if mode is Mode.STOPPED and not oi[L.R_HAS_OBS]:  # the watchdog's stop: nothing seen this step
             return Command(0.0, 0.0), Status(Mode.STOPPED, side, None, None, reason, float(of[L.O_LAST_SWITCH]), False)
         est = None
         if oi[L.R_HAS_EST]:

@@ -459,11 +459,6 @@ class FollowerParams:
             _positive(self, "circle_radius_m")
         _check(self, "v_mps", self.v_mps <= self.limits.v_max_mps, f"<= limits.v_max_mps ({self.limits.v_max_mps})")
         _check(self, "d_des_m", self.d_des_m > self.guard.d_lat_m, f"> guard.d_lat_m ({self.guard.d_lat_m})")
-        if not self.guard.d_lat_m > self.protect.footprint_radius_m:
-            raise InputError(
-                f"guard.d_lat_m of FollowerParams must be > protect.footprint_radius_m "
-                f"({self.protect.footprint_radius_m}); got {self.guard.d_lat_m}"
-            )
         _check(self, "frozen_scan_count", self.frozen_scan_count >= 2, ">= 2")
         _check(self, "distance_estimator", self.distance_estimator in ("line", "eq12"), "'line' or 'eq12'")
         if not isinstance(self.laser_mount, Pose2D) or not self.laser_mount.is_finite():

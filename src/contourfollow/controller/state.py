@@ -150,8 +150,10 @@ NL_MAX = 46
     S_PROTECT_FREE,
     S_PROTECT_V,
     S_PROTECT_T,
+    S_NEAR,
+    S_NEAR_CLOSING,
     S_KF_MEAN,
-) = range(38)
+) = range(40)
 S_KF_R = S_KF_MEAN + NK_MAX
 S_KF_LOCAL = S_KF_R + NK_MAX
 S_KF_LOCAL_P = S_KF_LOCAL + NK_MAX
@@ -176,8 +178,9 @@ S_LAST_RANGES = S_KF_LOCAL_P + NK_MAX  # the last scan's ranges, up to the row's
     T_PROTECT_PREV,
     T_PAUSED,
     T_THIN_PREV,
+    T_APPROACH,
     N_SI,
-) = range(18)
+) = range(19)
 
 # ----------------------------------------------------------------------------------------------- float outputs
 (

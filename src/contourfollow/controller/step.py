@@ -16,6 +16,7 @@ from numba import njit, prange
 from contourfollow.controller import estimation as kf
 from contourfollow.controller import response as _kresponse
 from contourfollow.controller.geometry import circular_mean, count_finite, pairwise_sum
+from contourfollow.controller.geometry import norm_scalar as norm
 from contourfollow.controller.geometry import wrap_angle_scalar as wrap_angle
 from contourfollow.controller.laws import (
     circle_rate,
@@ -53,6 +54,13 @@ MIN_CURVATURE_TRANSFER = 0.2
 _HALF_PI = 0.5 * math.pi
 #: the fastest an obstacle is taken to come towards the robot (m/s; faster: a jump in what the scan shows)
 _MAX_CLOSING_MPS = 2.0
+#: the nearest point of :func:`approaching` is the third nearest (two strays cannot make it), and it comes nearer
+#: by more than this beyond the robot's own motion (m/s; above the noise of a scan's nearest point)
+_NEAR_K = 3
+_APPROACH_MPS = 0.1
+#: ... within this of the footprint's margin (m): farther on, the nearest point of a turning robot's scan jumps
+#: from one face to the next as fast as anything that moves
+_APPROACH_GAP_M = 0.15
 # estimate vector: theta_wall, theta_wall', d_wall, theta~, d~, P
 E_THETA, E_RATE, E_D_WALL, E_THETA_ERR, E_D_ERR, E_VAR = range(6)
 
@@ -402,8 +410,73 @@ def clip(pf: np.ndarray, v: float, omega: float) -> tuple[float, float, bool]:
 
 
 @njit(cache=True)
+def nearest_points(n: int, xy: np.ndarray, beam: np.ndarray, inc: float, n_beams: int, k: int) -> tuple[float, float]:
+    """(range, bearing) of the ``k``-th nearest end-point (robot frame; inf and NaN with fewer): the nearest
+    but for ``k - 1`` strays, and none within FOV_EDGE_RAD of an end of the scan (turning brings nearer points
+    into the field of view there: they do not come nearer)."""
+    best = np.full(k, math.inf)
+    bearing = np.full(k, math.nan)
+    edge = FOV_EDGE_RAD / inc
+    for q in range(n):
+        if beam[q] < edge or n_beams - 1 - beam[q] < edge:
+            continue
+        r: float = norm(xy[q, 0], xy[q, 1])
+        if r < best[k - 1]:
+            j = k - 1
+            while j > 0 and best[j - 1] > r:
+                best[j], bearing[j] = best[j - 1], bearing[j - 1]
+                j -= 1
+            best[j], bearing[j] = r, math.atan2(xy[q, 1], xy[q, 0])
+    return best[k - 1], bearing[k - 1]
+
+
+@njit(cache=True)
+def approaching(
+    pf: np.ndarray,
+    sf: np.ndarray,
+    si: np.ndarray,
+    n: int,
+    xy: np.ndarray,
+    beam: np.ndarray,
+    inc: float,
+    n_beams: int,
+    v: float,
+    t: float,
+) -> bool:
+    """Whether something comes towards the robot faster than the robot's own motion explains, in two scans
+    running (the evidence of the guard zone), and would reach the footprint's margin before the robot can
+    stop: a person or a cart that a zone along the robot's own path sees too late."""
+    near, bearing = nearest_points(n, xy, beam, inc, n_beams, _NEAR_K)
+    near_before, t_before, v_before = sf[S_NEAR], sf[S_PROTECT_T], sf[S_PROTECT_V]
+    sf[S_NEAR] = near
+    if not (math.isfinite(near) and math.isfinite(near_before) and t > t_before):
+        si[T_APPROACH] = 0
+        return False
+    own = max(v_before, 0.0) * max(math.cos(bearing), 0.0)  # the part the robot's own motion explains
+    closing = (near_before - near) / (t - t_before) - own
+    before = sf[S_NEAR_CLOSING]
+    sf[S_NEAR_CLOSING] = closing
+    si[T_APPROACH] = si[T_APPROACH] + 1 if closing > _APPROACH_MPS else 0
+    if si[T_APPROACH] < 2:
+        return False
+    gap = near - pf[P_FOOTPRINT] - pf[P_PROTECT_MARGIN]
+    return gap < min(_APPROACH_GAP_M, (min(closing, before) + own) * (2.0 * pf[P_DT] + v / pf[P_ACCEL]))
+
+
+@njit(cache=True)
 def protective_zone(
-    pf: np.ndarray, pi: np.ndarray, sf: np.ndarray, si: np.ndarray, n: int, xy: np.ndarray, v: float, w: float, t: float
+    pf: np.ndarray,
+    pi: np.ndarray,
+    sf: np.ndarray,
+    si: np.ndarray,
+    n: int,
+    xy: np.ndarray,
+    beam: np.ndarray,
+    inc: float,
+    n_beams: int,
+    v: float,
+    w: float,
+    t: float,
 ) -> tuple[int, float]:
     """``(what, free)``: the length (m) the footprint can drive along the command's arc and still stop the
     margin short of what it would touch, and whether the command may keep its speed (PROTECT_NONE), must slow to
@@ -413,10 +486,13 @@ def protective_zone(
     one scan to the next by more than the robot's own speed) is moving towards it: the length it covers while
     the robot stops is not free."""
     free_before, v_before, t_before = sf[S_PROTECT_FREE], sf[S_PROTECT_V], sf[S_PROTECT_T]
+    incoming = pi[Q_PROTECT] != 0 and approaching(pf, sf, si, n, xy, beam, inc, n_beams, v, t)
     sf[S_PROTECT_T], sf[S_PROTECT_V], sf[S_PROTECT_FREE] = t, v, math.inf
     if not pi[Q_PROTECT] or not v > 0.0:
         si[T_PROTECT_PREV] = 0
         return PROTECT_NONE, math.inf
+    if incoming:
+        return PROTECT_STOP, sf[S_NEAR] - pf[P_FOOTPRINT]
     accel, dt = pf[P_ACCEL], pf[P_DT]
     reach = stopping_distance(v, accel, dt)
     free, count = arc_contacts(n, xy, v, w, pf[P_FOOTPRINT], 2.0 * reach + pf[P_PROTECT_MARGIN])
@@ -618,7 +694,7 @@ def step(
         v *= max(0.0, 1.0 - (t - sf[S_LAST_VALID_S]) / pf[P_SCAN_TIMEOUT])
     if pi[Q_GOVERN] and si[T_SUP_MODE] == CIRCLE and v > 0.0:  # the speed governor (rules.speed_governor)
         v = min(v, stopping_speed(free_along_arc(n, xy, v, w, pf[P_GUARD_LAT]), pf[P_ACCEL], pf[P_DT]))
-    protect, free = protective_zone(pf, pi, sf, si, n, xy, v, w, t)
+    protect, free = protective_zone(pf, pi, sf, si, n, xy, beam, inc_abs, n_beams, v, w, t)
     if protect == PROTECT_STOP:
         v = w = 0.0
         pause(sf, si, t)

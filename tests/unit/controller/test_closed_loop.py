@@ -32,7 +32,11 @@ V_TOL = 1e-5
 def _params(side: str, small_guard: bool) -> FollowerParams:
     p = preset("default").with_overrides(v_mps=0.2, d_des_m=D_DES, side=side)
     if small_guard:
-        p = p.with_overrides(guard=dataclasses.replace(p.guard, d_lat_m=0.15, d_front_min_m=0.15))
+        # a robot that can start 0.2 m from the wall is smaller than the default footprint (0.25 m)
+        p = p.with_overrides(
+            guard=dataclasses.replace(p.guard, d_lat_m=0.15, d_front_min_m=0.15),
+            protect=dataclasses.replace(p.protect, footprint_radius_m=0.1),
+        )
     return p
 
 

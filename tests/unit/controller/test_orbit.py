@@ -97,18 +97,22 @@ def test_orbit_rate_is_the_turn_of_the_circle_when_aligned() -> None:
 
 def _nearest_by_definition(r: np.ndarray, sign: int, max_range: float, edge: float) -> tuple[float, float]:
     """Oracle from the ranges themselves (docs of perception.nearest_side_point and sample_range): among the
-    returns on the followed side (``sign * y < 0``) within ``max_range`` that have a return on a neighbouring beam
-    within the depth-jump distance (0.05 m + 5 range increments), the nearest; NaNs when there is none or when its
-    beam lies within ``edge`` of an end of the scan."""
+    returns on the followed side (``sign * y < 0``) within ``max_range`` whose nearest return on either side, at
+    most two beams without a return away, lies within the depth-jump distance (0.05 m + 5 range increments per
+    beam between them), the nearest; NaNs when there is none or when its beam lies within ``edge`` of an end of
+    the scan."""
     a = -math.pi / 2 + INC * np.arange(r.size)
     ok = np.isfinite(r) & (r >= 0.02) & (r <= 8.0)
     rr = np.where(ok, r, np.nan)
     x, y = rr * np.cos(a), rr * np.sin(a)
-    gap = np.hypot(np.diff(x), np.diff(y))  # end-point to the next beam's (NaN when either has no return)
-    near = gap <= 0.05 + 5.0 * np.fmax(r[:-1], r[1:]) * INC
     supported = np.zeros(r.size, bool)
-    supported[:-1] |= near
-    supported[1:] |= near
+    for k in np.flatnonzero(ok):
+        for step in (-1, 1):
+            q = next((k + step * g for g in (1, 2, 3) if 0 <= k + step * g < r.size and ok[k + step * g]), None)
+            if q is not None and math.hypot(x[q] - x[k], y[q] - y[k]) <= 0.05 + 5.0 * max(r[k], r[q]) * INC * abs(
+                q - k
+            ):
+                supported[k] = True
     cand = np.flatnonzero(ok & supported & (sign * y < 0.0) & (r <= max_range))
     if cand.size == 0:
         return math.nan, math.nan
