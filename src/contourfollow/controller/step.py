@@ -454,12 +454,12 @@ def approaching(
         return False
     own = max(v_before, 0.0) * max(math.cos(bearing), 0.0)  # the part the robot's own motion explains
     closing = (near_before - near) / (t - t_before) - own
-    before = sf[S_NEAR_CLOSING]
+    before: float = sf[S_NEAR_CLOSING]
     sf[S_NEAR_CLOSING] = closing
     si[T_APPROACH] = si[T_APPROACH] + 1 if closing > _APPROACH_MPS else 0
     if si[T_APPROACH] < 2:
         return False
-    gap = near - pf[P_FOOTPRINT] - pf[P_PROTECT_MARGIN]
+    gap: float = near - pf[P_FOOTPRINT] - pf[P_PROTECT_MARGIN]
     return gap < min(_APPROACH_GAP_M, (min(closing, before) + own) * (2.0 * pf[P_DT] + v / pf[P_ACCEL]))
 
 

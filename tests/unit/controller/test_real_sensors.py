@@ -396,7 +396,9 @@ def test_the_protective_zone_slows_then_stops_and_following_resumes_when_it_is_c
 
 
 def test_without_the_protective_stop_the_robot_runs_into_the_obstacle() -> None:
-    log, clearance, _ = _protective_run(dataclasses.replace(PROTECT_ONLY, rules=_rules("speed_governor", "protective_stop")))
+    log, clearance, _ = _protective_run(
+        dataclasses.replace(PROTECT_ONLY, rules=_rules("speed_governor", "protective_stop"))
+    )
     assert all(st.mode is not Mode.STOPPED for _, st in log), [st.mode for _, st in log]
     # measured: the centre comes within 0.02 m of the disc (the robot deep inside it: no collision in this loop)
     assert clearance < RADIUS, clearance
