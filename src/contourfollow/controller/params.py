@@ -336,7 +336,7 @@ class EngineeringRules:
         estimate (the heading along the wall, the circle, the turn), its speed falling to zero at
         ``scan_timeout_s``, instead of reading as a lost wall.
     fill_perpendicular : bool
-        A missing perpendicular beam reads on the line through the loss window's other returns, when they lie on
+        A missing perpendicular beam reads on the line through the wall beams' other returns, when they lie on
         one (perception.fill_perpendicular): one dropped beam is not a lost wall.
     protective_stop : bool
         An obstacle in the protective zone (``protect``) slows and then stops the robot.

@@ -365,9 +365,10 @@ def line_residual(r: np.ndarray, px: np.ndarray, py: np.ndarray, m: int) -> tupl
 
 @njit(cache=True)
 def fill_perpendicular(r: np.ndarray, px: np.ndarray, py: np.ndarray, side: int, window: int, th_low: float) -> None:
-    """A missing perpendicular range ``r[0]`` read on the line of the other returns of beams 0..``window``, when at
-    least three lie on a line (residual / range below ``th_low``, the 'found' threshold): a dropped beam is
-    missing information, not a corner (in place)."""
+    """A missing perpendicular range ``r[0]`` read on the line of the other returns of beams 0..``window`` (all the
+    wall beams: three neighbouring returns span too little wall to extrapolate from), when at least three lie on
+    a line (residual / range below ``th_low``, the 'found' threshold): a dropped beam is missing information, not
+    a corner (in place)."""
     if math.isfinite(r[0]):
         return
     cx, cy, th, rms, _ = fit_line(r, px, py, window + 1)
@@ -552,7 +553,7 @@ def observe(
     :func:`guard_zone`: the points in it and the bearing, world frame, and range of the nearest)."""
     sample_side(n, xy, b, beam, inc, n_beams, side, r, px, py)
     if fill_d0:
-        fill_perpendicular(r, px, py, side, lost_window, th_low)
+        fill_perpendicular(r, px, py, side, last_beam, th_low)
     beam_wall_angles(r, px, py, heading, angles)
     stat_near = loss_statistic(r, px, py, lost_window)
     stat_full = loss_statistic(r, px, py, last_beam)

@@ -152,8 +152,9 @@ NL_MAX = 46
     S_PROTECT_T,
     S_NEAR,
     S_NEAR_CLOSING,
+    S_HELD,
     S_KF_MEAN,
-) = range(40)
+) = range(41)
 S_KF_R = S_KF_MEAN + NK_MAX
 S_KF_LOCAL = S_KF_R + NK_MAX
 S_KF_LOCAL_P = S_KF_LOCAL + NK_MAX
@@ -467,5 +468,6 @@ def fresh_state(capacity: int) -> tuple[np.ndarray, np.ndarray]:
     sf[S_T_PREV] = -math.inf
     sf[S_REPEAT_HEADING] = 0.0
     sf[S_RESP_SXY] = sf[S_RESP_SXX] = 0.0
+    sf[S_HELD] = 0.0
     si = np.zeros(N_SI, np.int64)
     return sf, si

@@ -146,6 +146,7 @@ def resume(sf: np.ndarray, si: np.ndarray, t: float) -> None:
     if si[T_PAUSED]:
         held = t - sf[S_PAUSE_T]
         sf[S_SUP_ENTERED] += held
+        sf[S_HELD] += held  # (the switch itself is reported when it happened)
         sf[S_PROGRESS_T] += held
         si[T_PAUSED] = 0
 
@@ -615,7 +616,9 @@ def step(
     # returns (an open corner passes the beams ahead first) does not wait (rules.loss_persistence)
     window = pi[Q_LOST_WINDOW] + 1
     thin = 2 * count_finite(r, window) <= window  # half the loss window without a return, as an open corner gives
-    strong = lost and (math.isfinite(d0) or (thin and si[T_THIN_PREV] == 1))
+    # (a statistic that cannot be computed, fewer than three returns in the window, is missing information)
+    beyond = math.isfinite(d0) and (d0 > pf[P_LOSS_MAX_FACTOR] * pf[P_D_DES] or math.isfinite(stat))
+    strong = lost and (beyond or (thin and si[T_THIN_PREV] == 1))
     si[T_THIN_PREV] = thin
     if jumped and not lost:
         lost, found = True, False
@@ -624,6 +627,7 @@ def step(
     if not si[T_SUP_SET]:
         visible = not lost
         initial_state(sf, si, t, visible, heading)
+        sf[S_HELD] = 0.0
         if stuck:
             si[T_SUP_REASON], si[T_SUP_REASON_ARG] = W_STUCK, sign
         if visible:
@@ -680,6 +684,8 @@ def step(
         small,
         _kresponse.fraction(sf) >= pf[P_SUP_CRISP],
     )
+    if switched:
+        sf[S_HELD] = 0.0
     if switched and si[T_SUP_REASON] == W_WALL_LOST:  # the circle from the loss's first evidence
         sf[S_SUP_ENTERED], sf[S_SUP_THETA0] = sf[S_LOSS_T], sf[S_LOSS_HEADING]
     if switched and si[T_SUP_MODE] == WF:
@@ -710,7 +716,7 @@ def step(
     of[O_THETA_WALL], of[O_RATE], of[O_D_WALL] = est[E_THETA], est[E_RATE], est[E_D_WALL]
     of[O_THETA_ERR], of[O_D_ERR], of[O_VARIANCE] = est[E_THETA_ERR], est[E_D_ERR], est[E_VAR]
     of[O_LYAP] = lyapunov(est[E_THETA_ERR], est[E_D_ERR], pf[P_WALL_K1], pf[P_WALL_DS]) if has_est else math.nan
-    of[O_LAST_SWITCH] = sf[S_SUP_ENTERED]
+    of[O_LAST_SWITCH] = sf[S_SUP_ENTERED] - sf[S_HELD]
     of[O_D000], of[O_LOSS_STAT], of[O_IMPACT_ANGLE], of[O_IMPACT_RANGE] = d0, stat, impact, impact_r
     oi[R_MODE], oi[R_SIDE], oi[R_SATURATED] = si[T_SUP_MODE], sign, saturated
     oi[R_HAS_EST], oi[R_HAS_OBS] = has_est, 1

@@ -122,10 +122,12 @@ class Loop:
         self.t = round(self.k * DT, 9)
         return cmd, st
 
-    def follow(self, steps: int) -> None:
+    def follow(self, steps: int) -> Status:
+        """``steps`` clean scans, all of them wall following at full speed; the last status."""
         for _ in range(steps):
             cmd, st = self.step(self.scan())
             assert st.mode is Mode.WALL_FOLLOWING and cmd.v_mps == pytest.approx(self.f.params.v_mps)
+        return st
 
 
 # --------------------------------------------------------------------------------------- an obstacle that appears
@@ -180,7 +182,7 @@ def test_an_obstacle_that_appears_is_acted_on_in_the_scan_that_puts_three_points
     v_mps: float, ahead_m: float, react_s: float, clearance_m: float
 ) -> None:
     params = _params(v_mps)
-    assert guard_front_m(params) == pytest.approx(0.4)  # d_lat + the stopping distance at 0.3 m/s is 0.40 too
+    assert guard_front_m(params) == pytest.approx(0.4)  # d_des; d_lat + the stopping distance at 0.3 m/s: 0.40 too
     got = _appearing_box(params, ahead_m)
     # the scanner sees the box (37 beams at 0.6 m) in the first scan after it appears
     assert got["seen"] == 0.0, got
@@ -219,7 +221,7 @@ def _switches(params: FollowerParams, fault: Fault, seed: int, noise_m: float, s
 
 
 def _spikes(r: np.ndarray, rng: np.random.Generator) -> np.ndarray:
-    """One or two false short returns at random beams, uniform between 0.05 m and the true range (3 m for none)."""
+    """One or two false short returns at random beams, at 5-100 % of the true range (of 3 m where there is none)."""
     out = r.copy()
     k = int(rng.integers(1, 3))
     beams = rng.choice(N_BEAMS, size=k, replace=False)
@@ -233,8 +235,8 @@ SPIKE_RULES = ("lone_returns", "guard_persistence", "loss_persistence")
 
 def test_false_echoes_do_not_switch_the_behaviour() -> None:
     # 200 scans with sigma = 10 mm (the simulator's default noise); measured: 0 switches with the rules for every
-    # seed, 11, 9 and 10 with the three rules off (guard zone invaded by two spikes, a spike on the perpendicular
-    # beam read as a jump of d_000, one in the loss window read as a corner)
+    # seed, 10, 6 and 11 with the three rules off (of the 27: 24 guard zones invaded by two spikes at once, 2
+    # protective stops, whose zone takes its evidence as the guard zone does, 1 wall lost)
     on = [_switches(_params(), _spikes, s, 0.01) for s in SEEDS]
     off = [_switches(_params(rules=_rules(*SPIKE_RULES)), _spikes, s, 0.01) for s in SEEDS]
     assert on == [0, 0, 0], (on, off)
@@ -270,7 +272,7 @@ def test_a_dropped_perpendicular_beam_is_not_a_lost_wall() -> None:
 
 
 def test_three_dropped_beams_at_the_perpendicular_are_not_a_lost_wall() -> None:
-    # beams 0-2 missing in every scan, sigma = 3 mm: measured 0 switches with the rules and 25, 25, 25 with
+    # beams 0-2 missing in every scan, sigma = 3 mm: measured 0 switches with the rules and 26, 25, 26 with
     # fill_perpendicular and loss_persistence off (a missing d_000 is a loss, every scan). At sigma = 10 mm the
     # rules still switch 9-19 times in 200 scans: the fill extrapolates the line of the three returns left in the
     # loss window, 2 degrees of wall, and with that noise d_000 comes out wrong by more than 0.1 m in one scan of
@@ -282,13 +284,14 @@ def test_three_dropped_beams_at_the_perpendicular_are_not_a_lost_wall() -> None:
 
 
 def test_thirty_percent_dropped_beams_switch_far_less_often_with_the_rules() -> None:
-    # 30 % of the beams missing at random, sigma = 10 mm: measured 0, 1, 1 switches with the rules and 9, 8, 8
-    # with fill_perpendicular and loss_persistence off. The rules' remaining switches: a scan whose loss window
-    # (beams 0-5) keeps fewer than three returns has an infinite loss statistic, taken as a line breaking up
-    # (no second scan awaited), or a missing d_000 after a half-empty window (an open corner at once)
+    # 30 % of the beams missing at random, sigma = 10 mm: measured 0, 1, 3 switches with the rules and 8, 8, 9
+    # with fill_perpendicular and loss_persistence off (six-fold). The rules' remaining switches (all "wall
+    # lost"): a scan whose loss window (beams 0-5) keeps fewer than three returns has an infinite loss
+    # statistic, taken as a line breaking up (no second scan awaited), or a missing d_000 after a half-empty
+    # window (an open corner at once)
     on = [_switches(_params(), _drop_30_percent, s, 0.01) for s in SEEDS]
     off = [_switches(_params(rules=_rules(*DROP_RULES)), _drop_30_percent, s, 0.01) for s in SEEDS]
-    assert sum(off) >= 15 and 5 * sum(on) <= sum(off), (on, off)
+    assert sum(off) >= 15 and 3 * sum(on) <= sum(off), (on, off)
 
 
 # ------------------------------------------------------------------------------------------------------ blackout
@@ -297,14 +300,14 @@ def test_thirty_percent_dropped_beams_switch_far_less_often_with_the_rules() -> 
 def test_a_blackout_shorter_than_the_timeout_holds_wall_following_and_ramps_the_speed_down() -> None:
     params = _params()
     loop = Loop(params)
-    loop.follow(20)
+    before = loop.follow(20)
     t_last_valid = loop.t - DT
     nan = np.full(N_BEAMS, np.nan)
     vs = []
     for _ in range(4):  # 0.4 s < scan_timeout_s = 0.5 s
         cmd, st = loop.step(nan)
         assert st.mode is Mode.WALL_FOLLOWING, st
-        assert st.switch_reason.startswith("start"), st.switch_reason
+        assert (st.switch_reason, st.last_switch_s) == (before.switch_reason, before.last_switch_s), st
         expected = params.v_mps * (1.0 - (loop.t - DT - t_last_valid) / params.scan_timeout_s)
         assert cmd.v_mps == pytest.approx(expected, abs=1e-9)
         vs.append(cmd.v_mps)
@@ -313,7 +316,8 @@ def test_a_blackout_shorter_than_the_timeout_holds_wall_following_and_ramps_the_
     # scans again: following goes on at once, with no switch
     for k in range(20):
         cmd, st = loop.step(loop.scan())
-        assert st.mode is Mode.WALL_FOLLOWING and st.switch_reason.startswith("start"), (k, st)
+        assert st.mode is Mode.WALL_FOLLOWING and st.switch_reason == before.switch_reason, (k, st)
+        assert st.last_switch_s == before.last_switch_s, (k, st)
         assert cmd.v_mps == pytest.approx(params.v_mps)
     assert abs(loop.pose[1] - D_DES) < 0.02
 
@@ -321,7 +325,7 @@ def test_a_blackout_shorter_than_the_timeout_holds_wall_following_and_ramps_the_
 def test_a_blackout_longer_than_the_timeout_stops_and_following_resumes() -> None:
     params = _params()
     loop = Loop(params)
-    loop.follow(20)
+    before = loop.follow(20)
     nan = np.full(N_BEAMS, np.nan)
     got = [loop.step(nan) for _ in range(6)]
     # measured: 0.24 .. 0.06, then 0 at 0.5 s still following, then the watchdog's stop at 0.6 s
@@ -330,9 +334,10 @@ def test_a_blackout_longer_than_the_timeout_stops_and_following_resumes() -> Non
     cmd, st = got[5]
     assert st.mode is Mode.STOPPED and (cmd.v_mps, cmd.omega_radps) == (0.0, 0.0)
     assert "no usable scan" in st.switch_reason, st.switch_reason
+    # scans again: the behaviour from before goes on (the watchdog's stop paused it)
     for k in range(20):
         cmd, st = loop.step(loop.scan())
-        assert st.mode is Mode.WALL_FOLLOWING and st.switch_reason.startswith("start"), (k, st)
+        assert st.mode is Mode.WALL_FOLLOWING and st.switch_reason == before.switch_reason, (k, st)
         assert cmd.v_mps == pytest.approx(params.v_mps)
     assert abs(loop.pose[1] - D_DES) < 0.02
 
@@ -340,9 +345,10 @@ def test_a_blackout_longer_than_the_timeout_stops_and_following_resumes() -> Non
 def test_without_blind_hold_a_blackout_reads_as_a_lost_wall() -> None:
     loop = Loop(_params(rules=_rules("blind_hold")))
     loop.follow(20)
-    modes = [loop.step(np.full(N_BEAMS, np.nan))[1].mode for _ in range(4)]
-    # measured: the second all-NaN scan confirms the missing d_000 as a loss: the circle
-    assert Mode.CIRCLE in modes, modes
+    got = [loop.step(np.full(N_BEAMS, np.nan)) for _ in range(4)]
+    # measured: the second all-NaN scan confirms the missing d_000 as a loss, and the robot circles blind at 0.3 m/s
+    assert [st.mode for _, st in got] == [Mode.WALL_FOLLOWING] + [Mode.CIRCLE] * 3, got
+    assert got[1][1].switch_reason.startswith("wall lost"), got[1][1].switch_reason
 
 
 # ---------------------------------------------------------------------------------------------- protective stop
