@@ -321,6 +321,11 @@ class EngineeringRules:
     (docs/theory.md has the ablation table: what switching each off does to the paper scenarios and the real maps).
     A rule switched off takes its parameters' neutral values; the parameters keep their values for when it is on.
 
+    inside_footprint : bool
+        A return inside the robot's footprint (``protect.footprint_radius_m``, less 2 cm) is missing, not an
+        obstacle: nothing real lies there while the robot has not hit it, and false echoes close to the scanner
+        agree with each other (their end-points are a few centimetres apart whatever their beams), so that
+        ``lone_returns`` cannot tell them from a surface.
     lone_returns : bool
         A return that neither neighbouring beam supports (perception.drop_lone_returns) is missing, not an
         obstacle: a false echo (a spike) cannot invade the guard zone, break the wall line or read as a corner.
@@ -377,6 +382,7 @@ class EngineeringRules:
         (non-finite odometry always stops the robot).
     """
 
+    inside_footprint: bool = True
     lone_returns: bool = True
     guard_persistence: bool = True
     loss_persistence: bool = True

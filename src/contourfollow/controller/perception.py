@@ -18,6 +18,7 @@ from dataclasses import dataclass
 import numpy as np
 from numba import njit
 
+from contourfollow.controller.geometry import count_finite
 from contourfollow.controller.geometry import norm_scalar as norm
 from contourfollow.controller.geometry import wrap_angle_scalar as wrap_angle
 from contourfollow.controller.laws import stopping_distance
@@ -110,6 +111,34 @@ def supported(
             a = q
             length += 1
     return length >= run
+
+
+#: a return this far (m) inside the footprint's edge is inside the robot (rules.inside_footprint)
+_INSIDE_FOOTPRINT_M = 0.02
+
+
+@njit(cache=True)
+def drop_inside_footprint(
+    ranges: np.ndarray,
+    range_min: float,
+    range_max: float,
+    directions: np.ndarray,
+    mount_x: float,
+    mount_y: float,
+    footprint_radius: float,
+) -> np.ndarray:
+    """``ranges`` with every valid return whose end-point lies inside the robot's footprint (a disc of
+    ``footprint_radius`` round the robot centre, less ``_INSIDE_FOOTPRINT_M``) made missing (NaN); ``directions``:
+    the scan's beam_directions table, ``mount_x``, ``mount_y``: the laser's position on the robot."""
+    out = ranges.copy()
+    inner = max(footprint_radius - _INSIDE_FOOTPRINT_M, 0.0)
+    for k in range(ranges.size):
+        rk = ranges[k]
+        if is_valid(rk, range_min, range_max):
+            x, y = mount_x + rk * directions[0, k], mount_y + rk * directions[1, k]
+            if x * x + y * y < inner * inner:
+                out[k] = math.nan
+    return out
 
 
 @njit(cache=True)
@@ -368,8 +397,9 @@ def fill_perpendicular(r: np.ndarray, px: np.ndarray, py: np.ndarray, side: int,
     """A missing perpendicular range ``r[0]`` read on the line of the other returns of beams 0..``window`` (all the
     wall beams: three neighbouring returns span too little wall to extrapolate from), when at least three lie on
     a line (residual / range below ``th_low``, the 'found' threshold): a dropped beam is missing information, not
-    a corner (in place)."""
-    if math.isfinite(r[0]):
+    a corner (in place). It stays missing when none of the three beams ahead of it has a return either: there the
+    wall ends (an open corner passes the beams ahead first), and a line through the beams behind would hide it."""
+    if math.isfinite(r[0]) or count_finite(r[1:], min(3, window)) == 0:
         return
     cx, cy, th, rms, _ = fit_line(r, px, py, window + 1)
     row = 0 if side == 1 else 1

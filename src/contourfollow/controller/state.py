@@ -108,8 +108,9 @@ NL_MAX = 46
     Q_BLIND_HOLD,
     Q_FILL_D0,
     Q_PROTECT,
+    Q_INSIDE_FOOTPRINT,
     N_PI,
-) = range(22)
+) = range(23)
 
 # ------------------------------------------------------------------------------------------------- float state
 (
@@ -153,8 +154,10 @@ NL_MAX = 46
     S_NEAR,
     S_NEAR_CLOSING,
     S_HELD,
+    S_GUARD_X,
+    S_GUARD_Y,
     S_KF_MEAN,
-) = range(41)
+) = range(43)
 S_KF_R = S_KF_MEAN + NK_MAX
 S_KF_LOCAL = S_KF_R + NK_MAX
 S_KF_LOCAL_P = S_KF_LOCAL + NK_MAX
@@ -430,6 +433,7 @@ def _packed(params: FollowerParams) -> tuple[np.ndarray, np.ndarray]:
 def _switch_off(rules: EngineeringRules, pf: np.ndarray, pi: np.ndarray) -> None:
     """The rules switched off: their flags, or their parameters' neutral values (one place for each rule)."""
     pi[Q_DROP_LONE] = int(rules.lone_returns)
+    pi[Q_INSIDE_FOOTPRINT] = int(rules.inside_footprint)
     pi[Q_LOST_PERSIST] = int(rules.loss_persistence)
     pi[Q_BLIND_HOLD] = int(rules.blind_hold)
     pi[Q_FILL_D0] = int(rules.fill_perpendicular)

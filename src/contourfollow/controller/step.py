@@ -33,6 +33,7 @@ from contourfollow.controller.perception import (
     arc_contacts,
     beam_directions,
     close_gaps,
+    drop_inside_footprint,
     drop_lone_returns,
     free_along_arc,
     guard_invaded,
@@ -61,6 +62,9 @@ _APPROACH_MPS = 0.1
 #: ... within this of the footprint's margin (m): farther on, the nearest point of a turning robot's scan jumps
 #: from one face to the next as fast as anything that moves
 _APPROACH_GAP_M = 0.15
+#: how far (m) the nearest point in the guard zone may move from one scan to the next and still be the same
+#: obstacle (a person walking at 1.5 m/s)
+_GUARD_SAME_PLACE_M = 0.15
 # estimate vector: theta_wall, theta_wall', d_wall, theta~, d~, P
 E_THETA, E_RATE, E_D_WALL, E_THETA_ERR, E_D_ERR, E_VAR = range(6)
 
@@ -545,6 +549,10 @@ def step(
     n_beams, inc_abs = ranges.size, abs(inc)
     if directions.shape[1] != n_beams:
         directions = beam_directions(n_beams, angle_min, inc, pf[P_MOUNT_TH])
+    if pi[Q_INSIDE_FOOTPRINT]:
+        ranges = drop_inside_footprint(
+            ranges, range_min, range_max, directions, pf[P_MOUNT_X], pf[P_MOUNT_Y], pf[P_FOOTPRINT]
+        )
     if pi[Q_DROP_LONE]:
         ranges = drop_lone_returns(ranges, range_min, range_max, inc_abs, directions)
     if pi[Q_CLOSE_GAPS]:
@@ -593,8 +601,13 @@ def step(
         angles,
     )
     min_points = pi[Q_GUARD_MIN_POINTS]
-    hit = guard_invaded(count, si[T_GUARD_PREV], min_points, pi[Q_GUARD_INSTANT])
+    # the scan before counts only where its nearest point in the zone was where this one's is (world frame, by
+    # odometry): false echoes in two scans running land in different places
+    gx, gy = ox + impact_r * math.cos(impact), oy + impact_r * math.sin(impact)
+    same_place = norm(gx - sf[S_GUARD_X], gy - sf[S_GUARD_Y]) <= _GUARD_SAME_PLACE_M  # False with a NaN
+    hit = guard_invaded(count, si[T_GUARD_PREV] if same_place else 0, min_points, pi[Q_GUARD_INSTANT])
     si[T_GUARD_PREV] = count
+    sf[S_GUARD_X], sf[S_GUARD_Y] = gx, gy
     if count < min_points:
         impact = impact_r = math.nan
     grown = hit

@@ -79,6 +79,12 @@ def test_no_collision_at_half_a_metre_per_second_on_willow(seed: int) -> None:
     assert out.metrics.path_length_m > 0.4 * 0.5 * 150.0  # it keeps going
     assert out.params.limits.accel_max_mps2 == 0.5  # the simulated robot's, passed on
     p = controller_params(sc, speed_mps=0.5)
-    blind_params = dataclasses.replace(p, limits=dataclasses.replace(p.limits, accel_max_mps2=None))
+    # (the protective stop, which brakes at 1 m/s^2 when the deceleration is unknown, is off too: it alone keeps
+    # these runs off the wall as well)
+    blind_params = dataclasses.replace(
+        p,
+        limits=dataclasses.replace(p.limits, accel_max_mps2=None),
+        rules=dataclasses.replace(p.rules, protective_stop=False),
+    )
     blind = run(sc, seed, speed_mps=0.5, duration_s=150.0, controller=ContourFollower(blind_params))
     assert blind.result.collided

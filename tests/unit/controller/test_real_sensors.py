@@ -18,6 +18,7 @@ import pytest
 
 from contourfollow import ContourFollower, FollowerParams, Mode, Pose2D, Scan
 from contourfollow.controller.params import EngineeringRules, GuardZoneParams
+from contourfollow.controller import perception
 from contourfollow.controller.perception import guard_front_m
 from contourfollow.types import Command, Status
 
@@ -230,17 +231,29 @@ def _spikes(r: np.ndarray, rng: np.random.Generator) -> np.ndarray:
 
 
 SEEDS = (0, 1, 2)
-SPIKE_RULES = ("lone_returns", "guard_persistence", "loss_persistence")
+SPIKE_RULES = ("inside_footprint", "lone_returns", "guard_persistence", "loss_persistence")
 
 
 def test_false_echoes_do_not_switch_the_behaviour() -> None:
     # 200 scans with sigma = 10 mm (the simulator's default noise); measured: 0 switches with the rules for every
-    # seed, 10, 6 and 11 with the three rules off (of the 27: 24 guard zones invaded by two spikes at once, 2
+    # seed, 10, 6 and 11 with the four rules off (of the 27: 24 guard zones invaded by two spikes at once, 2
     # protective stops, whose zone takes its evidence as the guard zone does, 1 wall lost)
     on = [_switches(_params(), _spikes, s, 0.01) for s in SEEDS]
     off = [_switches(_params(rules=_rules(*SPIKE_RULES)), _spikes, s, 0.01) for s in SEEDS]
     assert on == [0, 0, 0], (on, off)
     assert min(off) >= 4 and sum(off) >= 18, (on, off)
+
+
+def test_returns_inside_the_footprint_are_missing() -> None:
+    """A laser 0.1 m ahead of the centre of a robot of 0.25 m radius: a return 0.1 m straight ahead ends 0.2 m from
+    the centre, inside the footprint (less 2 cm) and so missing; 0.14 m ahead ends at 0.24 m, outside it; 0.2 m
+    straight back ends 0.1 m behind the centre, inside; the invalid ones stay as they are."""
+    directions = perception.beam_directions(4, 0.0, math.pi / 2, 0.0)  # ahead, left, back, right
+    ranges = np.array([0.1, 0.3, 0.2, math.inf])
+    out = perception.drop_inside_footprint(ranges, 0.02, 10.0, directions, 0.1, 0.0, 0.25)
+    assert np.isnan(out[0]) and out[1] == 0.3 and np.isnan(out[2]) and out[3] == math.inf
+    out = perception.drop_inside_footprint(np.array([0.14, 0.3, 0.4, 0.01]), 0.02, 10.0, directions, 0.1, 0.0, 0.25)
+    assert out[0] == 0.14 and out[1] == 0.3 and out[2] == 0.4 and out[3] == 0.01
 
 
 def _drop_perpendicular(r: np.ndarray, rng: np.random.Generator) -> np.ndarray:

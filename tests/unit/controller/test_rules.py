@@ -46,6 +46,7 @@ NEUTRAL = {
     "watchdog": ("pf", L.P_SCAN_TIMEOUT, math.inf),
     "close_gaps": ("pi", L.Q_CLOSE_GAPS, 0),
     "lone_returns": ("pi", L.Q_DROP_LONE, 0),
+    "inside_footprint": ("pi", L.Q_INSIDE_FOOTPRINT, 0),
     "guard_persistence": ("pi", L.Q_GUARD_INSTANT, FollowerParams().guard.min_points),
     "loss_persistence": ("pi", L.Q_LOST_PERSIST, 0),
     "blind_hold": ("pi", L.Q_BLIND_HOLD, 0),
