@@ -17,8 +17,8 @@ import numpy as np
 import pytest
 
 from contourfollow import ContourFollower, FollowerParams, Mode, Pose2D, Scan
-from contourfollow.controller.params import EngineeringRules, GuardZoneParams
 from contourfollow.controller import perception
+from contourfollow.controller.params import EngineeringRules, GuardZoneParams
 from contourfollow.controller.perception import guard_front_m
 from contourfollow.types import Command, Status
 
