@@ -2,7 +2,7 @@
 <?xml-model href="http://download.ros.org/schema/package_format3.xsd" schematypens="http://www.w3.org/2001/XMLSchema"?>
 <package format="3">
   <name>contourfollow</name>
-  <version>0.1.0</version>
+  <version>0.2.0</version>
   <description>Stable contour following with a 2D laser scanner (Toibero, Roberti, Carelli): the contourfollow-ros node and a simulator bridge.</description>
   <maintainer email="contourfollow@users.noreply.github.com">contourfollow</maintainer>
   <license>BSD-3-Clause</license>

@@ -31,7 +31,7 @@ __all__ = [
     "Status",
     "preset",
 ]
-__version__ = "0.1.0"
+__version__ = "0.2.0"
 
 _LAZY = {
     "ContourFollower": "contourfollow.controller.follower",
