@@ -1,4 +1,4 @@
-"""Decentralized Kalman filter of the wall angle (eqs. 4-11) with the fixes of NOTES.md item 4, and theta_wall'.
+"""Decentralized Kalman filter of the wall angle (eqs. 4-11) with the fixes of theory.md E4, and theta_wall'.
 
 Each wall beam i (6..15 deg) gives a sequence of angle measurements z_i (eq. 3). A local filter per beam keeps the
 running mean and variance R_i of its sequence (eqs. 5-6) and a filtered angle with variance P_i (eqs. 7-8); a

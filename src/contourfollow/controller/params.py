@@ -64,7 +64,7 @@ def _non_negative(owner: object, *names: str) -> None:
 
 @dataclass(frozen=True)
 class WallLawParams:
-    """Wall-following law (eqs. 29/44b with the sign of NOTES.md) and the distance gain k_d of eq. 16.
+    """Wall-following law (eqs. 29/44b with the sign of erratum E1, docs/theory.md) and the distance gain k_d of eq. 16.
 
     omega = theta_wall' + K_theta tanh(k_theta theta~) +- k_d(d~) d~ v sin(theta~)/theta~,
     k_d(d~) = k1 / (1 + |d~|/d_s).
@@ -105,7 +105,7 @@ class TurnLawParams:
 
 @dataclass(frozen=True)
 class FilterParams:
-    """Decentralized Kalman filter of the wall angle (eqs. 4-11) with the fixes of NOTES.md item 4.
+    """Decentralized Kalman filter of the wall angle (eqs. 4-11) with the fixes of erratum E4 (docs/theory.md).
 
     ``q_rad2`` is the process noise added per step (0 reproduces the paper's filter); ``gate_rad`` rejects a
     per-beam angle whose innovation exceeds it (0.5 rad: on a map's cell staircase a 0.1 m step over the 0.07 m
@@ -170,7 +170,7 @@ class GuardZoneParams:
 
 @dataclass(frozen=True)
 class LossParams:
-    """Loss-of-wall detection (NOTES.md item 7).
+    """Loss-of-wall detection (erratum E7, docs/theory.md).
 
     The statistic is the RMS perpendicular residual of side-beam end-points about their total-least-squares line,
     divided by d_000: scale-free, about 0.8 sigma/d on a straight wall, large at an open corner. The wall is lost

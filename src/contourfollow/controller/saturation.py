@@ -1,4 +1,4 @@
-"""Saturation bounds (eqs. 24, 26 with k_d made scale-free) and gain design from robot limits (NOTES.md item 6)."""
+"""Saturation bounds (eqs. 24, 26 with k_d made scale-free) and gain design from robot limits (theory.md E6)."""
 
 from __future__ import annotations
 

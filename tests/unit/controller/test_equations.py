@@ -1,6 +1,6 @@
 """Each equation of the controller against a hand-worked number, for a right (+1) and a left (-1) wall.
 
-Conventions (NOTES.md): paper beam alpha 0 = robot's right, 90 = ahead, 180 = left; d~ = d_des - d_wall,
+Conventions (docs/theory.md): paper beam alpha 0 = robot's right, 90 = ahead, 180 = left; d~ = d_des - d_wall,
 theta~ = theta_wall - theta; right wall: omega = theta_wall' + K tanh(k theta~) + k_d(d~) d~ v sin(theta~)/theta~,
 left wall the same with - on the distance term.
 """

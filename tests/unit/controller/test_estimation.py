@@ -1,4 +1,4 @@
-"""Decentralized Kalman filter of the wall angle (eqs. 4-11 with the fixes of NOTES.md item 4)."""
+"""Decentralized Kalman filter of the wall angle (eqs. 4-11 with the fixes of erratum E4, docs/theory.md)."""
 
 from __future__ import annotations
 

@@ -1,4 +1,4 @@
-"""The circle performer closed round the nearest point of the contour (docs/theory.md section 6).
+"""The circle performer closed round the nearest point of the contour (docs/theory.md section 8).
 
 In the circle the robot follows the tangent at the nearest end-point on its side with the wall law and the
 feed-forward of :func:`laws.orbit_rate`; without such a point (none within 2 d_des, or the nearest at an end of the

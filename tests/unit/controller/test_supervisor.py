@@ -1,4 +1,4 @@
-"""Every supervisor transition (Fig. 14 + NOTES.md item 10) with its reason, and no chattering at a threshold."""
+"""Every supervisor transition (Fig. 14, theory.md E10) with its reason, and no chattering at a threshold."""
 
 from __future__ import annotations
 
