@@ -14,7 +14,7 @@ ROS_PKGS   := "ros-jazzy-rclpy[fastrtps]" ros-jazzy-sensor-msgs ros-jazzy-nav-ms
 PYTHON312  ?= $(shell for p in python3.12 $$(ls -d $$(pyenv root 2>/dev/null)/versions/3.12*/bin/python3.12 2>/dev/null); do \
                 $$p -c 'import sys; assert sys.version_info[:2] == (3, 12)' 2>/dev/null && { command -v $$p; break; }; done)
 
-.PHONY: demo test test-ros lint install install-ros bench clean
+.PHONY: demo test test-ros lint install install-ros bench docs clean
 
 $(STAMP): pyproject.toml
 	test -x $(PY) || $(PYTHON) -m venv $(VENV)
@@ -52,8 +52,12 @@ lint: $(STAMP)
 test-ros: $(ROS_STAMP)
 	$(ROS_PY) -m pytest tests/ros
 
+# the documentation site into site/, every warning an error (the docs extra is part of `all`)
+docs: $(STAMP)
+	NO_MKDOCS_2_WARNING=1 $(VENV)/bin/mkdocs build --strict --quiet
+
 bench: $(STAMP)
 	$(VENV)/bin/contourfollow bench --json benchmarks/latest.json
 
 clean:
-	rm -rf $(VENV) $(ROS_VENV) contourfollow-out .pytest_cache
+	rm -rf $(VENV) $(ROS_VENV) contourfollow-out .pytest_cache site
