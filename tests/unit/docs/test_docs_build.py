@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import os
+import re
 import subprocess
 import sys
 from pathlib import Path
@@ -29,7 +30,7 @@ def test_the_site_builds_strict_with_the_api_reference_and_the_errata(tmp_path: 
     assert "wall_following" in controller and "sign corrected" in controller
     public = (site / "api" / "public" / "index.html").read_text()
     for name in ("ContourFollower", "FollowerParams", "preset", "Scan", "Pose2D", "Command", "Status", "Mode", "Side"):
-        assert f'id="contourfollow.' in public and name in public, name
+        assert re.search(rf'id="contourfollow\.[\w.]*\.{name}"', public), name
     theory = (site / "theory" / "index.html").read_text()
     assert theory.count("<strong>E") >= 16  # the errata E1-E16
     for page in ("scenarios", "maps", "faults", "campaigns", "ros2", "comparisons", "benchmarks", "examples"):
