@@ -6,8 +6,8 @@ Objective of a run (lower is better): the settled distance-error p95 in metres (
 capped at 1.0), plus 1.0 when it collided, plus 0.5 when it failed the scenario's progress check (laps on the box,
 the reach point on the straight wall). A candidate's score is the mean over the two scenarios and the seeds.
 
-Stage 1 scores every candidate of the grid with seed 0; stage 2 scores the best ``--top`` of them again with the
-fresh seeds 1, 2 and 3, and the best stage-2 score wins (ties: the earlier candidate in the grid). The scenarios run
+The first round scores every candidate of the grid with seed 0; the second scores the best ``--top`` of them again with the
+fresh seeds 1, 2 and 3, and the best second-round score wins (ties: the earlier candidate in the grid). The scenarios run
 at their own (the paper's) speeds. The result tables are written to ``--out`` (Markdown); the winners are then
 copied by hand into the parameter defaults (``TwoBeamPIDParams``, ``StateMachineParams``, ``wall_law.TUNED_WALL``).
 """
@@ -129,7 +129,7 @@ def _values(cands: list[dict[str, Any]], key: str) -> str:
 
 
 def tune(pool: ProcessPoolExecutor, controller: str, top: int) -> tuple[dict[str, Any], list[str]]:
-    """Both stages for one controller: the winner and the Markdown section that documents it."""
+    """Both rounds for one controller: the winner and the Markdown section that documents it."""
     cands = GRIDS[controller]
     t0 = time.perf_counter()
     s1 = _score_all(pool, controller, cands, (0,))
@@ -145,11 +145,11 @@ def tune(pool: ProcessPoolExecutor, controller: str, top: int) -> tuple[dict[str
         f"Grid: {len(cands)} candidates ({'; '.join(f'{k} in {_values(cands, k)}' for k in cands[0])}); "
         f"{minutes:.1f} min.",
         "",
-        f"Stage 1 (seed 0), best {min(10, len(cands))}:",
+        f"First round (seed 0), best {min(10, len(cands))}:",
         "",
     ]
     lines += _table(cands, s1, order1[:10])
-    lines += ["", f"Stage 2 (seeds 1, 2, 3), the best {len(best)} of stage 1:", ""]
+    lines += ["", f"Second round (seeds 1, 2, 3), the best {len(best)} of the first round:", ""]
     lines += _table([cands[i] for i in best], s2, order2)
     edges = [
         k
@@ -172,7 +172,7 @@ def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--controllers", default=",".join(GRIDS), help="comma-separated baselines to tune")
     ap.add_argument("--jobs", type=int, default=min(2, os.cpu_count() or 1), help="worker processes")
-    ap.add_argument("--top", type=int, default=5, help="candidates re-scored in stage 2")
+    ap.add_argument("--top", type=int, default=5, help="candidates re-scored in the second round")
     ap.add_argument("--out", default="docs/baselines-tuning.md", help="Markdown file with the result tables")
     args = ap.parse_args()
     names = [n.strip() for n in args.controllers.split(",") if n.strip()]

@@ -1,4 +1,4 @@
-# The real-map acceptance (issue #4) over many auto starts: 600 s at 0.3 m/s and 0.4 m on the shipped building
+# The real-map acceptance over many auto starts: 600 s at 0.3 m/s and 0.4 m on the shipped building
 # maps, no faults. To check a map of your own, add its map_server YAML to the list (any path; every run picks its
 # start from its seed with `--start auto`) and run:
 #
