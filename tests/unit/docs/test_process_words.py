@@ -113,6 +113,12 @@ _NOTES_PENDING = {"src/contourfollow/controller/perception.py", "src/contourfoll
 
 def test_the_errata_are_cited_from_the_projects_own_docs() -> None:
     files = [*_files(), *(ROOT / "tests").rglob("*.py"), ROOT / "Makefile", ROOT / "mkdocs.yml"]
-    cited = sorted({p.relative_to(ROOT).as_posix() for p in files if p != Path(__file__).resolve() and "NOTES.md" in p.read_text(errors="replace")})
+    cited = sorted(
+        {
+            p.relative_to(ROOT).as_posix()
+            for p in files
+            if p != Path(__file__).resolve() and "NOTES.md" in p.read_text(errors="replace")
+        }
+    )
     assert set(cited) <= _NOTES_PENDING, cited
     assert "## Errata" in (ROOT / "docs" / "theory.md").read_text()
