@@ -10,7 +10,8 @@ The first round scores every candidate of the grid with seed 0; the second score
 with the fresh seeds 1, 2 and 3, and the best second-round score wins (ties: the earlier candidate in the grid). The
 scenarios run at their own (the paper's) speeds. The result tables are written to ``--out`` (Markdown); the winners
 are then copied by hand into the parameter defaults (``TwoBeamPIDParams``, ``StateMachineParams``,
-``wall_law.TUNED_WALL``). """
+``wall_law.TUNED_WALL``).
+"""
 
 from __future__ import annotations
 
