@@ -24,7 +24,7 @@ PROCESS = re.compile(
     r"|(?<![\w&#/(])#\d{1,5}\b(?![-\w])"
     r"|\bclosing notes?\b"
     r"|\b(?:sessions?|tickets?)\b"
-    r"|\bshared vm\b|\bthis vm\b"
+    r"|\bshared vm\b|\bthis vm\b|\bworktrees?\b"
     r"|\bthe (?:lead|brief|ceo)\b"
     r"|(?<![\w.])/(?:work|tmp|home|root)/",
     re.IGNORECASE,
