@@ -1,6 +1,5 @@
 site_name: contourfollow
 site_description: Stable contour-following control of wheeled mobile robots with a 2D laser scanner
-repo_url: ""
 docs_dir: docs
 site_dir: site
 strict: true
@@ -52,6 +51,7 @@ nav:
       - Benchmarks: guide/benchmarks.md
       - Examples: guide/examples.md
   - Theory: theory.md
+  - The code and its tests: development.md
   - Baselines:
       - The baselines: baselines.md
       - Their tuning: baselines-tuning.md
