@@ -186,6 +186,11 @@ def _run_and_write(scenario_arg: str, args: argparse.Namespace, default_out: Pat
         from contourfollow.controller.follower import ContourFollower  # the runner's default controller
 
         recorder = RecordingController(ContourFollower(runner.controller_params(scenario, **overrides)))
+    from contourfollow.controller.saturation import top_speed_warning
+
+    too_fast = top_speed_warning(runner.controller_params(scenario, **overrides))
+    if too_fast is not None:
+        sys.stderr.write(f"{PROG}: warning: {too_fast}\n")
     with cli_output.Progress(f"{scenario.name} seed {args.seed}") as progress:
         out = runner.run(
             scenario,
@@ -332,8 +337,10 @@ def cmd_list(args: argparse.Namespace) -> int:
 
 def cmd_check_gains(args: argparse.Namespace) -> int:
     """``contourfollow check-gains``: the saturation bounds of a preset's wall-following gains."""
+    import dataclasses
+
     from contourfollow.controller.params import preset
-    from contourfollow.controller.saturation import analyse
+    from contourfollow.controller.saturation import analyse, scheduled_params, speed_table
 
     p = preset(args.preset)
     omega = p.limits.omega_max_radps if args.omega_max is None else args.omega_max
@@ -341,11 +348,20 @@ def cmd_check_gains(args: argparse.Namespace) -> int:
     distance = p.d_des_m if args.distance is None else args.distance
     if not (math.isfinite(distance) and distance > 0):
         raise InputError(f"--distance must be > 0; got {distance}")
-    report = analyse(p.wall, omega, speed)
-    w = p.wall
+    for name, value in (("omega_max", omega), ("--speed", speed)):
+        if not (math.isfinite(value) and value > 0):
+            raise InputError(f"{name} must be > 0; got {value}")
+    accel = p.limits.accel_max_mps2 if args.accel is None else args.accel
+    limits = dataclasses.replace(
+        p.limits, v_max_mps=max(p.limits.v_max_mps, speed), omega_max_radps=omega, accel_max_mps2=accel
+    )
+    p = dataclasses.replace(p, v_mps=speed, limits=limits)
+    w = scheduled_params(p).wall
+    report = analyse(w, omega, speed)
     lines = cli_output.bound_lines(
         args.preset, report, w.K_theta_radps, w.k_theta_per_rad, w.k1_per_m2, w.d_s_m, distance
     )
+    lines += cli_output.speed_lines(speed_table(p, omega), accel, p.dt_s)
     sys.stdout.write("\n".join(lines) + "\n")
     return 0
 
@@ -398,7 +414,10 @@ def _add_list(p: argparse.ArgumentParser) -> None:
 def _add_check_gains(p: argparse.ArgumentParser) -> None:
     p.add_argument("--preset", default="default", metavar="NAME", help="parameter preset (default 'default')")
     p.add_argument("--omega-max", type=float, metavar="RADPS", help="turn-rate limit (default: the preset's)")
-    p.add_argument("--speed", type=float, metavar="MPS", help="forward speed (default: the preset's v_mps)")
+    p.add_argument("--speed", type=float, metavar="MPS", help="top speed (default: the preset's v_mps)")
+    p.add_argument(
+        "--accel", type=float, metavar="MPS2", help="the robot's deceleration (default: the preset's accel_max_mps2)"
+    )
     p.add_argument(
         "--distance",
         type=float,

@@ -144,9 +144,13 @@ def summary_rows(
         ("max |omega|", f"{m.max_abs_omega_radps:.3f} rad/s (limit {omega_max_radps:g})"),
         ("saturated steps", f"{m.saturated_steps} of {n_steps}"),
         ("path length", _num(m.path_length_m, ".2f", "m")),
+        ("mean speed", _num(m.mean_speed_mps, ".3f", "m/s")),
+        ("at top speed", _num(100.0 * m.top_speed_share, ".1f", "% of steps")),
     ]
     if math.isfinite(m.laps):
         rows.append(("laps", f"{m.laps:.2f}"))
+    if math.isfinite(m.time_per_lap_s):
+        rows.append(("time per lap", f"{m.time_per_lap_s:.1f} s"))
     verdict = m.extra.get("acceptance")
     if verdict is not None:
         text = "passed" if verdict["passed"] else "FAILED: " + "; ".join(verdict["failures"])
@@ -183,6 +187,19 @@ def print_table(title: str, rows: Sequence[tuple[str, str]], stream: IO[str] | N
     for label, value in rows:
         stream.write(f"  {label:<{wide}}  {value}\n")
     stream.flush()
+
+
+def speed_lines(table: list[tuple[float, float]], accel_mps2: float | None, dt_s: float) -> list[str]:
+    """``label: value`` lines of the speed each path radius is followed at (``table``: saturation.speed_table),
+    and the distance to stop from it at ``accel_mps2`` (after one control period)."""
+    from contourfollow.controller.laws import stopping_distance
+
+    out = []
+    for radius, v in table:
+        where = "straight wall" if math.isinf(radius) else f"path radius {radius:g} m"
+        stop = "" if accel_mps2 is None else f", stops in {stopping_distance(v, accel_mps2, dt_s):.2f} m"
+        out.append(f"speed on a {where}: {v:.3f} m/s{stop}")
+    return out
 
 
 def bound_lines(
@@ -241,7 +258,7 @@ def print_columns(
             table.add_column(h, overflow="fold")
         for row in rows:
             table.add_row(*row)
-        width = None if getattr(stream, "isatty", lambda: False)() else 250
+        width = None if getattr(stream, "isatty", lambda: False)() else 400  # a file or a pipe: no folding
         Console(file=stream, width=width, highlight=False).print(table)
         return
     widths = [max([len(h)] + [len(r[i]) for r in rows]) for i, h in enumerate(headers)]

@@ -1,4 +1,5 @@
-"""The control laws (eqs. 29/44b, 35, 38), the Lyapunov function (eqs. 15, 20) and the speed governor's braking.
+"""The control laws (eqs. 29/44b, 35, 38), the Lyapunov function (eqs. 15, 20), the speed governor's braking and
+the speed eq. 24 admits on a curved wall.
 
 Pure functions of scalars, compiled with numba and callable from Python; commands are ``(v_mps, omega_radps)``.
 The wall-following law carries the sign correction of docs/theory.md (the right-wall law's distance term) and the
@@ -109,3 +110,15 @@ def circle_speed(v_mps: float, radius_m: float, omega_max_radps: float) -> float
     if math.isinf(radius_m):
         return v_mps
     return min(v_mps, CIRCLE_RATE_SHARE * omega_max_radps * radius_m)
+
+
+@njit(cache=True)
+def curvature_speed(omega_max: float, big_k: float, k1: float, d_s: float, kappa: float) -> float:
+    """The largest v for which eq. 24 holds on a wall the robot's path follows with curvature ``kappa`` (1/m):
+    omega_max >= K + k1 d_s v + |theta_wall'| with theta_wall' = kappa v, so v = (omega_max - K) / (k1 d_s + |kappa|)
+    (0 when K alone takes omega_max; inf on a straight wall with k1 d_s = 0)."""
+    room = omega_max - big_k
+    if room <= 0.0:
+        return 0.0
+    den = k1 * d_s + abs(kappa)
+    return room / den if den > 0.0 else math.inf

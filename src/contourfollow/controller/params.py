@@ -68,6 +68,11 @@ class WallLawParams:
 
     omega = theta_wall' + K_theta tanh(k_theta theta~) +- k_d(d~) d~ v sin(theta~)/theta~,
     k_d(d~) = k1 / (1 + |d~|/d_s).
+
+    ``v_design_mps`` is the speed the gains were designed for. With ``rules.speed_schedule``, a top speed above it
+    follows the gains of :func:`~contourfollow.controller.saturation.gains_for_speed`: k1 scaled by v_design/v (the
+    distance term k1 d_s v keeps its bound of the design speed, eq. 24) and k_theta by sqrt(v/v_design) (the
+    linearisation keeps its damping ratio).
     """
 
     # defaults: saturation.design_gains(v_max=0.3 m/s, omega_max=1.0 rad/s, damping_ratio=0.7 at 0.3 m/s,
@@ -78,10 +83,11 @@ class WallLawParams:
     k_theta_per_rad: float = 4.0
     k1_per_m2: float = 1.0 / 0.09
     d_s_m: float = 0.105
+    v_design_mps: float = 0.3
 
     def __post_init__(self) -> None:
         _typed(self)
-        _positive(self, "K_theta_radps", "k_theta_per_rad", "k1_per_m2", "d_s_m")
+        _positive(self, "K_theta_radps", "k_theta_per_rad", "k1_per_m2", "d_s_m", "v_design_mps")
 
 
 @dataclass(frozen=True)
@@ -374,6 +380,13 @@ class EngineeringRules:
     speed_governor : bool
         With a known deceleration (``limits.accel_max_mps2``): the guard zone reaches the stopping distance and the
         circle's speed is held to what can stop within the free arc ahead.
+    speed_schedule : bool
+        ``v_mps`` is the top speed and the controller chooses the speed (docs/theory.md section 12): above
+        ``wall.v_design_mps`` the wall law takes the gains for the top speed; in wall following the speed is the
+        largest for which eq. 24 holds with the wall's curvature (the fused theta_wall' over v), lower where the
+        wall angle is uncertain; in every moving behaviour it is what can slow, at ``limits.accel_max_mps2``, to
+        nothing by the guard zone's nominal length ahead, rising by at most that acceleration from one step to the
+        next; the guard zone reaches the stopping distance from the speed of the moment.
     contour_circle : bool
         The circle performer follows the contour's nearest point (the wall law about its tangent) rather than the
         open-loop circle of eq. 31 alone.
@@ -399,6 +412,7 @@ class EngineeringRules:
     small_orbit: bool = True
     stuck_switch: bool = True
     speed_governor: bool = True
+    speed_schedule: bool = True
     contour_circle: bool = True
     watchdog: bool = True
 
@@ -526,7 +540,9 @@ PAPER_BEAMS = FilterParams(first_beam_deg=6, last_beam_deg=15)
 PAPER_WF = FollowerParams(
     d_des_m=0.5,
     v_mps=0.2,
-    wall=WallLawParams(K_theta_radps=11.5 * _DEG, k_theta_per_rad=0.3 / _DEG, k1_per_m2=25.0, d_s_m=1.0),
+    wall=WallLawParams(
+        K_theta_radps=11.5 * _DEG, k_theta_per_rad=0.3 / _DEG, k1_per_m2=25.0, d_s_m=1.0, v_design_mps=0.2
+    ),
     turn=TurnLawParams(K_theta_radps=11.5 * _DEG, k_theta_per_rad=0.3 / _DEG),
     kalman=PAPER_BEAMS,
     limits=RobotLimits(v_max_mps=0.5, omega_max_radps=5.0),
@@ -537,7 +553,7 @@ PAPER_WF = FollowerParams(
 PAPER_CF = FollowerParams(
     d_des_m=0.38,
     v_mps=0.15,
-    wall=WallLawParams(K_theta_radps=0.25, k_theta_per_rad=5.0, k1_per_m2=20.0, d_s_m=1.0),
+    wall=WallLawParams(K_theta_radps=0.25, k_theta_per_rad=5.0, k1_per_m2=20.0, d_s_m=1.0, v_design_mps=0.15),
     turn=TurnLawParams(K_theta_radps=0.25, k_theta_per_rad=5.0),
     kalman=PAPER_BEAMS,
     limits=RobotLimits(v_max_mps=0.5, omega_max_radps=5.0),

@@ -1,4 +1,4 @@
-"""From a laser scan to what it says about the followed wall (paper section 3.1-3.2, 4; NOTES.md items 7-9).
+"""From a laser scan to what it says about the followed wall (paper section 3.1-3.2, 4; errata E7-E9 of docs/theory.md).
 
 Any scanner layout is mapped onto the paper's beam angles alpha (0 deg = robot's right, 90 deg = ahead, 180 deg =
 left), measured from the robot centre: every valid return is turned into an end-point in the robot frame (through
@@ -521,6 +521,39 @@ def arc_contacts(n: int, xy: np.ndarray, v: float, omega: float, half_width: flo
                 best = min(best, abs(radius) * swept)
                 count += abs(radius) * swept - half_width <= within
     return best - half_width, count
+
+
+#: how far (m) an end-point may lie from the followed wall's line and still be that wall (:func:`wall_ahead`)
+_ON_LINE_M = 0.1
+#: the side sector :func:`wall_ahead` looks along: from the perpendicular to this far from straight ahead (rad)
+_AHEAD_EDGE_RAD = 5.0 * _DEG
+
+
+@njit(cache=True)
+def wall_ahead(n: int, xy: np.ndarray, b: np.ndarray, side: int, theta_err: float, d_wall: float) -> float:
+    """How far ahead (m, along the wall) the scan shows the followed wall going on: the farthest end-point on its
+    line (within ``_ON_LINE_M`` of the line at ``d_wall`` whose direction is ``theta_err`` in the robot frame)
+    reached from the perpendicular, beam by beam towards the front on the wall's ``side`` (+1 right), before two
+    end-points off the line; 0 when none is on it. Beams without a return say nothing (a wall that ends with
+    nothing behind it ends where its last point is)."""
+    ux, uy = math.cos(theta_err), math.sin(theta_err)
+    nx, ny = side * uy, -side * ux  # the normal towards the wall
+    best = 0.0
+    off = 0
+    for j in range(n):
+        q = j if side == 1 else n - 1 - j  # from the perpendicular of the wall's side towards the front
+        bearing = side * b[q]  # -90 deg at the perpendicular, -5 deg near the front
+        if bearing < -_HALF_PI - 1e-9 or bearing > -_AHEAD_EDGE_RAD:
+            continue
+        x, y = xy[q, 0], xy[q, 1]
+        if abs(x * nx + y * ny - d_wall) <= _ON_LINE_M:
+            best = max(best, x * ux + y * uy)
+            off = 0
+        else:
+            off += 1
+            if off >= 2:
+                break
+    return best
 
 
 @njit(cache=True)

@@ -2,10 +2,12 @@
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from dataclasses import dataclass
 
-from contourfollow.controller.params import WallLawParams
+from contourfollow.controller.laws import curvature_speed
+from contourfollow.controller.params import FollowerParams, WallLawParams
 from contourfollow.errors import InputError
 
 
@@ -96,3 +98,67 @@ def design_gains(
     wn = math.sqrt(k1) * v_design
     k = 2.0 * damping_ratio * wn / big_k
     return WallLawParams(K_theta_radps=big_k, k_theta_per_rad=k, k1_per_m2=k1, d_s_m=d_s)
+
+
+def gains_for_speed(p: WallLawParams, v_top_mps: float) -> WallLawParams:
+    """The wall law's gains for a top speed above the design speed ``p.v_design_mps`` (``p`` itself at or below
+    it): k1 v_design / v, so that the distance term's bound k1 d_s v (eq. 24) stays what it was at the design
+    speed, and k_theta sqrt(v / v_design), so that the linearisation's damping ratio K k / (2 sqrt(k1) v) stays
+    too. The natural frequency sqrt(k1) v then grows as sqrt(v): the settling length grows as sqrt(v) too.
+
+    Examples
+    --------
+    >>> g = gains_for_speed(WallLawParams(), 1.2)
+    >>> round(g.k1_per_m2 * g.d_s_m * 1.2, 3), round(WallLawParams().k1_per_m2 * 0.105 * 0.3, 3)
+    (0.35, 0.35)
+    >>> gains_for_speed(WallLawParams(), 0.2) == WallLawParams()
+    True
+    """
+    if not (v_top_mps > 0 and math.isfinite(v_top_mps)):
+        raise InputError(f"top speed must be > 0; got {v_top_mps}")
+    ratio = v_top_mps / p.v_design_mps
+    if ratio <= 1.0:
+        return p
+    return dataclasses.replace(p, k1_per_m2=p.k1_per_m2 / ratio, k_theta_per_rad=p.k_theta_per_rad * math.sqrt(ratio))
+
+
+def speed_for_radius(p: WallLawParams, omega_max_radps: float, radius_m: float) -> float:
+    """The largest speed (m/s) at which a path of ``radius_m`` is followed with eq. 24 holding (``p``: the gains
+    at that speed; :func:`~contourfollow.controller.laws.curvature_speed`)."""
+    return float(curvature_speed(omega_max_radps, p.K_theta_radps, p.k1_per_m2, p.d_s_m, 1.0 / radius_m))
+
+
+def scheduled_params(params: FollowerParams) -> FollowerParams:
+    """The parameters the controller runs with: with ``rules.speed_schedule``, the wall law's
+    :func:`gains_for_speed` for the top speed ``v_mps`` (``params`` itself up to ``wall.v_design_mps``). (Scaling
+    the wall-rate filter's time constant by v_design / v as well halved the settled error on the smooth wall at
+    1 m/s, but made the office, the corridors and the door trap at 0.5 and 1 m/s switch 10-30 % more: not kept.)"""
+    if not params.rules.speed_schedule:
+        return params
+    return dataclasses.replace(params, wall=gains_for_speed(params.wall, params.v_mps))
+
+
+#: the path radii (m) ``check-gains`` lists the speed for
+RADII_M = (0.5, 1.0, 2.0, 5.0, math.inf)
+
+
+def speed_table(params: FollowerParams, omega_max_radps: float) -> list[tuple[float, float]]:
+    """``(radius_m, speed_mps)``: for each of :data:`RADII_M`, the speed the controller can follow a path of that
+    radius at (the least of the top speed ``params.v_mps`` and :func:`speed_for_radius` with the gains of
+    :func:`scheduled_params`)."""
+    wall = scheduled_params(params).wall
+    return [(r, min(params.v_mps, speed_for_radius(wall, omega_max_radps, r))) for r in RADII_M]
+
+
+def top_speed_warning(params: FollowerParams) -> str | None:
+    """A sentence when the top speed ``params.v_mps`` cannot be held even on a straight wall (eq. 24 with the
+    gains of :func:`scheduled_params` and ``limits.omega_max_radps``), else ``None``."""
+    wall = scheduled_params(params).wall
+    straight = speed_for_radius(wall, params.limits.omega_max_radps, math.inf)
+    if straight >= params.v_mps:
+        return None
+    return (
+        f"the top speed {params.v_mps:g} m/s cannot be held anywhere: with omega_max "
+        f"{params.limits.omega_max_radps:g} rad/s and K = {wall.K_theta_radps:g} rad/s, eq. 24 admits at most "
+        f"{straight:.3f} m/s even on a straight wall"
+    )

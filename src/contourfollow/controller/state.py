@@ -21,8 +21,8 @@ import numpy as np
 
 from contourfollow.controller.laws import circle_speed
 from contourfollow.controller.params import EngineeringRules, FollowerParams
-from contourfollow.controller.perception import guard_front_m
-from contourfollow.controller.saturation import analyse
+from contourfollow.controller.perception import front_distance, guard_front_m
+from contourfollow.controller.saturation import analyse, scheduled_params
 from contourfollow.types import Mode
 
 # sizes: the filter has at most 45 beams (first_beam_deg >= 1, last_beam_deg <= 45), the observation 46
@@ -82,8 +82,9 @@ NL_MAX = 46
     P_FOOTPRINT,
     P_PROTECT_MARGIN,
     P_PROTECT_MIN_V,
+    P_D_FRONT0,
     N_PF,
-) = range(52)
+) = range(53)
 
 # -------------------------------------------------------------------------------------------- integer parameters
 (
@@ -109,8 +110,9 @@ NL_MAX = 46
     Q_FILL_D0,
     Q_PROTECT,
     Q_INSIDE_FOOTPRINT,
+    Q_SPEED,
     N_PI,
-) = range(23)
+) = range(24)
 
 # ------------------------------------------------------------------------------------------------- float state
 (
@@ -156,8 +158,12 @@ NL_MAX = 46
     S_HELD,
     S_GUARD_X,
     S_GUARD_Y,
+    S_V_CMD,
+    S_ODOM_X,
+    S_ODOM_Y,
+    S_ODOM_T,
     S_KF_MEAN,
-) = range(43)
+) = range(47)
 S_KF_R = S_KF_MEAN + NK_MAX
 S_KF_LOCAL = S_KF_R + NK_MAX
 S_KF_LOCAL_P = S_KF_LOCAL + NK_MAX
@@ -358,6 +364,7 @@ _ENCODED = (
     "distance_estimator",
     "circle_radius_m",
     "limits.accel_max_mps2",
+    "wall.v_design_mps",  # read by saturation.scheduled_params
     *(f"rules.{f.name}" for f in dataclasses.fields(EngineeringRules)),
 )
 #: a frozen-scan count no scanner reaches: the watchdog switched off
@@ -395,13 +402,14 @@ def _get(params: FollowerParams, dotted: str) -> object:
 def pack_params(params: FollowerParams) -> tuple[np.ndarray, np.ndarray]:
     """``(pf, pi)``: the float and integer parameter rows of ``params`` for the kernel (new arrays).
 
-    Besides the fields themselves: the circle radius R (``radius_m``), the guard zone's d_front and the circle's
+    The parameters are :func:`~contourfollow.controller.saturation.scheduled_params` of ``params``. Besides the
+    fields themselves: the circle radius R (``radius_m``), the guard zone's d_front and the circle's
     speed (``perception.guard_front_m``, ``laws.circle_speed``), whether the speed governor is on (a deceleration
     is set), the admissible theta_wall' bound of eq. 26
     (eq. 26, once per parameter set), the forced side (+1 right, -1 left, 0 auto) and the distance
     estimator (1 = line).
     """
-    pf, pi = _packed(params)
+    pf, pi = _packed(scheduled_params(params))
     return pf.copy(), pi.copy()
 
 
@@ -420,6 +428,7 @@ def _packed(params: FollowerParams) -> tuple[np.ndarray, np.ndarray]:
     pi[Q_SIDE] = {"auto": 0, "right": RIGHT, "left": LEFT}[params.side]
     pi[Q_LINE_ESTIMATOR] = int(params.distance_estimator == "line")
     pf[P_D_FRONT] = guard_front_m(params)
+    pf[P_D_FRONT0] = front_distance(params.d_des_m, params.guard)
     pf[P_V_CIRCLE] = circle_speed(params.v_mps, params.radius_m, params.limits.omega_max_radps)
     accel = params.limits.accel_max_mps2
     pi[Q_GOVERN] = int(accel is not None)
@@ -434,6 +443,7 @@ def _switch_off(rules: EngineeringRules, pf: np.ndarray, pi: np.ndarray) -> None
     """The rules switched off: their flags, or their parameters' neutral values (one place for each rule)."""
     pi[Q_DROP_LONE] = int(rules.lone_returns)
     pi[Q_INSIDE_FOOTPRINT] = int(rules.inside_footprint)
+    pi[Q_SPEED] = int(rules.speed_schedule)
     pi[Q_LOST_PERSIST] = int(rules.loss_persistence)
     pi[Q_BLIND_HOLD] = int(rules.blind_hold)
     pi[Q_FILL_D0] = int(rules.fill_perpendicular)
@@ -473,5 +483,6 @@ def fresh_state(capacity: int) -> tuple[np.ndarray, np.ndarray]:
     sf[S_REPEAT_HEADING] = 0.0
     sf[S_RESP_SXY] = sf[S_RESP_SXX] = 0.0
     sf[S_HELD] = 0.0
+    sf[S_V_CMD] = 0.0
     si = np.zeros(N_SI, np.int64)
     return sf, si

@@ -21,6 +21,7 @@ from contourfollow.controller.geometry import wrap_angle_scalar as wrap_angle
 from contourfollow.controller.laws import (
     circle_rate,
     circle_reference,
+    curvature_speed,
     heading_regulator,
     lyapunov,
     orbit_rate,
@@ -42,6 +43,7 @@ from contourfollow.controller.perception import (
     nearest_side_point,
     observe,
     scan_points,
+    wall_ahead,
 )
 from contourfollow.controller.state import *  # noqa: F403 (the column names)
 from contourfollow.controller.supervisor import initial_state, orbit_closed, track_orbit, track_progress, transition
@@ -55,6 +57,9 @@ MIN_CURVATURE_TRANSFER = 0.2
 _HALF_PI = 0.5 * math.pi
 #: the fastest an obstacle is taken to come towards the robot (m/s; faster: a jump in what the scan shows)
 _MAX_CLOSING_MPS = 2.0
+#: ... measured only between two commands whose arcs bend alike (curvatures within this, 1/m): at speed, a small
+#: change of the turn rate swings the arc's far end across the walls beside the path, and its free length jumps
+_SAME_ARC_PER_M = 0.2
 #: the nearest point of :func:`approaching` is the third nearest (two strays cannot make it), and it comes nearer
 #: by more than this beyond the robot's own motion (m/s; above the noise of a scan's nearest point)
 _NEAR_K = 3
@@ -169,6 +174,7 @@ def stopped_status(
         sf[S_PROGRESS_X] = math.nan
     else:
         pause(sf, si, t)
+    sf[S_V_CMD] = 0.0
     of[:] = math.nan
     of[O_V] = 0.0
     of[O_OMEGA] = 0.0
@@ -229,12 +235,56 @@ def choose_side(
     return LEFT if d[1] < d[0] else RIGHT
 
 
+#: below this speed (m/s) theta_wall' / v says little of the curvature: it is read at this speed
+_CURVATURE_MIN_MPS = 0.05
+#: the least speed cap (m/s) before an obstacle ahead: the robot reaches the guard zone's nominal length
+_CREEP_MPS = 0.1
+#: the standard deviation (rad) of the fused wall angle up to which wall following keeps the top speed; above, the
+#: speed falls in proportion (rules.speed_schedule)
+_SPEED_ANGLE_STD_RAD = 0.1
+
+
+@njit(cache=True)
+def moving_speed(pf: np.ndarray, pi: np.ndarray, sf: np.ndarray) -> float:
+    """The speed the robot drives at (m/s): the nominal v, or with rules.speed_schedule the last command's (at
+    least ``_CURVATURE_MIN_MPS``)."""
+    return max(sf[S_V_CMD], _CURVATURE_MIN_MPS) if pi[Q_SPEED] else pf[P_V]
+
+
+@njit(cache=True)
+def speed_cap(pf: np.ndarray, pi: np.ndarray, n: int, xy: np.ndarray) -> float:
+    """The speed (m/s) every moving behaviour keeps below with rules.speed_schedule and a known deceleration
+    (inf otherwise): the speed that stops by the guard zone's nominal length short of what lies straight ahead,
+    so that the robot slows as it nears an obstacle and the zone, which reaches ``guard.d_lat_m`` beyond the
+    stopping distance of this speed, is invaded at about its nominal length and not at the top speed's; never
+    below ``_CREEP_MPS``, at which the zone is its nominal length."""
+    if not (pi[Q_SPEED] and pi[Q_GOVERN]):
+        return math.inf
+    free = free_along_arc(n, xy, 1.0, 0.0, pf[P_GUARD_LAT])  # straight ahead, as the guard zone looks
+    return max(stopping_speed(free - (pf[P_D_FRONT0] - pf[P_GUARD_LAT]), pf[P_ACCEL], pf[P_DT]), _CREEP_MPS)
+
+
+@njit(cache=True)
+def wall_speed(pf: np.ndarray, pi: np.ndarray, sf: np.ndarray, si: np.ndarray, est: np.ndarray, cap: float) -> float:
+    """The wall-following speed (m/s): v, or with rules.speed_schedule the least of v, ``cap``, eq. 24's speed
+    for the wall's curvature (laws.curvature_speed) and v scaled down where the wall angle's standard deviation
+    exceeds ``_SPEED_ANGLE_STD_RAD``; never below the least of ``_CURVATURE_MIN_MPS``, v and the cap, so that v > 0
+    while following."""
+    v_top: float = pf[P_V]
+    if not pi[Q_SPEED]:
+        return v_top
+    bent = curvature_speed(pf[P_OMEGA_MAX], pf[P_WALL_K], pf[P_WALL_K1], pf[P_WALL_DS], wall_curvature(pf, pi, sf, si))
+    std = math.sqrt(est[E_VAR]) if est[E_VAR] > 0.0 else 0.0
+    sure = v_top if std <= _SPEED_ANGLE_STD_RAD else v_top * _SPEED_ANGLE_STD_RAD / std
+    return max(min(v_top, cap, bent, sure), min(_CURVATURE_MIN_MPS, v_top, cap))
+
+
 @njit(cache=True)
 def wall_curvature(pf: np.ndarray, pi: np.ndarray, sf: np.ndarray, si: np.ndarray) -> float:
     """Signed wall curvature from theta_wall'/v moved to the wall (1/m)."""
     if not pi[Q_CURVATURE] or not si[T_KF_INIT] or si[T_SIDE] == 0:
         return 0.0
-    k_path: float = kf.clip_rate(sf[S_KF_RATE], pf[P_RATE_BOUND]) / pf[P_V]
+    k_path: float = kf.clip_rate(sf[S_KF_RATE], pf[P_RATE_BOUND]) / moving_speed(pf, pi, sf)
     den = 1.0 + si[T_SIDE] * k_path * pf[P_D_DES]
     return k_path / (den if den > MIN_CURVATURE_TRANSFER else MIN_CURVATURE_TRANSFER)
 
@@ -362,16 +412,18 @@ def law(
     beam: np.ndarray,
     inc: float,
     n_beams: int,
+    cap: float,
 ) -> tuple[float, float]:
-    """The command of the current behaviour, ``(v, omega)`` before clipping."""
+    """The command of the current behaviour, ``(v, omega)`` before clipping; no behaviour drives faster than
+    ``cap`` (:func:`speed_cap`)."""
     mode = si[T_SUP_MODE]
     if mode == REORIENT:
         return 0.0, heading_regulator(wrap_angle(sf[S_SUP_TARGET] - heading), pf[P_TURN_K], pf[P_TURN_KTH])
-    v = pf[P_V]
+    v = min(pf[P_V], cap)
     if mode == CIRCLE:
         radius = math.inf if si[T_SUP_SEARCHING] else pf[P_RADIUS]
         if not si[T_SUP_SEARCHING]:
-            v = pf[P_V_CIRCLE]
+            v = min(pf[P_V_CIRCLE], cap)
             # the wall law about the tangent at the nearest point of the contour (rules.contour_circle)
             rho = beta = math.nan
             if pi[Q_CONTOUR_CIRCLE]:
@@ -399,6 +451,7 @@ def law(
         return v, 0.0
     if not math.isfinite(est[E_D_ERR]):  # following, no wall in this scan: hold the last estimate's heading
         return v, heading_regulator(est[E_THETA_ERR], pf[P_TURN_K], pf[P_TURN_KTH])
+    v = wall_speed(pf, pi, sf, si, est, cap)
     return wall_following(
         est[E_THETA_ERR], est[E_D_ERR], est[E_RATE], v, sign, pf[P_WALL_K], pf[P_WALL_KTH], pf[P_WALL_K1], pf[P_WALL_DS]
     )
@@ -504,7 +557,9 @@ def protective_zone(
     free -= pf[P_PROTECT_MARGIN]
     sf[S_PROTECT_FREE] = free
     closing = 0.0
-    if math.isfinite(free) and math.isfinite(free_before) and t > t_before:
+    w_before = sf[S_RESP_COMMAND]
+    same_arc = v_before > 0.0 and abs(w / v - w_before / v_before) <= _SAME_ARC_PER_M  # False with a NaN
+    if same_arc and math.isfinite(free) and math.isfinite(free_before) and t > t_before:
         closing = min(max((free_before - free) / (t - t_before) - v_before, 0.0), _MAX_CLOSING_MPS)
     free -= closing * (dt + v / accel)
     seen = guard_invaded(count, si[T_PROTECT_PREV], pi[Q_GUARD_MIN_POINTS], pi[Q_GUARD_INSTANT])
@@ -546,6 +601,13 @@ def step(
         _kresponse.commanded(sf, 0.0)
         return
     resume(sf, si, t)
+    # the robot's own speed over the last step: the larger of the command's and the odometry's (a robot still
+    # slowing down drives faster than it was told), for the protective zone's closing speeds
+    odom_dt = t - sf[S_ODOM_T]
+    if odom_dt > 0.0:  # False with a NaN
+        odom_v = norm(ox - sf[S_ODOM_X], oy - sf[S_ODOM_Y]) / odom_dt
+        sf[S_PROTECT_V] = max(sf[S_PROTECT_V], odom_v)  # (NaN before the first command stays NaN)
+    sf[S_ODOM_X], sf[S_ODOM_Y], sf[S_ODOM_T] = ox, oy, t
     n_beams, inc_abs = ranges.size, abs(inc)
     if directions.shape[1] != n_beams:
         directions = beam_directions(n_beams, angle_min, inc, pf[P_MOUNT_TH])
@@ -573,6 +635,10 @@ def step(
     sign = si[T_SIDE]
     mode_now = si[T_SUP_MODE] if si[T_SUP_SET] else WF
     d_front = pf[P_D_FRONT]
+    cap = speed_cap(pf, pi, n, xy)
+    if pi[Q_SPEED] and pi[Q_GOVERN]:  # the stopping distance from the speed of the moment (rules.speed_schedule)
+        v_now = min(sf[S_V_CMD], cap)
+        d_front = max(pf[P_D_FRONT0], pf[P_GUARD_LAT] + stopping_distance(v_now, pf[P_ACCEL], pf[P_DT]))
     nl = pi[Q_LAST_BEAM] + 1
     r, px, py, chord, angles = np.empty(nl), np.empty(nl), np.empty(nl), np.empty(nl), np.empty(nl)
     d0, stat, lost, found, count, impact, impact_r = observe(
@@ -707,7 +773,11 @@ def step(
         kf.reset(pf, sf, si, z, z.size)
         est[:] = math.nan
         has_est = estimate_from_state(pf, pi, sf, si, px, py, angles, d0, heading, est)
-    v_raw, w_raw = law(pf, pi, sf, si, has_est, est, heading, t, sign, n, xy, beam, inc_abs, n_beams)
+    if pi[Q_SPEED] and pi[Q_GOVERN] and si[T_SUP_MODE] == WF and has_est and math.isfinite(est[E_D_WALL]):
+        # slow in time to the circle's speed where the scan shows the followed wall ending (rules.speed_schedule)
+        ahead = wall_ahead(n, xy, b, sign, est[E_THETA_ERR], est[E_D_WALL]) - sf[S_V_CMD] * pf[P_DT]
+        cap = min(cap, math.sqrt(pf[P_V_CIRCLE] ** 2 + 2.0 * pf[P_ACCEL] * max(ahead, 0.0)))
+    v_raw, w_raw = law(pf, pi, sf, si, has_est, est, heading, t, sign, n, xy, beam, inc_abs, n_beams, cap)
     v, w, saturated = clip(pf, v_raw, w_raw)
     if blind:
         v *= max(0.0, 1.0 - (t - sf[S_LAST_VALID_S]) / pf[P_SCAN_TIMEOUT])
@@ -723,6 +793,7 @@ def step(
     if has_est and si[T_SUP_MODE] == WF and not lost_now:
         sf[S_LAST_D_ERR] = est[E_D_ERR]
     sf[S_T_PREV] = t
+    sf[S_V_CMD] = v
     _kresponse.commanded(sf, w)
 
     of[O_V], of[O_OMEGA] = v, w

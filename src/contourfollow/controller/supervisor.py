@@ -1,4 +1,4 @@
-"""The supervisor of Fig. 14 (NOTES.md item 10).
+"""The supervisor of Fig. 14 (erratum E10 of docs/theory.md).
 
 - any behaviour -> re-orientation (sigma = 1) when the guard zone is invaded (a possible crash);
 - re-orientation -> wall following (sigma = 0) when the guard zone, grown by a margin, is empty again and the

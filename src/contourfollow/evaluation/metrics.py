@@ -10,6 +10,10 @@ same statistics over all wall-following samples, transients included, are ``dist
 of all recorded steps that are settled samples is ``settled_fraction`` (low when the robot keeps leaving the wall:
 a run that chatters between modes settles rarely, however well its few settled samples sit).
 
+Speed: ``mean_speed_mps`` is the path length over the duration, ``top_speed_share`` the share of steps at which
+the robot drove at least 95 % of the top speed (the controller's ``v_mps``), ``time_per_lap_s`` the duration over
+the laps (scenarios with a lap centre, from half a lap on).
+
 ``collisions`` counts contact onsets; ``collisions_robot_moving`` those the robot drove into (its own move over
 the step brought it towards what it touched) and ``collisions_robot_stopped`` those where an obstacle ran into a
 robot standing, turning on the spot or moving away (see :class:`~contourfollow.sim.result.RunResult`).
@@ -27,6 +31,11 @@ import numpy as np
 
 from contourfollow.sim.result import RunResult
 from contourfollow.types import Mode
+
+#: ``top_speed_share``: the share of the steps at which the robot drove at least this share of the top speed
+TOP_SPEED_SHARE = 0.95
+#: ``time_per_lap_s`` (the run's duration over its laps) is given from this many laps on (NaN below)
+MIN_LAPS_TIMED = 0.5
 
 
 @dataclass(frozen=True)
@@ -81,6 +90,9 @@ class Metrics:
     path_length_m: float
     mean_abs_domega_dt_radps2: float
     laps: float
+    mean_speed_mps: float = math.nan
+    top_speed_share: float = math.nan
+    time_per_lap_s: float = math.nan
     extra: dict[str, Any] = field(default_factory=dict)
 
     def to_dict(self) -> dict[str, Any]:
@@ -145,6 +157,7 @@ def compute(
     d_des_m: float,
     lap_centre_xy: tuple[float, float] | None = None,
     rule: SettleRule = SettleRule(),
+    v_top_mps: float | None = None,
 ) -> Metrics:
     """Metrics of one run.
 
@@ -157,6 +170,9 @@ def compute(
         Desired distance the error is measured against.
     lap_centre_xy : (float, float), optional
         Point the laps are counted around (box, office, near-circle); laps are NaN without it.
+    v_top_mps : float, optional
+        The top speed ``top_speed_share`` is measured against (default: the run's ``v_mps`` metadata, the
+        controller's top speed).
     """
     wf = result.mode == int(Mode.WALL_FOLLOWING)
     err = np.abs(result.true_distance_m - d_des_m)
@@ -176,6 +192,9 @@ def compute(
     side_vals = result.side_sign[result.side_sign != 0]
     side = "right" if (side_vals.size == 0 or side_vals[-1] > 0) else "left"
     laps = abs(winding_laps(xy, lap_centre_xy)) if lap_centre_xy is not None else math.nan
+    duration = float(result.duration_s)
+    top = result.metadata.get("v_mps") if v_top_mps is None else v_top_mps
+    at_top = result.v_applied_mps >= TOP_SPEED_SHARE * top if top else np.zeros(0, bool)
     return Metrics(
         scenario=scenario,
         seed=int(seed),
@@ -196,4 +215,7 @@ def compute(
         path_length_m=path,
         mean_abs_domega_dt_radps2=float(np.nanmean(domega)) if domega.size else 0.0,
         laps=laps,
+        mean_speed_mps=path / duration if duration > 0 else math.nan,
+        top_speed_share=float(np.count_nonzero(at_top) / at_top.size) if at_top.size else math.nan,
+        time_per_lap_s=duration / laps if laps >= MIN_LAPS_TIMED else math.nan,
     )

@@ -43,6 +43,7 @@ NEUTRAL = {
     "sustained_turn": ("pf", L.P_SUP_RETARGET_CRISP, FollowerParams().supervisor.retarget_rad),
     "stuck_switch": ("pf", L.P_SUP_STUCK, 0.0),
     "speed_governor": ("pi", L.Q_GOVERN, 0),
+    "speed_schedule": ("pi", L.Q_SPEED, 0),
     "watchdog": ("pf", L.P_SCAN_TIMEOUT, math.inf),
     "close_gaps": ("pi", L.Q_CLOSE_GAPS, 0),
     "lone_returns": ("pi", L.Q_DROP_LONE, 0),

@@ -108,7 +108,7 @@ def test_no_process_words_in_what_the_command_line_prints(tmp_path: Path, capsys
 
 # module docstrings that still cite the paper's reading notes by item number instead of the errata of
 # docs/theory.md (items 7-9 are errata E7-E9, item 10 is E10); remove each from here when its first line is reworded
-_NOTES_PENDING = {"src/contourfollow/controller/perception.py", "src/contourfollow/controller/supervisor.py"}
+_NOTES_PENDING: set[str] = set()
 
 
 def test_the_errata_are_cited_from_the_projects_own_docs() -> None:

@@ -168,6 +168,9 @@ def record(out: runner.RunOutput, controller: str, scenario: str, speed: str, ke
         "saturated_fraction": m.saturated_steps / n,
         "mean_abs_domega_dt_radps2": m.mean_abs_domega_dt_radps2,
         "path_length_m": m.path_length_m,
+        "mean_speed_mps": m.mean_speed_mps,
+        "top_speed_share": m.top_speed_share,
+        "time_per_lap_s": m.time_per_lap_s,
     }
     if keep_path:
         xy = r.pose_true[:, :2]

@@ -1,8 +1,8 @@
 """The comparison table: run records aggregated per (scenario, speed, controller) over the seeds, and its columns.
 
-Aggregation over seeds: the settled mean is the mean of the runs' means; the settled p95 and max and the whole-run
-p95 are the worst run's (the largest); times in mode, saturation and smoothness are means; peak |omega| is the
-largest. A run *completes* when it did not collide and passed the scenario's progress check.
+Aggregation over seeds: the settled mean, the mean speed and the time per lap are the means of the runs'; the
+settled p95 and max and the whole-run p95 are the worst run's (the largest); times in mode, saturation and
+smoothness are means; peak |omega| is the largest. A run *completes* when it did not collide and passed the scenario's progress check.
 """
 
 from __future__ import annotations
@@ -38,6 +38,8 @@ class Row:
     omega_max_radps: float
     saturated_fraction: float
     domega_dt_radps2: float
+    mean_speed_mps: float
+    time_per_lap_s: float
     failures: tuple[str, ...]  # why runs did not complete: "seed 2: collided", "seed 0: laps 1.20 < 2.0"
 
     @property
@@ -112,6 +114,8 @@ def aggregate(
                         omega_max_radps=float(rs[0]["omega_max_radps"]),
                         saturated_fraction=_mean([r["saturated_fraction"] for r in rs]),
                         domega_dt_radps2=_mean([r["mean_abs_domega_dt_radps2"] for r in rs]),
+                        mean_speed_mps=_mean([r.get("mean_speed_mps", math.nan) for r in rs]),
+                        time_per_lap_s=_mean([r.get("time_per_lap_s", math.nan) for r in rs]),
                         failures=tuple(fails),
                     )
                 )
@@ -137,6 +141,8 @@ COLUMNS: tuple[tuple[str, Any], ...] = (
     ("settled p95 (mm)", lambda r: _mm(r.settled_p95_m)),
     ("settled max (mm)", lambda r: _mm(r.settled_max_m)),
     ("whole-run p95 (mm)", lambda r: _mm(r.track_p95_m)),
+    ("mean v (m/s)", lambda r: f"{r.mean_speed_mps:.3f}" if math.isfinite(r.mean_speed_mps) else "–"),
+    ("lap (s)", lambda r: f"{r.time_per_lap_s:.0f}" if math.isfinite(r.time_per_lap_s) else "–"),
     ("WF/RO/C (%)", lambda r: _modes(r.mode_fraction)),
     ("peak |ω| / limit (rad/s)", lambda r: f"{r.peak_omega_radps:.2f} / {r.omega_max_radps:.2f}"),
     ("saturated (%)", lambda r: f"{100 * r.saturated_fraction:.1f}"),
