@@ -2,7 +2,8 @@
 
 Aggregation over seeds: the settled mean, the mean speed and the time per lap are the means of the runs'; the
 settled p95 and max and the whole-run p95 are the worst run's (the largest); times in mode, saturation and
-smoothness are means; peak |omega| is the largest. A run *completes* when it did not collide and passed the scenario's progress check.
+smoothness are means; peak |omega| is the largest. A run *completes* when it did not collide and passed the
+scenario's progress check.
 """
 
 from __future__ import annotations
