@@ -39,6 +39,7 @@ from typing import TYPE_CHECKING, Any, NoReturn
 from contourfollow.cli import bench as cli_bench
 from contourfollow.cli import compare as cli_compare
 from contourfollow.cli import mapping as cli_mapping
+from contourfollow.cli import navigate as cli_navigate
 from contourfollow.cli import output as cli_output
 from contourfollow.cli import replay as cli_replay
 from contourfollow.cli import ros_sim as cli_ros_sim
@@ -92,6 +93,11 @@ class RecordingController:
     def reset(self) -> None:
         self.inner.reset()  # type: ignore[attr-defined]
         self.steps = []
+
+    @property
+    def finished(self) -> bool:
+        """The inner controller's task is over (a navigator at its goal): the run ends."""
+        return bool(getattr(self.inner, "finished", False))
 
     def step(self, scan: Scan, odom_pose: Pose2D, t_s: float) -> tuple[Command, Status]:
         from contourfollow.io.rosmsg import status_to_json
@@ -413,6 +419,11 @@ COMMANDS: dict[str, tuple[str, Callable[[argparse.ArgumentParser], None], Handle
     "demo": ("run the demo scenario and write its outputs", _add_demo, cmd_demo),
     "list": ("list the registered scenarios", _add_list, cmd_list),
     "run": ("run a scenario, scenario YAML or ROS map YAML", _add_run, cmd_run),
+    "navigate": (
+        "go to a goal around unknown obstacles (Bug2 or the tangent leave rule)",
+        cli_navigate.add_arguments,
+        cli_navigate.handler,
+    ),
     "check-gains": ("check a preset's gains against the saturation bounds", _add_check_gains, cmd_check_gains),
     "replay": ("replay a CARMEN log or ROS bag through the controller", cli_replay.add_arguments, cli_replay.handler),
     "sweep": (

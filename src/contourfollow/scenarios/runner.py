@@ -132,31 +132,29 @@ def run(
     ``faults`` are added to the scenario's own (a kind in both takes the argument's settings); they are listed
     under ``faults`` in the metrics.
     """
-    for what, value in (("duration_s", duration_s), ("speed_mps", speed_mps), ("distance_m", distance_m)):
-        if value is not None and (isinstance(value, bool) or not isinstance(value, (int, float))):
-            raise InputError(f"{what} of run must be a number; got {value!r}")
-    if faults is not None and not isinstance(faults, FaultSet):
-        raise InputError(f"faults of run must be a FaultSet (FaultSet.parse({{...}})); got {type(faults).__name__}")
-    fparams = controller_params(
-        scenario, preset_name=preset_name, speed_mps=speed_mps, distance_m=distance_m, side=side, params=params
+    setup = prepare(
+        scenario,
+        seed,
+        duration_s=duration_s,
+        start=start,
+        preset_name=preset_name,
+        speed_mps=speed_mps,
+        distance_m=distance_m,
+        side=side,
+        params=params,
+        env=env,
+        faults=faults,
     )
-    env = build_env(scenario) if env is None else env
-    robot = build_dataclass(RobotParams, scenario.robot, f"{scenario.source}: robot")
-    lidar = build_dataclass(LidarParams, scenario.lidar, f"{scenario.source}: lidar")
-    odom = build_dataclass(OdometryModel, scenario.odometry, f"{scenario.source}: odometry")
-    if fparams.v_mps > robot.v_max_mps:
-        raise InputError(f"speed {fparams.v_mps} m/s exceeds the robot's v_max_mps {robot.v_max_mps}")
-    # the controller is told the simulated robot's deceleration (its speed governor: RobotLimits) and footprint
-    fparams = dataclasses.replace(
-        fparams,
-        limits=dataclasses.replace(fparams.limits, accel_max_mps2=robot.accel_max_mps2),
-        protect=dataclasses.replace(fparams.protect, footprint_radius_m=robot.radius_m),
+    fparams, env, robot, lidar, odom, pose, duration = (
+        setup.params,
+        setup.env,
+        setup.robot,
+        setup.lidar,
+        setup.odometry,
+        setup.start,
+        setup.duration_s,
     )
-    pose = pick_start(scenario, env, fparams, robot, seed, start)
     ctrl = controller if controller is not None else ContourFollower(fparams)
-    duration = scenario.duration_s if duration_s is None else duration_s
-    if not (math.isfinite(duration) and duration > 0):
-        raise InputError(f"duration must be > 0; got {duration}")
     fs = scenario.faults.merged(faults or FaultSet())
     result = simulate(
         env,
@@ -179,6 +177,62 @@ def run(
     if fs:
         m = dataclasses.replace(m, extra={**m.extra, "faults": fs.to_dict()})
     return RunOutput(scenario, fparams, env, pose, result, m)
+
+
+@dataclass(frozen=True)
+class RunSetup:
+    """What a run is built from: the controller's parameters (told the robot's deceleration and footprint), the
+    world, the robot, laser and odometry models, the start pose and the duration."""
+
+    params: FollowerParams
+    env: Environment
+    robot: RobotParams
+    lidar: LidarParams
+    odometry: OdometryModel
+    start: Pose2D
+    duration_s: float
+
+
+def prepare(
+    scenario: Scenario,
+    seed: int,
+    *,
+    duration_s: float | None = None,
+    start: Pose2D | None = None,
+    preset_name: str | None = None,
+    speed_mps: float | None = None,
+    distance_m: float | None = None,
+    side: str | None = None,
+    params: Mapping[str, Any] | None = None,
+    env: Environment | None = None,
+    faults: FaultSet | None = None,
+) -> RunSetup:
+    """The :class:`RunSetup` of :func:`run` (same arguments, same checks), without running it."""
+    for what, value in (("duration_s", duration_s), ("speed_mps", speed_mps), ("distance_m", distance_m)):
+        if value is not None and (isinstance(value, bool) or not isinstance(value, (int, float))):
+            raise InputError(f"{what} of run must be a number; got {value!r}")
+    if faults is not None and not isinstance(faults, FaultSet):
+        raise InputError(f"faults of run must be a FaultSet (FaultSet.parse({{...}})); got {type(faults).__name__}")
+    fparams = controller_params(
+        scenario, preset_name=preset_name, speed_mps=speed_mps, distance_m=distance_m, side=side, params=params
+    )
+    env = build_env(scenario) if env is None else env
+    robot = build_dataclass(RobotParams, scenario.robot, f"{scenario.source}: robot")
+    lidar = build_dataclass(LidarParams, scenario.lidar, f"{scenario.source}: lidar")
+    odom = build_dataclass(OdometryModel, scenario.odometry, f"{scenario.source}: odometry")
+    if fparams.v_mps > robot.v_max_mps:
+        raise InputError(f"speed {fparams.v_mps} m/s exceeds the robot's v_max_mps {robot.v_max_mps}")
+    # the controller is told the simulated robot's deceleration (its speed governor: RobotLimits) and footprint
+    fparams = dataclasses.replace(
+        fparams,
+        limits=dataclasses.replace(fparams.limits, accel_max_mps2=robot.accel_max_mps2),
+        protect=dataclasses.replace(fparams.protect, footprint_radius_m=robot.radius_m),
+    )
+    pose = pick_start(scenario, env, fparams, robot, seed, start)
+    duration = scenario.duration_s if duration_s is None else duration_s
+    if not (math.isfinite(duration) and duration > 0):
+        raise InputError(f"duration must be > 0; got {duration}")
+    return RunSetup(fparams, env, robot, lidar, odom, pose, float(duration))
 
 
 def pick_start(

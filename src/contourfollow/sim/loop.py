@@ -6,7 +6,8 @@
   loop in numba, a chunk of steps at a time (:func:`._kloop.run_steps`);
 * otherwise, step by step: the compiled :func:`._kloop.sense_rows`, each controller's ``step(scan, odom_pose,
   t_s)`` in Python, the compiled :func:`._kloop.act_rows`. The sensing, faults, actuation and records are the same
-  functions in both.
+  functions in both. A Python controller whose ``finished`` attribute is true after a step (a navigator at its
+  goal) ends its robot's run there: that step is the last recorded.
 
 After each chunk (or step) the switch events and the kept laser end-points are collected and progress is
 reported.
@@ -237,6 +238,9 @@ def run(
         k.act_rows(idx, i, 0 if keep else -1, wd, cfg, st, rng, fst, rec, scr, cmd, kept)
         if keep:
             _keep(out, kept, [i])
+        for j in idx.tolist():  # a controller that says its task is over ends its robot's run after this step
+            if getattr(controllers[j], "finished", False):
+                st[6][j] = False
         if progress is not None and (i + 1) % report_every == 0:
             progress((i + 1) / n_steps)
     return out
