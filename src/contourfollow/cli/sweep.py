@@ -55,10 +55,14 @@ def _command_line(args: argparse.Namespace) -> str:
 def run(args: argparse.Namespace) -> int:
     """The handler of ``contourfollow sweep``."""
     from contourfollow.cli import output as cli_output
+    from contourfollow.evaluation import navcampaign
     from contourfollow.evaluation.sweep import campaign as campaign_mod
     from contourfollow.evaluation.sweep import execute, report
     from contourfollow.evaluation.sweep.store import Store
+    from contourfollow.io.inputs import read_yaml
 
+    if Path(args.campaign).is_file() and navcampaign.is_navigation(read_yaml(Path(args.campaign))):
+        return _run_navigation(args)
     camp = campaign_mod.load(args.campaign)
     specs = campaign_mod.expand(
         camp, seeds=args.seeds, ladder_seeds=args.ladder_seeds, max_duration_s=args.max_duration
@@ -136,4 +140,43 @@ def run(args: argparse.Namespace) -> int:
         with cli_output.atomic_path(path) as tmp:
             tmp.write_text(text)
         sys.stdout.write(f"report: {path}\n")
+    return 0
+
+
+def _run_navigation(args: argparse.Namespace) -> int:
+    """A ``task: navigate`` campaign: scenarios x seeds x variants of ``navigate``; results.jsonl and the report."""
+    from contourfollow.cli import output as cli_output
+    from contourfollow.evaluation import navcampaign
+    from contourfollow.io.inputs import read_yaml
+
+    camp = navcampaign.parse(read_yaml(Path(args.campaign)), str(args.campaign))
+    workers = (os.cpu_count() or 1) if args.workers is None else args.workers
+    if workers < 1:
+        raise InputError(f"--workers must be >= 1; got {workers}")
+    out = Path(args.out) if args.out else Path("contourfollow-out") / f"sweep-{camp.name}"
+    n = len(navcampaign.tasks(camp, args.seeds))
+    sys.stderr.write(f"sweep {camp.name}: {n} navigation runs on {workers} process(es)\n")
+    with cli_output.Progress(f"sweep {camp.name}") as progress:
+        rows = navcampaign.run_campaign(
+            camp, out, seeds=args.seeds, workers=workers, resume=args.resume, progress=lambda k, t: progress(k / t)
+        )
+    written = [("results", out / "results.jsonl")]
+    if args.report:
+        words = ["contourfollow", "sweep", str(args.campaign)]
+        if args.seeds:
+            words += ["--seeds", str(args.seeds)]
+        words += ["--report", str(args.report)]
+        report_path = Path(args.report)
+        with cli_output.atomic_path(report_path) as tmp:
+            tmp.write_text(navcampaign.report(camp, rows, " ".join(words)))
+        written.append(("report", report_path))
+    table = navcampaign.summarise(rows)
+    cli_output.print_table(
+        f"contourfollow sweep: {camp.name}",
+        [
+            (f"{t['variant']} / {t['scenario']}", f"{t['reached']}/{t['runs']} reached, {t['collided']} collided")
+            for t in table
+        ]
+        + [(k, str(v)) for k, v in written],
+    )
     return 0
