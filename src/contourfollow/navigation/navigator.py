@@ -5,8 +5,8 @@ when an obstacle blocks its swept corridor it follows the obstacle's contour wit
 :class:`~contourfollow.controller.follower.ContourFollower`, on the side that turns it towards the goal, until a
 leave rule lets it drive towards the goal again:
 
-* ``bug2``: on the start-goal line (the m-line), nearer the goal than where it met the obstacle, with the way
-  towards the goal free;
+* ``bug2``: back on the start-goal line (the m-line) after leaving it, nearer the goal than where it met the
+  obstacle, with the way towards the goal free where the laser sees it;
 * ``tangent`` (after TangentBug): the laser's range shows a point towards the goal nearer to it than the nearest
   point met so far on this contour, the robot being nearer the goal than where it met the contour (so the hit
   points come ever nearer the goal, as Bug2's do).
@@ -128,6 +128,7 @@ class Navigator:
         self._contour_m = 0.0
         self._ref: tuple[np.ndarray, float] | None = None
         self._away = False
+        self._off_line = False
         self._last_xy: np.ndarray | None = None
         for f in self._followers.values():
             f.reset()
@@ -205,7 +206,7 @@ class Navigator:
             self._hit_goal_m = dist
             self._nearest_goal_m = dist
             self._contour_m = 0.0
-            self._ref, self._away = None, False
+            self._ref, self._away, self._off_line = None, False, False
             self._event(t_s, "hit", p, f"obstacle {ahead:.2f} m ahead; keeping it on the {self._side}")
             self.behaviour = Behaviour.FOLLOW
             follower = self._followers[self._side]
@@ -247,17 +248,24 @@ class Navigator:
     ) -> str | None:
         """Why the contour may be left now, or None."""
         nav = self.nav
-        if self._contour_m < nav.min_follow_m or not g.in_view(bearing, beam_angles, math.radians(5.0)):
+        if self._contour_m < nav.min_follow_m:
             return None
-        free = g.corridor_free_m(pts, bearing, half, rng_m)
+        seen = g.in_view(bearing, beam_angles, math.radians(5.0))
+        free = g.corridor_free_m(pts, bearing, half, rng_m) if seen else 0.0
         need = min(dist, self.follower_params.d_des_m + nav.hit_margin_m + nav.leave_clear_m)
-        if free < need:
-            return None
-        if nav.strategy == "bug2":
+        if nav.strategy == "bug2":  # the way towards the goal is checked where the laser sees it
             assert self._start is not None
             off = g.line_distance_m(p, self._start, self.goal_xy_m)
-            if off <= nav.mline_tolerance_m and dist <= self._hit_goal_m - nav.leave_progress_m:
+            self._off_line = self._off_line or off > 2.0 * nav.mline_tolerance_m  # left the m-line since the hit
+            if (
+                self._off_line
+                and off <= nav.mline_tolerance_m
+                and dist <= self._hit_goal_m - nav.leave_progress_m
+                and (free >= need or not seen)
+            ):
                 return f"on the m-line {self._hit_goal_m - dist:.2f} m nearer the goal than the hit point"
+            return None
+        if free < need:
             return None
         reach = max(0.0, dist - free) if free < rng_m else max(0.0, dist - rng_m)
         # nearer the goal than the hit point too: the hit points come ever nearer, no cycle between contours
