@@ -42,7 +42,6 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--fault", action="append", metavar="NAME=LEVEL", help="add a simulated fault (as for run)")
     p.add_argument("--param", action="append", metavar="GROUP.NAME=VALUE", help="override a controller parameter")
     p.add_argument("--bag", metavar="FILE", help="also write the run as a ROS bag (.mcap, .db3 or .bag)")
-    p.add_argument("--map-out", metavar="DIR", help="also write a map_server map (YAML + PGM) of the run's scans")
 
 
 def handler(args: argparse.Namespace) -> int:
@@ -97,10 +96,6 @@ def handler(args: argparse.Namespace) -> int:
     for note in getattr(out.setup.env, "warnings", ()):
         sys.stderr.write(f"contourfollow: warning: {note}\n")
     written = write_outputs(out, out_dir, plot=plot)
-    if args.map_out is not None:
-        from contourfollow.cli.mapping_out import write_run_map
-
-        written += write_run_map(out, Path(args.map_out), out_dir / "metrics.json")
     if bag is not None:
         from contourfollow.cli.main import _bag_steps
         from contourfollow.io.rosbag import write_bag

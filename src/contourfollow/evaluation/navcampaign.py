@@ -135,7 +135,8 @@ def explain(m: dict[str, Any]) -> str:
         return f"declared unreachable: {last}"
     if m["outcome"] == "collision":
         return f"collided after {m['time_s']:.0f} s"
-    return f"timeout after {m['time_s']:.0f} s, {m['hits']} contours met, {m['final_goal_error_m']['true']:.1f} m from the goal"
+    away = m["final_goal_error_m"]["true"]
+    return f"timeout after {m['time_s']:.0f} s, {m['hits']} contours met, {away:.1f} m from the goal"
 
 
 def tasks(c: NavCampaign, seeds: int | None = None) -> list[tuple[Any, ...]]:

@@ -133,8 +133,8 @@ def navigate(
     ``follower_factory(follower_params, side)`` builds the wall follower of each side (default: the paper's
     controller); ``wrap(navigator)`` may wrap the navigator (a recorder) and must pass on its ``finished``;
     ``side`` forces the side of every contour; ``shortest_path`` computes the true shortest path for the
-    metrics. Without ``duration_s`` the run may take :data:`BUDGET_FACTOR` times the time of the true shortest path, plus :data:`BUDGET_EXTRA_S` (the
-    harness's time-out; the robot knows nothing of it).
+    metrics. Without ``duration_s`` the run may take :data:`BUDGET_FACTOR` times the time of the true shortest
+    path, plus :data:`BUDGET_EXTRA_S` (the harness's time-out; the robot knows nothing of it).
     """
     nav = nav_params if nav_params is not None else NavigatorParams()
     if strategy is not None:

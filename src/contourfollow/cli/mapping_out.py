@@ -1,1 +1,0 @@
-"""``--map-out DIR`` of ``run`` and ``navigate``: placeholder until the map of a run is built."""
