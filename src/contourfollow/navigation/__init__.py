@@ -1,9 +1,9 @@
-"""The layer above the contour follower: go to a goal around unknown obstacles (:class:`Navigator`, Bug2 and a
-TangentBug-style leave rule) and hold a corridor's centre (:class:`CorridorCentre`). The follower knows nothing of
-goals; these layers choose its side and distance and pass its commands on."""
+"""The layer above the contour follower: go to a goal around unknown obstacles (:class:`Navigator
+<contourfollow.navigation.navigator.Navigator>`, Bug2 and a TangentBug-style leave rule). The follower knows
+nothing of goals; this layer chooses its side, resets it at each contour and passes its commands on."""
 
 from __future__ import annotations
 
-from contourfollow.navigation.params import STRATEGIES, CentreParams, NavigatorParams
+from contourfollow.navigation.params import STRATEGIES, NavigatorParams
 
-__all__ = ["STRATEGIES", "CentreParams", "NavigatorParams"]
+__all__ = ["STRATEGIES", "NavigatorParams"]

@@ -84,7 +84,7 @@ class Navigator:
     >>> ranges = np.full(181, np.inf)
     >>> cmd, status = nav.step(Scan(ranges, -np.pi / 2, np.pi / 180, 0.02, 8.0), Pose2D(0, 0, 0), 0.0)
     >>> nav.behaviour.name, round(cmd.v_mps, 2), round(cmd.omega_radps, 2)
-    ('GO_TO_GOAL', 0.3, 0.0)
+    ('GO_TO_GOAL', 0.2, 0.0)
     """
 
     def __init__(

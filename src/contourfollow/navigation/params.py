@@ -1,4 +1,4 @@
-"""Parameters of the layers above the contour follower: going to a goal and holding a corridor's centre."""
+"""Parameters of the layer above the contour follower that goes to a goal."""
 
 from __future__ import annotations
 
@@ -100,23 +100,3 @@ class NavigatorParams:
                 raise InputError(f"{name} of NavigatorParams must be >= 0; got {value!r}")
         if not self.loop_heading_rad <= math.pi:
             raise InputError(f"loop_heading_rad of NavigatorParams must be <= pi; got {self.loop_heading_rad!r}")
-
-
-@dataclass(frozen=True)
-class CentreParams:
-    """How :class:`~contourfollow.navigation.centre.CorridorCentre` holds a corridor's centre.
-
-    Parameters
-    ----------
-    width_window_s : float
-        The corridor's width is the median of the two perpendicular beams' sum over this first stretch of the run.
-    max_width_m : float
-        Walls further apart than this (sum of the perpendicular ranges) are not a corridor: one wall is followed at
-        the follower's own distance.
-    """
-
-    width_window_s: float = 0.5
-    max_width_m: float = 6.0
-
-    def __post_init__(self) -> None:
-        _positive(self, "width_window_s", "max_width_m")

@@ -10,7 +10,7 @@ import pytest
 from contourfollow.errors import InputError
 from contourfollow.navigation import geometry as g
 from contourfollow.navigation.navigator import behaviour_shares
-from contourfollow.navigation.params import CentreParams, NavigatorParams
+from contourfollow.navigation.params import NavigatorParams
 
 
 @pytest.mark.parametrize("across", [0.0, 0.1, 0.2, 0.29])
@@ -69,8 +69,3 @@ def test_behaviour_shares_count_the_steps() -> None:
 def test_navigator_params_name_the_bad_field(kwargs: dict[str, object], field: str) -> None:
     with pytest.raises(InputError, match=field):
         NavigatorParams(**kwargs)  # type: ignore[arg-type]
-
-
-def test_centre_params_are_validated() -> None:
-    with pytest.raises(InputError, match="max_width_m"):
-        CentreParams(max_width_m=-1.0)
