@@ -5,7 +5,7 @@ from __future__ import annotations
 import json
 from dataclasses import dataclass, field, fields
 from pathlib import Path
-from typing import Any
+from typing import IO, Any
 
 import numpy as np
 
@@ -107,8 +107,9 @@ class RunResult:
         """Simulated time covered by the rows (``n_steps * dt_s``)."""
         return float(self.n_steps * self.dt_s)
 
-    def to_csv(self, path: str | Path) -> None:
-        """Write one row per step with fixed ``%.6f`` formatting (same seed -> byte-identical file)."""
+    def to_csv(self, path: str | Path | IO[str]) -> None:
+        """Write one row per step with fixed ``%.6f`` formatting (same seed -> byte-identical file), to a path or
+        a text stream."""
         cols = []
         for _, attr, col, _ in _CSV_COLUMNS:
             a = getattr(self, attr)
