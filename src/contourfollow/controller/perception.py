@@ -496,31 +496,41 @@ def nearest_side_point(
 
 @njit(cache=True)
 def arc_contacts(n: int, xy: np.ndarray, v: float, omega: float, half_width: float, within: float) -> tuple[float, int]:
-    """``(free, count)``: the free length of the path the command ``(v, omega)`` drives -- the least arc length,
-    minus ``half_width``, to one of the first ``n`` end-points within ``half_width`` of the path ahead (robot
-    frame; at most half a turn ahead; inf when none is) -- and how many end-points lie within ``within`` of
-    that start (arc length minus ``half_width`` at most ``within``)."""
+    """``(free, count)``: the free length of the path the command ``(v, omega)`` drives -- the least arc length the
+    robot centre drives before a disc of ``half_width`` round it touches one of the first ``n`` end-points (robot
+    frame; at most half a turn ahead; inf when none is touched) -- and how many end-points it touches within
+    ``within`` of that start. A point beside a tight arc is touched where the disc first reaches it, not where the
+    centre passes it: a robot turning nearly on the spot sweeps little new ground."""
     if not v > 0.0 or n == 0:
         return math.inf, 0
     curvature = omega / v
     best = math.inf
     count = 0
+    w2 = half_width * half_width
     if abs(curvature) < 1e-3:  # 1/m: a radius over 1 km is a straight line
         for i in range(n):
-            if xy[i, 0] > 0.0 and abs(xy[i, 1]) <= half_width:
-                best = min(best, xy[i, 0])
-                count += xy[i, 0] - half_width <= within
-        return best - half_width, count
+            x, y = xy[i, 0], xy[i, 1]
+            if x > 0.0 and abs(y) <= half_width:
+                s = max(x - math.sqrt(w2 - y * y), 0.0)
+                best = min(best, s)
+                count += s <= within
+        return best, count
     radius = 1.0 / curvature
+    r_abs = abs(radius)
     turn = math.copysign(1.0, radius)
     for i in range(n):
         x, y = xy[i, 0], xy[i, 1]
-        if abs(norm(x, y - radius) - abs(radius)) <= half_width:
+        rho = norm(x, y - radius)  # from the arc's centre
+        if abs(rho - r_abs) <= half_width:
             swept = ((math.atan2(y - radius, x) + math.copysign(_HALF_PI, radius)) * turn) % (2.0 * math.pi)
-            if swept < math.pi:
-                best = min(best, abs(radius) * swept)
-                count += abs(radius) * swept - half_width <= within
-    return best - half_width, count
+            # the disc reaches the point that much before the centre passes it (law of cosines)
+            c = (rho * rho + r_abs * r_abs - w2) / (2.0 * rho * r_abs) if rho > 0.0 else -1.0
+            early = math.acos(min(max(c, -1.0), 1.0))
+            if swept - early < math.pi:
+                s = r_abs * max(swept - early, 0.0)
+                best = min(best, s)
+                count += s <= within
+    return best, count
 
 
 #: how far (m) an end-point may lie from the followed wall's line and still be that wall (:func:`wall_ahead`)

@@ -141,22 +141,26 @@ def watchdog(
 
 
 @njit(cache=True)
-def pause(sf: np.ndarray, si: np.ndarray, t: float) -> None:
-    """The robot is held still from ``t`` (a watchdog or protective stop) with its behaviour kept."""
+def pause(sf: np.ndarray, si: np.ndarray, t: float, progress_held: bool) -> None:
+    """The robot is held still from ``t`` (a watchdog or protective stop) with its behaviour kept; with
+    ``progress_held`` (the watchdog) the time counts as no time without progress either."""
     if not si[T_PAUSED]:
-        si[T_PAUSED] = 1
+        si[T_PAUSED] = 2 if progress_held else 1
         sf[S_PAUSE_T] = t
 
 
 @njit(cache=True)
 def resume(sf: np.ndarray, si: np.ndarray, t: float) -> None:
-    """After a pause the behaviour goes on where it was: the time held still counts neither as time in the
-    behaviour (the circle's reference, dwell times) nor as time without progress."""
+    """After a pause the behaviour goes on where it was: the time held still counts not as time in the behaviour
+    (the circle's reference, dwell times), and after a watchdog stop not as time without progress either. Stops
+    of the protective zone do count there: in a pocket where the robot keeps stopping for its walls the stuck
+    rule must still see it make no progress (measured on a held-out map: 423 s in a pocket otherwise)."""
     if si[T_PAUSED]:
         held = t - sf[S_PAUSE_T]
         sf[S_SUP_ENTERED] += held
         sf[S_HELD] += held  # (the switch itself is reported when it happened)
-        sf[S_PROGRESS_T] += held
+        if si[T_PAUSED] == 2:
+            sf[S_PROGRESS_T] += held
         si[T_PAUSED] = 0
 
 
@@ -173,7 +177,7 @@ def stopped_status(
         sf[S_ORBIT_X] = math.nan
         sf[S_PROGRESS_X] = math.nan
     else:
-        pause(sf, si, t)
+        pause(sf, si, t, True)
     sf[S_V_CMD] = 0.0
     of[:] = math.nan
     of[O_V] = 0.0
@@ -786,7 +790,7 @@ def step(
     protect, free = protective_zone(pf, pi, sf, si, n, xy, beam, inc_abs, n_beams, v, w, t)
     if protect == PROTECT_STOP:
         v = w = 0.0
-        pause(sf, si, t)
+        pause(sf, si, t, False)
     elif protect == PROTECT_SLOW:
         w *= stopping_speed(free, pf[P_ACCEL], pf[P_DT]) / v
         v = stopping_speed(free, pf[P_ACCEL], pf[P_DT])

@@ -35,8 +35,9 @@ def test_circle_speed_keeps_the_turn_rate_below_the_limit() -> None:
 
 def test_free_along_a_straight_path() -> None:
     xy = np.array([[1.0, 0.1], [0.6, 0.35], [-0.5, 0.0], [2.0, -0.2]])
-    # (0.6, 0.35) is outside the 0.28 m band, (-0.5, 0) behind: the nearest is 1.0 ahead
-    assert free_along_arc_of(xy, 0.3, 0.0, 0.28) == pytest.approx(1.0 - 0.28)
+    # (0.6, 0.35) is outside the 0.28 m band, (-0.5, 0) behind: the disc of 0.28 m first touches (1.0, 0.1), when
+    # the centre is sqrt(0.28^2 - 0.1^2) short of its x (2.0, -0.2) later, 0.196 m short of 2.0)
+    assert free_along_arc_of(xy, 0.3, 0.0, 0.28) == pytest.approx(1.0 - math.sqrt(0.28**2 - 0.1**2))
     assert free_along_arc_of(xy[1:3], 0.3, 0.0, 0.28) == math.inf
     assert free_along_arc_of(xy, 0.0, 0.5, 0.28) == math.inf  # not moving: nothing to stop for
 
@@ -45,7 +46,9 @@ def test_free_along_a_straight_path() -> None:
 def test_free_along_an_arc_is_the_arc_length_to_the_point(turn: float) -> None:
     radius = 0.5  # v 0.5, omega +-1: a circle of 0.5 m round (0, +-0.5)
     quarter = np.array([[radius, turn * radius]])  # a quarter turn ahead, on the path
-    assert free_along_arc_of(quarter, 0.5, turn, 0.28) == pytest.approx(radius * math.pi / 2 - 0.28)
+    # the disc touches it where the centre is a chord of 0.28 m short of it on the circle: an angle 2 asin(0.28 / 1.0)
+    touch = radius * (math.pi / 2 - 2.0 * math.asin(0.28 / (2.0 * radius)))
+    assert free_along_arc_of(quarter, 0.5, turn, 0.28) == pytest.approx(touch)
     mirrored = np.array([[radius, -turn * radius]])  # on the other side: hypot(0.5, 1.0) - 0.5 = 0.62 m off the path
     assert free_along_arc_of(mirrored, 0.5, turn, 0.28) == math.inf
     behind = np.array([[-radius, turn * radius]])  # three quarters of a turn ahead: beyond half a turn

@@ -92,9 +92,9 @@ def test_a_fresh_controller_answers_a_lagging_robots_run_as_the_live_one_did() -
 
 
 def test_crisp_robot_sustains_the_reorientation_turn_and_a_lagging_one_does_not() -> None:
-    # measured on the corridor with obstacles, 120 s, seed 0: 9.8 s re-orienting when re-targeting 0.05 rad short
-    # of each theta_d, 8.9 s 0.35 rad short (retarget_crisp_rad, taken once the robot is measured crisp)
-    scenario = load("corridor-obstacles")
+    # measured on the door trap, 120 s, seed 0: 7.1 s re-orienting when re-targeting 0.05 rad short of each
+    # theta_d, 6.6 s 0.35 rad short (retarget_crisp_rad, taken once the robot is measured crisp)
+    scenario = load("door-trap")
     slow = {"supervisor": {"retarget_crisp_rad": 0.05}}
     ctrl = ContourFollower(controller_params(scenario))
     outs = {

@@ -22,6 +22,7 @@ NOT_RUN = {
     "contourfollow-ros": "needs rclpy (the ROS 2 tier, tests/ros)",
     "contourfollow compare": "minutes of runs (tests/unit/cli/test_cli_compare.py runs a small comparison)",
     "contourfollow bench": "a minute and a half (tests/unit/cli/test_cli_bench.py runs it)",
+    "contourfollow navigate willow": "minutes of a building map (tests/scenarios/test_navigate.py runs navigate)",
 }
 
 

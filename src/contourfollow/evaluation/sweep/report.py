@@ -293,7 +293,26 @@ def _variant_sections(rows: Sequence[Row], scenarios: Sequence[str], order: Sequ
     for v in order:
         row = [f"{group(cells[(v, sc)]).broke}/{len(cells[(v, sc)])}" if (v, sc) in cells else "-" for sc in scenarios]
         lines.append(f"| {v} | " + " | ".join(row) + " |")
+    lines += [
+        "",
+        "Mean speed (m/s, median over the seeds) and the largest settled error p95 (mm) of each variant by scenario:",
+        "",
+        "| variant | " + " | ".join(scenarios) + " |",
+        "|---" * (len(scenarios) + 1) + "|",
+    ]
+    for v in order:
+        row = [_speed_cell(cells[(v, sc)]) if (v, sc) in cells else "-" for sc in scenarios]
+        lines.append(f"| {v} | " + " | ".join(row) + " |")
     return lines
+
+
+def _speed_cell(rows: Sequence[Row]) -> str:
+    """``mean speed / worst settled p95``: the median of the runs' mean speeds, the largest settled p95."""
+    speed = [float(r["mean_speed_mps"]) for r in rows if r.get("mean_speed_mps") is not None]
+    p95 = [float(r["distance_error_m__p95"]) for r in rows if r.get("distance_error_m__p95") is not None]
+    v = f"{float(np.median(speed)):.2f}" if speed else "n/a"
+    e = f"{1000 * max(p95):.0f}" if p95 else "n/a"
+    return f"{v} / {e}"
 
 
 def _fault_sections(rows: Sequence[Row], faults: Sequence[str], scenarios: Sequence[str]) -> list[str]:
