@@ -93,7 +93,8 @@ def test_shipped_robustness_campaign_covers_every_fault_and_paper_scenario() -> 
     from contourfollow.sim.faults import FAULTS
 
     c = campaign.load(Path(__file__).resolve().parents[3] / "campaigns" / "robustness.yaml")
-    paper = [n for n in builtin_names() if load(n).map_path is None and load(n).unavailable is None]
+    # the paper's experiments: the built-in worlds whose description names the paper's figure
+    paper = [n for n in builtin_names() if load(n).map_path is None and load(n).description.startswith("Fig.")]
     assert sorted(c.scenarios) == paper and len(paper) == 8 and len(c.seeds) == 20
     assert {s.fault for s in c.settings if s.fault} == set(FAULTS)
     dflt = {s.fault: s.level for s in c.settings if s.is_default and s.fault}
