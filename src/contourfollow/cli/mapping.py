@@ -93,7 +93,7 @@ def summary_rows(
 def handler(args: argparse.Namespace) -> int:
     """Run ``contourfollow map-from-log``."""
     from contourfollow.io.detect import read_log
-    from contourfollow.io.mapping import MappingParams, map_from_recording, map_pgm, map_yaml
+    from contourfollow.io.mapping import MappingParams, map_from_recording, write_map
 
     for option, value in (("--resolution", args.resolution), ("--max-range", args.max_range)):
         if not (math.isfinite(value) and value > 0.0):
@@ -111,11 +111,7 @@ def handler(args: argparse.Namespace) -> int:
         out.mkdir(parents=True, exist_ok=True)
     except OSError as exc:
         raise InputError(f"cannot create output directory {out}: {exc.strerror or exc}") from None
-    image, meta = out / f"{name}.pgm", out / f"{name}.yaml"
-    with cli_output.atomic_path(image) as tmp:
-        tmp.write_bytes(map_pgm(grid))
-    with cli_output.atomic_path(meta) as tmp:
-        tmp.write_text(map_yaml(grid, image.name))
+    meta, image = write_map(grid, out, name)
     outputs = [("map", meta), ("image", image)]
     cli_output.print_table(
         f"contourfollow map-from-log: {name}", summary_rows(grid, log, recording.warnings, outputs, params.max_range_m)

@@ -25,6 +25,7 @@ from __future__ import annotations
 import math
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
+from pathlib import Path
 from typing import TYPE_CHECKING
 
 import numpy as np
@@ -32,6 +33,7 @@ import numpy as np
 from contourfollow.controller.geometry import compose
 from contourfollow.controller.params import _check, _positive, _typed
 from contourfollow.errors import InputError
+from contourfollow.io.files import atomic_path
 from contourfollow.types import Pose2D, Scan
 
 if TYPE_CHECKING:
@@ -222,6 +224,7 @@ def map_from_scans(
     laser_mount: Pose2D = Pose2D(0.0, 0.0, 0.0),
     params: MappingParams | None = None,
     progress: Callable[[float], None] | None = None,
+    lattice_xy: tuple[float, float] = (0.0, 0.0),
 ) -> GridMap:
     """Build a :class:`GridMap` from scans taken at known robot poses.
 
@@ -237,6 +240,9 @@ def map_from_scans(
         Resolution, range and thresholds (defaults: :class:`MappingParams`).
     progress : callable, optional
         Called with the fraction of scans done (0..1).
+    lattice_xy : (float, float)
+        A point the cell corners fall on, m: the grid's origin is this point plus whole cells (to lay the map on
+        another map's cells, pass that map's origin). Default ``(0, 0)``: the origin is a multiple of the cell side.
 
     Raises
     ------
@@ -260,7 +266,12 @@ def map_from_scans(
         raise InputError(f"none of the {len(scans)} scans has a finite pose and a usable beam")
     res = params.resolution_m
     pts = np.concatenate([np.vstack([b[0][None, :], b[1]]) for b in beams])
-    lo = np.round(np.floor((pts.min(axis=0) - params.margin_m) / res) * res, 9)  # a multiple of res, printed short
+    anchor = np.asarray(lattice_xy, dtype=float).reshape(2)
+    if not np.all(np.isfinite(anchor)):
+        raise InputError(f"lattice_xy must be two finite numbers; got {tuple(lattice_xy)}")
+    anchor = anchor - np.floor(anchor / res) * res  # the same lattice, the corner nearest (0, 0)
+    # the anchor plus whole cells, printed short
+    lo = np.round(anchor + np.floor((pts.min(axis=0) - params.margin_m - anchor) / res) * res, 9)
     w, h = (int(v) for v in np.ceil((pts.max(axis=0) + params.margin_m - lo) / res) + 1)
     if w * h > _MAX_CELLS:
         raise InputError(
@@ -347,3 +358,20 @@ def map_yaml(grid: GridMap, image_name: str) -> str:
         f"image: {image_name}\nresolution: {grid.resolution_m!r}\norigin: [{ox!r}, {oy!r}, 0.0]\n"
         "negate: 0\noccupied_thresh: 0.65\nfree_thresh: 0.196\nmode: trinary\n"
     )
+
+
+def write_map(grid: GridMap, directory: str | Path, name: str) -> tuple[Path, Path]:
+    """Write ``directory/<name>.pgm`` (:func:`map_pgm`) and then ``directory/<name>.yaml`` (:func:`map_yaml`),
+    each atomically, so that a YAML never names a missing or half-written image; returns the YAML and PGM paths.
+
+    Examples
+    --------
+    >>> write_map(map_from_recording(recording), "out", "intel")  # doctest: +SKIP
+    (PosixPath('out/intel.yaml'), PosixPath('out/intel.pgm'))
+    """
+    image, meta = Path(directory) / f"{name}.pgm", Path(directory) / f"{name}.yaml"
+    with atomic_path(image) as tmp:
+        tmp.write_bytes(map_pgm(grid))
+    with atomic_path(meta) as tmp:
+        tmp.write_text(map_yaml(grid, image.name))
+    return meta, image
