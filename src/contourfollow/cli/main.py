@@ -6,8 +6,8 @@
     contourfollow list
     contourfollow run SCENARIO|FILE [--out DIR] [--seed N] [--duration S] [--start X,Y,THETA_DEG|auto]
                       [--side right|left|auto] [--preset NAME] [--speed MPS] [--distance M] [--no-plot]
-                      [--animate] [--bag FILE.mcap|.db3|.bag] [--fault NAME=LEVEL|NAME.FIELD=VALUE ...]
-                      [--param GROUP.NAME=VALUE ...]
+                      [--animate] [--bag FILE.mcap|.db3|.bag] [--map-out DIR]
+                      [--fault NAME=LEVEL|NAME.FIELD=VALUE ...] [--param GROUP.NAME=VALUE ...]
     contourfollow check-gains [--preset NAME] [--omega-max RADPS] [--speed MPS] [--distance M]
     contourfollow sweep CAMPAIGN.yaml [--out DIR] [--workers N] [--scheduler ADDRESS] [--resume] [--seeds N]
                         [--ladder-seeds M] [--max-duration S] [--report FILE.md] [--no-plot]
@@ -31,6 +31,7 @@ import argparse
 import dataclasses
 import importlib.util
 import math
+import os
 import sys
 from collections.abc import Callable, Sequence
 from pathlib import Path
@@ -142,11 +143,60 @@ def _check_bag_name(bag: str | None) -> Path | None:
     return path
 
 
-def _make_out_dir(out: Path) -> Path:
+def check_map_out(map_out: str | None) -> Path | None:
+    """``--map-out DIR``: the directory, made if need be and writable (checked before the run), or None."""
+    if map_out is None:
+        return None
+    path = _make_out_dir(Path(map_out), "--map-out directory")
+    if not os.access(path, os.W_OK | os.X_OK):
+        raise InputError(f"cannot write to the --map-out directory {path}: permission denied")
+    return path
+
+
+def laser_mount(scenario: Any) -> Pose2D:
+    """The pose of a scenario's laser on the robot."""
+    from contourfollow.scenarios import build_dataclass
+    from contourfollow.sim.lidar import LidarParams
+
+    return build_dataclass(LidarParams, scenario.lidar, f"{scenario.source}: lidar").mount
+
+
+def write_run_map(
+    recorder: RecordingController, result: Any, env: Any, mount: Pose2D, d_des_m: float, map_dir: Path
+) -> tuple[dict[str, Any], list[tuple[str, Path]]]:
+    """The map of a recorded run at its odometry poses, written as ``map_dir/map.yaml`` and ``map.pgm``; returns
+    its score's metrics.json keys and the files written."""
+    import numpy as np
+
+    from contourfollow.evaluation.mapscore import map_and_score
+    from contourfollow.io.mapping import write_map
+
+    steps = recorder.steps[: result.n_steps]
+    poses = np.array([[s.odom_pose.x_m, s.odom_pose.y_m, s.odom_pose.theta_rad] for s in steps], dtype=float)
+    grid, score = map_and_score(
+        [s.scan for s in steps], poses.reshape(-1, 3), mount, env, result.pose_true[: len(steps), :2], d_des_m
+    )
+    meta, image = write_map(grid, map_dir, "map")
+    return score.to_metrics(), [("map", meta), ("map image", image)]
+
+
+def map_row(keys: dict[str, Any]) -> tuple[str, str]:
+    """The summary table's row of a map's score."""
+    within, n = keys["map_walls_within_cell"], keys["map_followed_wall_cells"]
+    share = "-" if within is None else f"{100.0 * within:.1f} %"
+    false = keys["map_false_wall_share"]
+    return (
+        "map vs truth",
+        f"{share} of {n} followed wall cells within a cell; {keys['map_false_walls']} false walls"
+        + ("" if false is None else f" ({100.0 * false:.1f} % of mapped)"),
+    )
+
+
+def _make_out_dir(out: Path, what: str = "output directory") -> Path:
     try:
         out.mkdir(parents=True, exist_ok=True)
     except OSError as exc:
-        raise InputError(f"cannot create output directory {out}: {exc.strerror or exc}") from None
+        raise InputError(f"cannot create {what} {out}: {exc.strerror or exc}") from None
     return out
 
 
@@ -180,6 +230,7 @@ def _run_and_write(scenario_arg: str, args: argparse.Namespace, default_out: Pat
 
     faults = FaultSet.from_cli(getattr(args, "fault", None))
     bag = _check_bag_name(getattr(args, "bag", None))
+    map_dir = check_map_out(getattr(args, "map_out", None))
     plot = not args.no_plot
     animate = bool(getattr(args, "animate", False))
     if plot or animate:
@@ -188,7 +239,7 @@ def _run_and_write(scenario_arg: str, args: argparse.Namespace, default_out: Pat
         require_matplotlib()
     out_dir = _make_out_dir(Path(args.out) if args.out else (default_out or DEFAULT_OUT / scenario.name))
     recorder = None
-    if bag is not None:
+    if bag is not None or map_dir is not None:
         from contourfollow.controller.follower import ContourFollower  # the runner's default controller
 
         recorder = RecordingController(ContourFollower(runner.controller_params(scenario, **overrides)))
@@ -213,7 +264,14 @@ def _run_and_write(scenario_arg: str, args: argparse.Namespace, default_out: Pat
     out = _with_acceptance(out, getattr(args, "duration", None))
     if params:  # what was changed, beside the results it gave
         out = _with_extra(out, "params", params)
-    outputs = _write_outputs(out, out_dir, plot=plot, animate=animate, bag=bag, recorder=recorder)
+    map_files: list[tuple[str, Path]] = []
+    if map_dir is not None and recorder is not None:
+        keys, map_files = write_run_map(
+            recorder, out.result, out.env, laser_mount(out.scenario), out.params.d_des_m, map_dir
+        )
+        for key, value in keys.items():
+            out = _with_extra(out, key, value)
+    outputs = _write_outputs(out, out_dir, plot=plot, animate=animate, bag=bag, recorder=recorder) + map_files
     rows = cli_output.summary_rows(
         out.metrics,
         omega_max_radps=out.params.limits.omega_max_radps,
@@ -223,6 +281,8 @@ def _run_and_write(scenario_arg: str, args: argparse.Namespace, default_out: Pat
     )
     if "faults" in out.metrics.extra:
         rows.insert(5, ("faults", FaultSet.parse(out.metrics.extra["faults"]).label()))
+    if map_files:
+        rows.insert(-len(outputs), map_row(out.metrics.extra))
     cli_output.print_table(f"contourfollow run: {scenario.name}", rows)
     return 0
 
@@ -304,11 +364,8 @@ def _write_outputs(
             written.append(("animation", path))
     if bag is not None and recorder is not None:
         from contourfollow.io.rosbag import write_bag
-        from contourfollow.scenarios import build_dataclass
-        from contourfollow.sim.lidar import LidarParams
 
-        sc = out.scenario
-        mount = build_dataclass(LidarParams, sc.lidar, f"{sc.source}: lidar").mount
+        mount = laser_mount(out.scenario)
         write_bag(bag, _bag_steps(recorder, out.result), laser_mount=mount, overwrite=True)  # type: ignore[arg-type]
         written.append(("bag", bag))
     return written
@@ -392,6 +449,11 @@ def _add_run(p: argparse.ArgumentParser) -> None:
     p.add_argument("--distance", type=float, metavar="M", help="desired distance to the contour in m")
     p.add_argument("--animate", action="store_true", help="also write animation.gif")
     p.add_argument("--bag", metavar="FILE", help="also write the run as a ROS bag (.mcap, .db3 or .bag)")
+    p.add_argument(
+        "--map-out",
+        metavar="DIR",
+        help="also write the map of the run's scans at its odometry poses (DIR/map.yaml, map.pgm) and score it",
+    )
     p.add_argument(
         "--fault",
         action="append",

@@ -42,11 +42,24 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--fault", action="append", metavar="NAME=LEVEL", help="add a simulated fault (as for run)")
     p.add_argument("--param", action="append", metavar="GROUP.NAME=VALUE", help="override a controller parameter")
     p.add_argument("--bag", metavar="FILE", help="also write the run as a ROS bag (.mcap, .db3 or .bag)")
+    p.add_argument(
+        "--map-out",
+        metavar="DIR",
+        help="also write the map of the run's scans at its odometry poses (DIR/map.yaml, map.pgm) and score it",
+    )
 
 
 def handler(args: argparse.Namespace) -> int:
-    """Run the navigation task and write metrics.json, trace.csv and plot.png."""
-    from contourfollow.cli.main import RecordingController, _check_bag_name, _make_out_dir, param_overrides
+    """Run the navigation task and write metrics.json, trace.csv and plot.png (and the map of ``--map-out``)."""
+    from contourfollow.cli.main import (
+        RecordingController,
+        _check_bag_name,
+        _make_out_dir,
+        check_map_out,
+        map_row,
+        param_overrides,
+        write_run_map,
+    )
     from contourfollow.scenarios import load, parse_start
     from contourfollow.scenarios import navigate as nav_mod
     from contourfollow.sim.faults import FaultSet
@@ -64,6 +77,7 @@ def handler(args: argparse.Namespace) -> int:
     params = param_overrides(args.param)
     faults = FaultSet.from_cli(args.fault)
     bag = _check_bag_name(args.bag)
+    map_dir = check_map_out(args.map_out)
     plot = not args.no_plot
     if plot:
         from contourfollow.evaluation.plotting import require_matplotlib
@@ -91,10 +105,16 @@ def handler(args: argparse.Namespace) -> int:
             params=params or None,
             faults=faults,
             progress=progress,
-            wrap=wrap if bag is not None else None,
+            wrap=wrap if bag is not None or map_dir is not None else None,
         )
     for note in getattr(out.setup.env, "warnings", ()):
         sys.stderr.write(f"contourfollow: warning: {note}\n")
+    map_files: list[tuple[str, Path]] = []
+    if map_dir is not None:
+        keys, map_files = write_run_map(
+            recorders[0], out.result, out.setup.env, out.setup.lidar.mount, out.setup.params.d_des_m, map_dir
+        )
+        out = dataclasses.replace(out, metrics={**out.metrics, **keys})
     written = write_outputs(out, out_dir, plot=plot)
     if bag is not None:
         from contourfollow.cli.main import _bag_steps
@@ -119,7 +139,9 @@ def handler(args: argparse.Namespace) -> int:
         ("contours met", str(m["hits"])),
         ("collisions", str(m["collisions_robot_moving"])),
     ]
-    rows += [(name, str(path)) for name, path in written]
+    if map_files:
+        rows.append(map_row(out.metrics))
+    rows += [(name, str(path)) for name, path in written + map_files]
     cli_output.print_table(f"contourfollow navigate: {scenario.name}", rows)
     return 0
 

@@ -145,17 +145,19 @@ def true_map(env: Any, like: GridMap) -> TrueMap:
 
     An occupancy-grid world on ``like``'s cells is its own grid (the outside an obstacle, as in the simulator);
     any other world is rasterised on ``like``'s cells: a cell is occupied when its centre lies within half a cell
-    of the geometry (:meth:`Environment.clearance`), the outside free.
+    of the geometry (:meth:`Environment.clearance`; a wall along the line between two cells occupies both), the
+    outside free.
     """
     res = like.resolution_m
     if _grid_env(env) and math.isclose(float(env.resolution_m), res, rel_tol=1e-9):
         shift = (np.asarray(like.origin_xy) - np.asarray(env.origin_xy, dtype=float)) / res
         if np.allclose(shift, np.round(shift), atol=1e-6):
-            return TrueMap(np.asarray(env.occupied, dtype=bool), res, tuple(env.origin_xy), True)  # type: ignore[arg-type]
+            return TrueMap(np.asarray(env.occupied, dtype=bool), res, tuple(env.origin_xy), True)
     h, w = like.shape
     jj, ii = np.meshgrid(np.arange(w) + 0.5, np.arange(h) + 0.5)
     centres = np.column_stack([like.origin_xy[0] + jj.ravel() * res, like.origin_xy[1] + ii.ravel() * res])
-    occupied = np.asarray(env.clearance(centres), dtype=float).reshape(h, w) <= 0.5 * res
+    # a wall on the line between two cells occupies both (the tolerance keeps rounding from choosing)
+    occupied = np.asarray(env.clearance(centres), dtype=float).reshape(h, w) <= 0.5 * res * (1.0 + 1e-6)
     return TrueMap(occupied, res, like.origin_xy, False)
 
 

@@ -121,3 +121,6 @@ def test_true_map_of_a_segment_world() -> None:
     assert not truth.outside_occupied
     rows = np.flatnonzero(truth.occupied.any(axis=1))
     assert rows.tolist() == [10] and truth.occupied[10].all()  # the cells the wall crosses (y in [0, 0.1))
+    on_line = world_from_dict({"obstacles": [{"type": "segment", "points": [[-2.0, 0.0], [2.0, 0.0]]}]})
+    rows = np.flatnonzero(true_map(on_line, like).occupied.any(axis=1))
+    assert rows.tolist() == [9, 10]  # along the line between two rows: both
