@@ -168,7 +168,7 @@ def write_run_map(
     its score's metrics.json keys and the files written."""
     import numpy as np
 
-    from contourfollow.evaluation.mapscore import map_and_score
+    from contourfollow.evaluation.mapscore import map_and_score, odom_drift_m
     from contourfollow.io.mapping import write_map
 
     steps = recorder.steps[: result.n_steps]
@@ -177,7 +177,9 @@ def write_run_map(
         [s.scan for s in steps], poses.reshape(-1, 3), mount, env, result.pose_true[: len(steps), :2], d_des_m
     )
     meta, image = write_map(grid, map_dir, "map")
-    return score.to_metrics(), [("map", meta), ("map image", image)]
+    keys = score.to_metrics()
+    keys["map_odom_drift_m"] = odom_drift_m(poses.reshape(-1, 3), result.pose_true[: len(steps)])
+    return keys, [("map", meta), ("map image", image)]
 
 
 def map_row(keys: dict[str, Any]) -> tuple[str, str]:
@@ -185,10 +187,12 @@ def map_row(keys: dict[str, Any]) -> tuple[str, str]:
     within, n = keys["map_walls_within_cell"], keys["map_followed_wall_cells"]
     share = "-" if within is None else f"{100.0 * within:.1f} %"
     false = keys["map_false_wall_share"]
+    drift = keys.get("map_odom_drift_m", {}).get("max")
     return (
         "map vs truth",
         f"{share} of {n} followed wall cells within a cell; {keys['map_false_walls']} false walls"
-        + ("" if false is None else f" ({100.0 * false:.1f} % of mapped)"),
+        + ("" if false is None else f" ({100.0 * false:.1f} % of mapped)")
+        + ("" if drift is None else f"; odometry drift up to {drift:.2f} m"),
     )
 
 

@@ -269,3 +269,15 @@ def map_and_score(
     within :data:`BAND_PER_D_DES` times ``d_des_m`` (m) of ``path_xy`` (the true path, m)."""
     grid = map_of_run(scans, odom_poses, laser_mount, env, params)
     return grid, score_map(grid, true_map(env, grid), path_xy, BAND_PER_D_DES * float(d_des_m))
+
+
+def odom_drift_m(odom_poses: np.ndarray, true_poses: np.ndarray) -> dict[str, float | None]:
+    """How far the odometry drifted from the truth (what misplaces the map's walls): ``{max, final}``, the
+    largest and the last distance between the odometry and the true position, m (None without poses)."""
+    odom = np.asarray(odom_poses, dtype=float).reshape(-1, 3)[:, :2]
+    true = np.asarray(true_poses, dtype=float).reshape(-1, 3)[: odom.shape[0], :2]
+    d = np.hypot(*(odom[: true.shape[0]] - true).T)
+    d = d[np.isfinite(d)]
+    if d.size == 0:
+        return {"max": None, "final": None}
+    return {"max": round(float(d.max()), 4), "final": round(float(d[-1]), 4)}

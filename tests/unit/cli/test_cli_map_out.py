@@ -19,6 +19,7 @@ MAP_KEYS = (
     "map_occupied_cells",
     "map_false_walls",
     "map_false_wall_share",
+    "map_odom_drift_m",
 )
 
 

@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 from contourfollow.errors import InputError
-from contourfollow.evaluation.mapscore import TrueMap, map_of_run, score_map, true_map
+from contourfollow.evaluation.mapscore import TrueMap, map_of_run, odom_drift_m, score_map, true_map
 from contourfollow.io.mapping import FREE, OCCUPIED, GridMap, MappingParams, map_from_scans
 from contourfollow.sim.grid import OccupancyGrid
 from contourfollow.sim.world import world_from_dict
@@ -124,3 +124,10 @@ def test_true_map_of_a_segment_world() -> None:
     on_line = world_from_dict({"obstacles": [{"type": "segment", "points": [[-2.0, 0.0], [2.0, 0.0]]}]})
     rows = np.flatnonzero(true_map(on_line, like).occupied.any(axis=1))
     assert rows.tolist() == [9, 10]  # along the line between two rows: both
+
+
+def test_odom_drift() -> None:
+    true = np.zeros((3, 3))
+    odom = np.array([[0.0, 0.0, 0.0], [0.3, 0.4, 1.0], [0.0, 0.1, 0.0]])
+    assert odom_drift_m(odom, true) == {"max": 0.5, "final": 0.1}
+    assert odom_drift_m(np.zeros((0, 3)), np.zeros((0, 3))) == {"max": None, "final": None}
