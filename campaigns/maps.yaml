@@ -2,7 +2,7 @@
 # maps, no faults. To check a map of your own, add its map_server YAML to the list (any path; every run picks its
 # start from its seed with `--start auto`) and run:
 #
-#   contourfollow sweep campaigns/maps.yaml --out contourfollow-out/maps --report MAPS.md
+#   contourfollow sweep campaigns/maps.yaml --out docs/maps --report MAPS.md
 #
 # The report lists every broken run with its seed and what broke (collision, accuracy, progress); replay one with
 # `contourfollow run MAP.yaml --seed N --start auto` to see it.

@@ -2,7 +2,7 @@
 # scenario has them (omega_max 1 rad/s, accel 0.5 m/s^2), on the paper's eight scenarios and the shipped building
 # maps, 10 seeds, no faults. Run and report with:
 #
-#   contourfollow sweep campaigns/speed.yaml --out contourfollow-out/speed --report SPEED.md
+#   contourfollow sweep campaigns/speed.yaml --out docs/speed --report SPEED.md
 #
 # The report lists, per variant, the runs that fail their scenario's acceptance, the settled error and the
 # speed figures (mean speed, share of time at the top speed).

@@ -243,6 +243,10 @@ def choose_side(
 _CURVATURE_MIN_MPS = 0.05
 #: the least speed cap (m/s) before an obstacle ahead: the robot reaches the guard zone's nominal length
 _CREEP_MPS = 0.1
+#: a re-orientation starts its turn on the spot in full only below this speed of the robot (m/s); faster, still
+#: coasting to a stop, it turns at this share of the speed, so that it brakes on about the straight line the guard
+#: zone was sized for (at 0.5 m/s a full turn while coasting swept the robot's side into a wall)
+_TURN_COAST_MPS = 0.15
 #: the standard deviation (rad) of the fused wall angle up to which wall following keeps the top speed; above, the
 #: speed falls in proportion (rules.speed_schedule)
 _SPEED_ANGLE_STD_RAD = 0.1
@@ -783,6 +787,9 @@ def step(
         cap = min(cap, math.sqrt(pf[P_V_CIRCLE] ** 2 + 2.0 * pf[P_ACCEL] * max(ahead, 0.0)))
     v_raw, w_raw = law(pf, pi, sf, si, has_est, est, heading, t, sign, n, xy, beam, inc_abs, n_beams, cap)
     v, w, saturated = clip(pf, v_raw, w_raw)
+    own = sf[S_PROTECT_V]  # the robot's own speed over the last step (the command's or the odometry's)
+    if pi[Q_SPEED] and si[T_SUP_MODE] == REORIENT and own > _TURN_COAST_MPS:  # False with a NaN
+        w *= _TURN_COAST_MPS / own  # still coasting from speed: brake nearly straight, as the guard zone assumed
     if blind:
         v *= max(0.0, 1.0 - (t - sf[S_LAST_VALID_S]) / pf[P_SCAN_TIMEOUT])
     if pi[Q_GOVERN] and si[T_SUP_MODE] == CIRCLE and v > 0.0:  # the speed governor (rules.speed_governor)
