@@ -243,9 +243,10 @@ def choose_side(
 _CURVATURE_MIN_MPS = 0.05
 #: the least speed cap (m/s) before an obstacle ahead: the robot reaches the guard zone's nominal length
 _CREEP_MPS = 0.1
-#: a re-orientation starts its turn on the spot in full only below this speed of the robot (m/s); faster, still
-#: coasting to a stop, it turns at this share of the speed, so that it brakes on about the straight line the guard
-#: zone was sized for (at 0.5 m/s a full turn while coasting swept the robot's side into a wall)
+#: a re-orientation starts its turn on the spot in full below this speed of the robot (m/s); faster, still coasting
+#: to a stop, it turns at this share of the speed where that arc is freer than the full turn's, braking on about
+#: the straight line the guard zone was sized for (at 0.5 m/s a full turn while coasting swept the robot's side
+#: into a wall; braking straight, towards a wall met at a slant, ran into it)
 _TURN_COAST_MPS = 0.15
 #: the standard deviation (rad) of the fused wall angle up to which wall following keeps the top speed; above, the
 #: speed falls in proportion (rules.speed_schedule)
@@ -789,7 +790,12 @@ def step(
     v, w, saturated = clip(pf, v_raw, w_raw)
     own = sf[S_PROTECT_V]  # the robot's own speed over the last step (the command's or the odometry's)
     if pi[Q_SPEED] and si[T_SUP_MODE] == REORIENT and own > _TURN_COAST_MPS:  # False with a NaN
-        w *= _TURN_COAST_MPS / own  # still coasting from speed: brake nearly straight, as the guard zone assumed
+        # still coasting from speed: of the full turn and a turn braking nearly straight (as the guard zone
+        # assumed), the one whose arc leaves the footprint the longer free length
+        w_coast = w * _TURN_COAST_MPS / own
+        foot = pf[P_FOOTPRINT]
+        if free_along_arc(n, xy, own, w_coast, foot) > free_along_arc(n, xy, own, w, foot):
+            w = w_coast
     if blind:
         v *= max(0.0, 1.0 - (t - sf[S_LAST_VALID_S]) / pf[P_SCAN_TIMEOUT])
     if pi[Q_GOVERN] and si[T_SUP_MODE] == CIRCLE and v > 0.0:  # the speed governor (rules.speed_governor)
