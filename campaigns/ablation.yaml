@@ -13,6 +13,14 @@ scenarios: [straight-wall, smooth-wall, near-circle, box, office, door-trap, cor
 seeds: 10
 variants:
   default: {}
+  no-inside-footprint: {params: {rules: {inside_footprint: false}}}
+  no-lone-returns: {params: {rules: {lone_returns: false}}}
+  no-guard-persistence: {params: {rules: {guard_persistence: false}}}
+  no-loss-persistence: {params: {rules: {loss_persistence: false}}}
+  no-blind-hold: {params: {rules: {blind_hold: false}}}
+  no-fill-perpendicular: {params: {rules: {fill_perpendicular: false}}}
+  no-protective-stop: {params: {rules: {protective_stop: false}}}
+  no-speed-schedule: {params: {rules: {speed_schedule: false}}}
   no-close-gaps: {params: {rules: {close_gaps: false}}}
   no-jump-loss: {params: {rules: {jump_loss: false}}}
   no-drift-loss: {params: {rules: {drift_loss: false}}}

@@ -433,6 +433,8 @@ def _packed(params: FollowerParams) -> tuple[np.ndarray, np.ndarray]:
     accel = params.limits.accel_max_mps2
     pi[Q_GOVERN] = int(accel is not None)
     pf[P_ACCEL] = 1.0 if accel is None else accel  # the protective zone's deceleration when none is known
+    # the speed schedule acts above the speed the gains were designed for; up to it, the paper's constant speed
+    pi[Q_SPEED] = int(params.v_mps > params.wall.v_design_mps)
     _switch_off(params.rules, pf, pi)
     if np.isnan(pf).any():  # every column is set; a NaN here is a packing bug
         raise AssertionError(f"unpacked parameter columns: {np.flatnonzero(np.isnan(pf)).tolist()}")
@@ -443,7 +445,8 @@ def _switch_off(rules: EngineeringRules, pf: np.ndarray, pi: np.ndarray) -> None
     """The rules switched off: their flags, or their parameters' neutral values (one place for each rule)."""
     pi[Q_DROP_LONE] = int(rules.lone_returns)
     pi[Q_INSIDE_FOOTPRINT] = int(rules.inside_footprint)
-    pi[Q_SPEED] = int(rules.speed_schedule)
+    if not rules.speed_schedule:
+        pi[Q_SPEED] = 0
     pi[Q_LOST_PERSIST] = int(rules.loss_persistence)
     pi[Q_BLIND_HOLD] = int(rules.blind_hold)
     pi[Q_FILL_D0] = int(rules.fill_perpendicular)

@@ -173,10 +173,8 @@ def _appearing_box(params: FollowerParams, ahead_m: float, steps: int = 30) -> d
     ("v_mps", "ahead_m", "react_s", "clearance_m"),
     [
         # measured (appearance at 0 s; reaction, least centre-to-face distance):
-        # a door closing ahead: the robot drives on, slowing (rules.speed_schedule), until the face enters the
-        # 0.40 m zone (without the schedule, at 0.3 m/s: 0.7 s and 0.304 m)
-        (0.3, 0.6, 0.9, 0.359),
-        (0.15, 0.6, 1.4, 0.383),
+        (0.3, 0.6, 0.7, 0.304),  # a door closing ahead: the robot drives on until the face enters the 0.40 m zone
+        (0.15, 0.6, 1.4, 0.366),
         (0.3, 0.38, 0.0, 0.294),  # a person stepping in inside the zone: acted on in the scan that shows it
         (0.15, 0.38, 0.0, 0.350),
     ],

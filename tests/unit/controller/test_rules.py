@@ -61,14 +61,18 @@ NEUTRAL = {
 @pytest.mark.parametrize("rule", RULES)
 def test_a_rule_switched_off_packs_its_neutral_value_and_nothing_else_changes(rule: str) -> None:
     assert set(NEUTRAL) == set(RULES)
-    on = L.pack_params(FollowerParams())
-    off = L.pack_params(_off(FollowerParams(), rule))
+    # the speed schedule acts above the gains' design speed (0.3 m/s): there, its gains for the top speed go too
+    base = FollowerParams(v_mps=0.5) if rule == "speed_schedule" else FollowerParams()
+    on = L.pack_params(base)
+    off = L.pack_params(_off(base, rule))
     row, col, value = NEUTRAL[rule]
     k = 0 if row == "pf" else 1
     assert on[k][col] != value and off[k][col] == value
     changed = {(r, c) for r, (a, b) in enumerate(zip(on, off, strict=True)) for c in np.flatnonzero(a != b)}
     # the watchdog has two neutral values; the governor may also shorten the guard zone (not at these defaults)
     extra = {(1, L.Q_FROZEN_COUNT)} if rule == "watchdog" else set()
+    if rule == "speed_schedule":
+        extra = {(0, L.P_WALL_K1), (0, L.P_WALL_KTH), (0, L.P_RATE_BOUND)}  # (and eq. 26's bound with them)
     assert changed == {(k, col)} | extra
 
 
