@@ -274,7 +274,8 @@ def report(c: NavCampaign, rows: list[dict[str, Any]], command: str) -> str:
             base, f = totals[v[: -len("-faults")]], totals[v]
             drop = 100.0 * (base["reached"] / base["runs"] - f["reached"] / f["runs"])
             lines.append(
-                f"- {v} against {v[: -len('-faults')]}: success {drop:+.1f} points worse (target <= 3): "
+                f"- {v} against {v[: -len('-faults')]}: success {abs(drop):.1f} points "
+                f"{'worse' if drop > 0 else 'better'} (target: at most 3 worse): "
                 f"**{'met' if drop <= 3.0 else 'not met'}**"
             )
     if "bug2" in totals and "bug2-state-machine" in totals:

@@ -328,8 +328,8 @@ def _resolve_map(text: str, scenario_path: Path) -> tuple[Path, str | None]:
             return (base / rel).resolve(), None
         where = f"{base / rel}" if base is not None else f"${SHARED_ENV}/{rel}"
         return Path(where), (
-            f"its map {where} is not on this machine (it is not shipped with contourfollow); "
-            f"set {SHARED_ENV} to the folder that holds {rel}"
+            f"its map {rel} is not on this machine (it is not shipped with contourfollow); set {SHARED_ENV} to "
+            f"the folder that holds {rel} (default: ../shared beside the checkout)"
         )
     candidate = (scenario_path.parent / text).resolve()
     if candidate.is_file():
