@@ -244,9 +244,9 @@ def _run_and_write(scenario_arg: str, args: argparse.Namespace, default_out: Pat
     out_dir = _make_out_dir(Path(args.out) if args.out else (default_out or DEFAULT_OUT / scenario.name))
     recorder = None
     if bag is not None or map_dir is not None:
-        from contourfollow.controller.follower import ContourFollower  # the runner's default controller
+        from contourfollow.controller.centre import follower_for  # the runner's default controller
 
-        recorder = RecordingController(ContourFollower(runner.controller_params(scenario, **overrides)))
+        recorder = RecordingController(follower_for(runner.controller_params(scenario, **overrides)))
     from contourfollow.controller.saturation import top_speed_warning
 
     too_fast = top_speed_warning(runner.controller_params(scenario, **overrides))
@@ -447,7 +447,7 @@ def _add_run(p: argparse.ArgumentParser) -> None:
     _add_run_common(p)
     p.add_argument("--duration", type=float, metavar="S", help="simulated time in s (default: the scenario's)")
     p.add_argument("--start", metavar="X,Y,THETA|auto", help="start pose (m, m, degrees) or 'auto'")
-    p.add_argument("--side", choices=("right", "left", "auto"), help="side of the followed contour")
+    p.add_argument("--side", choices=("right", "left", "auto", "centre"), help="side of the followed contour, or centre: the middle of a corridor")
     p.add_argument("--preset", metavar="NAME", help="controller preset (keeps the scenario's distance and speed)")
     p.add_argument("--speed", type=float, metavar="MPS", help="forward speed in m/s")
     p.add_argument("--distance", type=float, metavar="M", help="desired distance to the contour in m")

@@ -32,9 +32,10 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--start", metavar="X,Y,THETA|auto", help="start pose (m, m, degrees) or 'auto'")
     p.add_argument(
         "--side",
-        choices=("auto", "right", "left"),
+        choices=("auto", "right", "left", "centre"),
         default="auto",
-        help="side on which contours are kept (default auto: the side that turns towards the goal)",
+        help="side on which contours are kept (default auto: the side that turns towards the goal; centre: as auto, "
+        "holding a corridor's middle where both walls are seen)",
     )
     p.add_argument("--preset", metavar="NAME", help="controller preset (keeps the scenario's distance and speed)")
     p.add_argument("--speed", type=float, metavar="MPS", help="forward speed in m/s")

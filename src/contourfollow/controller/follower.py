@@ -10,6 +10,7 @@ its own ``step()`` (both act on the same row). The step itself is :func:`contour
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass
@@ -97,6 +98,8 @@ class ContourFollower:
 
     def __init__(self, params: FollowerParams | None = None) -> None:
         self.params = check_params(params)
+        if self.params.side == "centre":
+            raise InputError("side 'centre' is held by CentreFollower (contourfollow.follower_for(params) picks it)")
         pf, pi = L.pack_params(self.params)
         sf, si = L.fresh_state(_DEFAULT_CAPACITY)
         self._bank = _Bank(pf[None, :], pi[None, :], sf[None, :], si[None, :])
@@ -111,6 +114,17 @@ class ContourFollower:
         sf, si = L.fresh_state(self._bank.capacity)
         self._bank.sf[self._row] = sf
         self._bank.si[self._row] = si
+
+    def set_distance(self, d_des_m: float) -> None:
+        """Follow at ``d_des_m`` from the next step on, keeping the state (the corridor centre's half width).
+
+        A change under a millimetre is ignored (it is below what the law resolves, and repacking costs time).
+        """
+        if abs(d_des_m - self.params.d_des_m) < 1e-3:
+            return
+        self.params = dataclasses.replace(self.params, d_des_m=float(d_des_m))
+        pf, _ = L.pack_params(self.params)
+        self._bank.pf[self._row] = pf
 
     @property
     def side(self) -> Side | None:

@@ -421,6 +421,45 @@ class EngineeringRules:
         _typed(self)
 
 
+#: the values of ``FollowerParams.side``
+SIDES = ("right", "left", "auto", "centre")
+
+
+@dataclass(frozen=True)
+class CentreParams:
+    """How ``side = "centre"`` holds the middle of a corridor (:class:`~contourfollow.controller.centre.CentreFollower`).
+
+    Each side's wall is a line fitted to the returns within ``window_deg`` of that side's perpendicular beam and
+    at most ``max_half_width_m`` far; a side *sees its wall* when at least ``min_inlier_share`` of those beams lie
+    within ``inlier_m`` of the line and the line runs within ``max_wall_angle_deg`` of the robot's heading. Where
+    both sides see walls within ``parallel_deg`` of each other, half their distance sum is the corridor's half
+    width, low-passed with time constant ``width_tau_s``; a half width that differs from the held one by more than
+    ``width_jump_m`` is taken only once it has been seen over ``width_settle_m`` of travel (a junction or a door's
+    far wall does not pull the robot across). The robot follows one of the walls at the half width; when that wall
+    has not been seen for ``open_scans`` scans running and the other has, while in wall following, it follows the
+    other (a corner is the followed wall's controller's to turn).
+    """
+
+    window_deg: float = 20.0
+    max_half_width_m: float = 2.5
+    inlier_m: float = 0.04
+    min_inlier_share: float = 0.6
+    max_wall_angle_deg: float = 35.0
+    parallel_deg: float = 8.0
+    width_tau_s: float = 1.0
+    width_jump_m: float = 0.15
+    width_settle_m: float = 2.0
+    open_scans: int = 2
+
+    def __post_init__(self) -> None:
+        _typed(self)
+        _positive(self, "window_deg", "max_half_width_m", "inlier_m", "max_wall_angle_deg", "parallel_deg")
+        _positive(self, "width_tau_s", "width_jump_m", "width_settle_m")
+        _check(self, "window_deg", self.window_deg <= 60.0, "<= 60")
+        _check(self, "min_inlier_share", 0.0 < self.min_inlier_share <= 1.0, "in (0, 1]")
+        _check(self, "open_scans", self.open_scans >= 1, ">= 1")
+
+
 @dataclass(frozen=True)
 class FollowerParams:
     """Everything the :class:`~contourfollow.controller.follower.ContourFollower` needs.
@@ -432,7 +471,8 @@ class FollowerParams:
     v_mps : float
         Forward speed in wall-following and circle (the paper's v_max).
     side : str
-        ``"right"``, ``"left"`` or ``"auto"`` (nearer wall at start, then kept).
+        ``"right"``, ``"left"``, ``"auto"`` (nearer wall at start, then kept) or ``"centre"`` (the middle of a
+        corridor, held by :class:`~contourfollow.controller.centre.CentreFollower` with ``centre``).
     circle_radius_m : float or None
         Radius R of the circle performer; ``None`` means R = d_des.
     dt_s : float
@@ -450,6 +490,8 @@ class FollowerParams:
         The robot's footprint and the protective zone round it.
     rules : EngineeringRules
         The rules added to the paper's controller, each of which can be switched off.
+    centre : CentreParams
+        How ``side = "centre"`` measures the corridor and picks the wall it follows.
     """
 
     d_des_m: float = 0.5
@@ -471,11 +513,12 @@ class FollowerParams:
     limits: RobotLimits = field(default_factory=RobotLimits)
     protect: ProtectiveZoneParams = field(default_factory=ProtectiveZoneParams)
     rules: EngineeringRules = field(default_factory=EngineeringRules)
+    centre: CentreParams = field(default_factory=CentreParams)
 
     def __post_init__(self) -> None:
         _typed(self)
         _positive(self, "d_des_m", "v_mps", "dt_s", "scan_timeout_s")
-        _check(self, "side", self.side in ("right", "left", "auto"), "'right', 'left' or 'auto'")
+        _check(self, "side", self.side in SIDES, "'right', 'left', 'auto' or 'centre'")
         if self.circle_radius_m is not None:
             _positive(self, "circle_radius_m")
         _check(self, "v_mps", self.v_mps <= self.limits.v_max_mps, f"<= limits.v_max_mps ({self.limits.v_max_mps})")

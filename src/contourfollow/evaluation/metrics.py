@@ -10,6 +10,11 @@ same statistics over all wall-following samples, transients included, are ``dist
 of all recorded steps that are settled samples is ``settled_fraction`` (low when the robot keeps leaving the wall:
 a run that chatters between modes settles rarely, however well its few settled samples sit).
 
+*Corridor centre* (``side = "centre"``): the error is the offset from the corridor's middle, half the difference
+of the true distances to the right and the left wall, at the samples where both walls bound the robot (the sum of
+the two distances within :data:`CENTRE_WIDTH_TOL_M` of its median over the run: not beside a door or a junction);
+the settled rule is the same.
+
 Speed: ``mean_speed_mps`` is the path length over the duration, ``top_speed_share`` the share of steps at which
 the robot drove at least 95 % of the top speed (the controller's ``v_mps``), ``time_per_lap_s`` the duration over
 the laps (scenarios with a lap centre, from half a lap on).
@@ -36,6 +41,10 @@ from contourfollow.types import Mode
 TOP_SPEED_SHARE = 0.95
 #: ``time_per_lap_s`` (the run's duration over its laps) is given from this many laps on (NaN below)
 MIN_LAPS_TIMED = 0.5
+#: corridor centre: a sample is judged where the corridor's true width there is within this of its median
+CENTRE_WIDTH_TOL_M = 0.02
+#: corridor centre: the true side distances are looked for this far out
+CENTRE_MAX_M = 5.0
 
 
 @dataclass(frozen=True)
@@ -141,6 +150,22 @@ def settled_mask(result: RunResult, d_des_m: float, rule: SettleRule = SettleRul
     return out
 
 
+def centre_offset_m(result: RunResult, env: Any) -> np.ndarray:
+    """|offset from the corridor's middle| at each step (NaN where both walls do not bound the robot; module
+    docstring), from ``env.side_distance`` at the true poses."""
+    pose = result.pose_true[: result.n_steps]
+    n = pose.shape[0]
+    right = np.asarray(env.side_distance(pose, np.ones(n), CENTRE_MAX_M), dtype=float)
+    left = np.asarray(env.side_distance(pose, -np.ones(n), CENTRE_MAX_M), dtype=float)
+    width = right + left
+    out = np.full(n, np.nan)
+    ok = np.isfinite(width) & (right < CENTRE_MAX_M) & (left < CENTRE_MAX_M)
+    if ok.any():
+        ok &= np.abs(width - np.median(width[ok])) <= CENTRE_WIDTH_TOL_M
+        out[ok] = 0.5 * np.abs(right[ok] - left[ok])
+    return out
+
+
 def winding_laps(xy: np.ndarray, centre_xy: tuple[float, float]) -> float:
     """Signed number of turns the path makes around ``centre_xy`` (positive counter-clockwise)."""
     if xy.shape[0] < 2:
@@ -158,6 +183,7 @@ def compute(
     lap_centre_xy: tuple[float, float] | None = None,
     rule: SettleRule = SettleRule(),
     v_top_mps: float | None = None,
+    error_m: np.ndarray | None = None,
 ) -> Metrics:
     """Metrics of one run.
 
@@ -173,9 +199,12 @@ def compute(
     v_top_mps : float, optional
         The top speed ``top_speed_share`` is measured against (default: the run's ``v_mps`` metadata, the
         controller's top speed).
+    error_m : array, optional
+        The error signal, one value per step, NaN where it is not judged (default |true distance - d_des|; the
+        corridor centre passes :func:`centre_offset_m`).
     """
     wf = result.mode == int(Mode.WALL_FOLLOWING)
-    err = np.abs(result.true_distance_m - d_des_m)
+    err = np.abs(result.true_distance_m - d_des_m) if error_m is None else np.asarray(error_m, dtype=float)
     settled = settled_mask(result, d_des_m, rule)
     dt = result.dt_s
     names = {

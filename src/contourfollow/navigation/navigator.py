@@ -28,6 +28,7 @@ from typing import Any
 
 import numpy as np
 
+from contourfollow.controller.centre import CentreFollower
 from contourfollow.controller.follower import ContourFollower
 from contourfollow.controller.params import FollowerParams
 from contourfollow.errors import InputError
@@ -103,7 +104,10 @@ class Navigator:
         if not isinstance(self.follower_params, FollowerParams) or not isinstance(self.nav, NavigatorParams):
             raise InputError("Navigator needs FollowerParams and NavigatorParams")
         self.params = self.follower_params  # what the simulator reads d_des_m and v_mps from
-        if followers is None:
+        if followers is None and self.nav.side == "centre":  # the middle of corridors, first on the chosen side
+            centre = dataclasses.replace(self.follower_params, side="centre")
+            followers = {s: CentreFollower(centre, first_side=Side.parse(s)) for s in ("right", "left")}
+        elif followers is None:
             followers = {
                 s: ContourFollower(dataclasses.replace(self.follower_params, side=s)) for s in ("right", "left")
             }
@@ -199,7 +203,7 @@ class Navigator:
         if ahead < hit_m and ahead < dist and abs(bearing) < _DRIVE_BEARING_RAD:  # turning on the spot hits nothing
             self._side = (
                 g.side_towards_goal(pts, bearing, half, hit_m + nav.leave_clear_m, rng_m)
-                if nav.side == "auto"
+                if nav.side in ("auto", "centre")
                 else nav.side
             )
             self._hit_xy = p.copy()

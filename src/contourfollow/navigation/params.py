@@ -30,7 +30,8 @@ class NavigatorParams:
         where the contour was met).
     side : str
         ``"auto"``: each contour is kept on the side that turns the robot towards the goal; ``"right"`` or
-        ``"left"``: always that side.
+        ``"left"``: always that side; ``"centre"``: as ``"auto"``, and where a corridor's two walls are seen the
+        robot holds its middle (:class:`~contourfollow.controller.centre.CentreFollower`).
     goal_tolerance_m : float
         The goal is reached when the odometry puts the robot within this distance of it.
     heading_gain_per_s : float
@@ -80,8 +81,10 @@ class NavigatorParams:
             raise InputError(
                 f"strategy of NavigatorParams must be one of {', '.join(STRATEGIES)}; got {self.strategy!r}"
             )
-        if self.side not in ("auto", "right", "left"):
-            raise InputError(f"side of NavigatorParams must be 'auto', 'right' or 'left'; got {self.side!r}")
+        if self.side not in ("auto", "right", "left", "centre"):
+            raise InputError(
+                f"side of NavigatorParams must be 'auto', 'right', 'left' or 'centre'; got {self.side!r}"
+            )
         _positive(
             self,
             *(

@@ -10,7 +10,7 @@ from typing import Any
 
 import numpy as np
 
-from contourfollow.controller.follower import ContourFollower
+from contourfollow.controller.centre import follower_for
 from contourfollow.controller.params import FollowerParams, from_dict, preset
 from contourfollow.errors import InputError
 from contourfollow.evaluation import metrics as metrics_mod
@@ -127,7 +127,8 @@ def run(
     """Run ``scenario`` once with ``seed``; arguments override the scenario's own settings.
 
     ``controller`` replaces the contour follower (for baselines); it must have ``reset`` and ``step``. The default
-    is :class:`~contourfollow.controller.follower.ContourFollower`, with
+    is :func:`~contourfollow.controller.centre.follower_for` of the parameters (a ContourFollower, or the
+    CentreFollower for side ``centre``), with
     ``limits.accel_max_mps2`` set to the simulated robot's ``accel_max_mps2``.
     ``faults`` are added to the scenario's own (a kind in both takes the argument's settings); they are listed
     under ``faults`` in the metrics.
@@ -154,7 +155,7 @@ def run(
         setup.start,
         setup.duration_s,
     )
-    ctrl = controller if controller is not None else ContourFollower(fparams)
+    ctrl = controller if controller is not None else follower_for(fparams)
     fs = scenario.faults.merged(faults or FaultSet())
     result = simulate(
         env,
@@ -171,9 +172,17 @@ def run(
         metadata={"d_des_m": fparams.d_des_m, "v_mps": fparams.v_mps, "source": scenario.source},
         faults=fs,
     )
+    centre = fparams.side == "centre" and controller is None
     m = metrics_mod.compute(
-        result, scenario=scenario.name, seed=seed, d_des_m=fparams.d_des_m, lap_centre_xy=scenario.lap_centre
+        result,
+        scenario=scenario.name,
+        seed=seed,
+        d_des_m=fparams.d_des_m,
+        lap_centre_xy=scenario.lap_centre,
+        error_m=metrics_mod.centre_offset_m(result, env) if centre else None,
     )
+    if centre:
+        m = dataclasses.replace(m, side="centre")
     if fs:
         m = dataclasses.replace(m, extra={**m.extra, "faults": fs.to_dict()})
     return RunOutput(scenario, fparams, env, pose, result, m)
@@ -245,7 +254,7 @@ def pick_start(
     if chosen is not None:
         check_start(env, chosen, robot.radius_m)
         return chosen
-    side = params.side if params.side != "auto" else "right"
+    side = params.side if params.side in ("right", "left") else "right"
     rng = np.random.default_rng(np.random.SeedSequence([int(seed), 0x5717]))
     return auto_start(env, rng, params.d_des_m, side, robot.radius_m)
 

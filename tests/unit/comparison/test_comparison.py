@@ -45,7 +45,8 @@ def test_scenario_names_maps_and_paths(tmp_path: Path) -> None:
     with pytest.raises(InputError, match="did you mean 'aces'"):
         runs.resolve_scenario("acse")
     names = [r.name for r in runs.default_scenarios()]
-    assert names == [n for n in builtin_names() if load(n).unavailable is None]
+    assert names == [n for n in builtin_names() if load(n).unavailable is None and load(n).controller.side != "centre"]
+    assert "corridor-centre" in builtin_names() and "corridor-centre" not in names
     assert {"willow", "aces"} <= set(names) and len(names) == len(set(names))
 
 

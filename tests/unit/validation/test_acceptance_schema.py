@@ -32,7 +32,7 @@ def test_every_scenario_gets_the_whole_run_criteria_and_the_maps_their_own_share
         share = 0.025 if sc.map_path is not None else 0.3  # a building map as a bare map YAML would run it
         assert (sc.acceptance.min_settled_fraction, sc.acceptance.all_p95_max_m) == (share, 0.2), name
         kinds["map" if sc.map_path is not None else "world"] += 1
-    assert kinds == {"world": 9, "map": 3}  # the paper's eight and the closed room of `navigate`
+    assert kinds == {"world": 10, "map": 3}  # the paper's eight, the closed room of `navigate`, the corridor centre
 
 
 def test_a_scenario_may_override_the_whole_run_criteria(tmp_path: Path) -> None:

@@ -48,8 +48,14 @@ class ScenarioRef:
 
 
 def default_scenarios() -> list[ScenarioRef]:
-    """Every available registered scenario (``contourfollow list``), then each shipped map no scenario runs on."""
-    available = [n for n in builtin_names() if load(n).unavailable is None]  # sri-kwing needs the unshipped data folder
+    """Every available registered scenario (``contourfollow list``) but those that hold a corridor's centre (the
+    baselines follow one wall), then each shipped map no scenario runs on."""
+    available = [
+        n
+        for n in builtin_names()
+        if load(n).unavailable is None  # sri-kwing needs the unshipped data folder
+        and load(n).controller.side != "centre"
+    ]
     refs = [ScenarioRef(n, n, n) for n in available]
     used = {load(n).map_path for n in available}
     for m in SHIPPED_MAPS:

@@ -38,7 +38,7 @@ from typing import Any
 
 import numpy as np
 
-from contourfollow.controller.follower import ContourFollower
+from contourfollow.controller.centre import follower_for
 from contourfollow.controller.params import FollowerParams, from_dict, preset
 from contourfollow.errors import InputError
 from contourfollow.io import rosmsg
@@ -163,7 +163,7 @@ class NodeCore:
     ) -> None:
         self.settings = settings or NodeSettings()
         self.params = self.settings.follower_params()
-        self.follower = ContourFollower(self.params)
+        self.follower = follower_for(self.params)
         self.odom_window_s = float(odom_window_s)
         self.log = log or (lambda text: None)
         self._odom_t: list[float] = []
