@@ -447,7 +447,11 @@ def _add_run(p: argparse.ArgumentParser) -> None:
     _add_run_common(p)
     p.add_argument("--duration", type=float, metavar="S", help="simulated time in s (default: the scenario's)")
     p.add_argument("--start", metavar="X,Y,THETA|auto", help="start pose (m, m, degrees) or 'auto'")
-    p.add_argument("--side", choices=("right", "left", "auto", "centre"), help="side of the followed contour, or centre: the middle of a corridor")
+    p.add_argument(
+        "--side",
+        choices=("right", "left", "auto", "centre"),
+        help="side of the followed contour, or centre: the middle of a corridor",
+    )
     p.add_argument("--preset", metavar="NAME", help="controller preset (keeps the scenario's distance and speed)")
     p.add_argument("--speed", type=float, metavar="MPS", help="forward speed in m/s")
     p.add_argument("--distance", type=float, metavar="M", help="desired distance to the contour in m")

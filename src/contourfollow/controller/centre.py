@@ -191,6 +191,12 @@ class CentreFollower:
         """The followed wall's controller's turn-response measure (see ``ContourFollower.turn_response``)."""
         return self._followers[self._active or Side.RIGHT].turn_response
 
+    def warm_up(self) -> None:
+        """Compile the step now (see ``ContourFollower.warm_up``) and forget the made-up scan."""
+        for f in self._followers.values():
+            f.warm_up()
+        self.reset()
+
     def step(self, scan: Scan, odom_pose: Pose2D, t_s: float) -> tuple[Command, Status]:
         """One control step (see the class)."""
         if not isinstance(scan, Scan):

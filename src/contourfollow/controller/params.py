@@ -427,7 +427,8 @@ SIDES = ("right", "left", "auto", "centre")
 
 @dataclass(frozen=True)
 class CentreParams:
-    """How ``side = "centre"`` holds the middle of a corridor (:class:`~contourfollow.controller.centre.CentreFollower`).
+    """How ``side = "centre"`` holds the middle of a corridor
+    (:class:`~contourfollow.controller.centre.CentreFollower`).
 
     Each side's wall is a line fitted to the returns within ``window_deg`` of that side's perpendicular beam and
     at most ``max_half_width_m`` far; a side *sees its wall* when at least ``min_inlier_share`` of those beams lie

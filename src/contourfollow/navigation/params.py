@@ -82,9 +82,7 @@ class NavigatorParams:
                 f"strategy of NavigatorParams must be one of {', '.join(STRATEGIES)}; got {self.strategy!r}"
             )
         if self.side not in ("auto", "right", "left", "centre"):
-            raise InputError(
-                f"side of NavigatorParams must be 'auto', 'right', 'left' or 'centre'; got {self.side!r}"
-            )
+            raise InputError(f"side of NavigatorParams must be 'auto', 'right', 'left' or 'centre'; got {self.side!r}")
         _positive(
             self,
             *(

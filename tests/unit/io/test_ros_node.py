@@ -18,6 +18,7 @@ from types import SimpleNamespace as NS
 import numpy as np
 import pytest
 
+from contourfollow.controller.centre import CentreFollower
 from contourfollow.controller.follower import ContourFollower
 from contourfollow.errors import InputError
 from contourfollow.io.ros import node as ros_node
@@ -92,6 +93,22 @@ def test_follows_the_wall_and_matches_the_controller_step_by_step() -> None:
     assert outs[-1][1].cmd.v_mps == pytest.approx(0.2) and abs(outs[-1][1].cmd.omega_radps) < 0.01
     # straight along the wall the commands never change enough to measure how the robot turns
     assert doc["turn_response"] is None and math.isnan(core.follower.turn_response)
+
+
+def test_side_centre_holds_the_middle_of_a_corridor() -> None:
+    core = NodeCore(NodeSettings(side="centre"))
+    core.follower.warm_up()
+    assert type(core.follower) is CentreFollower
+    a = np.radians(np.arange(181) - 90.0)
+    with np.errstate(divide="ignore"):  # walls 0.5 m to the right and 1.1 m to the left
+        ranges = np.where(np.sin(a) < 0, 0.5 / -np.sin(a), 1.1 / np.sin(a))
+    ranges = np.where(np.abs(a) > np.radians(45), ranges, np.inf).astype(np.float32)
+    core.on_odom(odom_msg(100.0, 0.0))
+    out = core.on_scan(scan_msg(100.0, ranges), now_s=100.01)
+    doc = json.loads(out.status_json)
+    assert core.follower.half_width_m == pytest.approx(0.8, abs=1e-3)
+    assert doc["side"] == "right" and doc["d_wall_est_m"] == pytest.approx(0.5, abs=1e-3)
+    assert out.cmd.omega_radps > 0.05  # away from the nearer wall, towards the middle
 
 
 def test_pose_at_interpolates_odometry_in_stamp_order_and_forgets_old_samples() -> None:
