@@ -146,10 +146,12 @@ class CentreFollower:
     >>> from contourfollow.controller.params import preset
     >>> f = CentreFollower(dataclasses.replace(preset("default"), side="centre"))
     >>> a = np.radians(np.arange(-90, 91))
-    >>> ranges = np.where(a < 0, 0.8, 1.2) / np.abs(np.sin(a) + (a == 0))  # walls 0.8 m right, 1.2 m left
+    >>> ranges = np.full(a.size, np.inf)  # walls 0.8 m to the right and 1.2 m to the left, nothing ahead
+    >>> side = np.abs(a) > np.radians(45)
+    >>> ranges[side] = np.where(a[side] < 0, 0.8, 1.2) / np.abs(np.sin(a[side]))
     >>> cmd, status = f.step(Scan(ranges, -np.pi / 2, np.pi / 180, 0.02, 8.0), Pose2D(0, 0, 0), 0.0)
-    >>> status.side.name, round(f.half_width_m, 3), round(status.estimate.d_err_m, 3)
-    ('RIGHT', 1.0, -0.2)
+    >>> status.side.name, round(f.half_width_m, 3), round(status.estimate.d_err_m, 3), cmd.omega_radps > 0
+    ('RIGHT', 1.0, 0.2, True)
     """
 
     def __init__(self, params: FollowerParams | None = None, first_side: Side | None = None) -> None:

@@ -2,14 +2,19 @@
 
 from __future__ import annotations
 
+import dataclasses
+
 import pytest
 
 from contourfollow.controller import state as layout
-from contourfollow.controller.params import FollowerParams, preset
+from contourfollow.controller.params import CentreParams, FollowerParams, preset
 
 
 def test_every_parameter_field_is_packed() -> None:
-    assert set(layout.leaf_names(FollowerParams())) == layout.packed_names()
+    # the corridor-centre group is read above the step, by CentreFollower
+    above = {f"centre.{f.name}" for f in dataclasses.fields(CentreParams)}
+    assert set(layout.leaf_names(FollowerParams())) == layout.packed_names() | above
+    assert not above & layout.packed_names()
 
 
 @pytest.mark.parametrize("params", [preset("default"), preset("paper-wf"), preset("paper-cf")])

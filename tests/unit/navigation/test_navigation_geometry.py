@@ -60,7 +60,7 @@ def test_behaviour_shares_count_the_steps() -> None:
     "kwargs, field",
     [
         ({"strategy": "bug1"}, "strategy"),
-        ({"side": "centre"}, "side"),
+        ({"side": "middle"}, "side"),
         ({"goal_tolerance_m": 0.0}, "goal_tolerance_m"),
         ({"loop_tolerance_m": float("nan")}, "loop_tolerance_m"),
         ({"loop_drift_frac": -0.1}, "loop_drift_frac"),
