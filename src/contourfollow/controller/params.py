@@ -218,7 +218,9 @@ class SupervisorParams:
     """Switching logic (Fig. 14) with hysteresis and dwell times so that it cannot chatter.
 
     ``min_dwell_s``: least time in the circle before the wall may be taken up again; ``reacquire_tol_m``: how close
-    d~ must come to d~_lost to leave the circle (the paper's condition d~ = d~_lost), ``reacquire_angle_rad`` how
+    d~ must come to d~_lost to leave the circle (the paper's condition d~ = d~_lost; 0.08 m: on box and office, 20
+    seeds each, 0.15 m let the robot leave the circle off its distance, settled p95 worst 48 and 39 mm against 31
+    and 30), ``reacquire_angle_rad`` how
     nearly parallel to the wall the robot must be; ``guard_exit_margin_m``: the
     guard zone grows by this much while re-orienting, so that the robot leaves it only when it is clearly empty;
     ``min_reorient_s``: least time spent re-orienting; ``min_turn_rad``: the least turn a re-orientation target
@@ -249,7 +251,7 @@ class SupervisorParams:
     """
 
     min_dwell_s: float = 0.5
-    reacquire_tol_m: float = 0.15
+    reacquire_tol_m: float = 0.08
     reacquire_angle_rad: float = 0.35
     guard_exit_margin_m: float = 0.03
     min_reorient_s: float = 0.2

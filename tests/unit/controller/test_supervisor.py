@@ -23,7 +23,7 @@ from contourfollow.controller.follower import ContourFollower
 from contourfollow.controller.params import SupervisorParams, preset
 from contourfollow.types import Mode, Pose2D, Side
 
-P = SupervisorParams()  # min_dwell 0.5 s, reacquire_tol 0.15 m, guard_exit_margin 0.03 m, min_reorient 0.2 s
+P = SupervisorParams()  # min_dwell 0.5 s, reacquire_tol 0.08 m, guard_exit_margin 0.03 m, min_reorient 0.2 s
 WF, RE, CI = Mode.WALL_FOLLOWING, Mode.REORIENTATION, Mode.CIRCLE
 
 
@@ -75,7 +75,7 @@ TABLE = [
     (
         "circle-found-close-after-dwell",
         S_CI,
-        inp(t=9.6, found=True, d_err=0.15),
+        inp(t=9.6, found=True, d_err=0.12),
         +1,
         0.0,
         WF,
@@ -85,7 +85,7 @@ TABLE = [
     (
         "circle-found-close-negative-side",
         S_CI,
-        inp(t=9.6, found=True, d_err=-0.05),
+        inp(t=9.6, found=True, d_err=-0.02),
         +1,
         0.0,
         WF,
@@ -134,6 +134,7 @@ TABLE = [
         None,
     ),
     ("circle-found-far-d", S_CI, inp(t=9.6, found=True, d_err=0.25), +1, 0.0, CI, False, None),
+    ("circle-found-beyond-tol", S_CI, inp(t=9.6, found=True, d_err=0.14), +1, 0.0, CI, False, None),
     ("circle-found-close-too-early", S_CI, inp(t=9.4, found=True, d_err=0.05), +1, 0.0, CI, False, None),
     ("circle-found-no-distance", S_CI, inp(t=9.6, found=True, d_err=math.nan), +1, 0.0, CI, False, None),
     ("circle-not-found", S_CI, inp(t=20.0, found=False, d_err=0.05), +1, 0.0, CI, False, None),
