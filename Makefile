@@ -57,7 +57,7 @@ docs: $(STAMP)
 	NO_MKDOCS_2_WARNING=1 $(VENV)/bin/mkdocs build --strict --quiet
 
 bench: $(STAMP)
-	$(VENV)/bin/contourfollow bench --json benchmarks/latest.json
+	$(VENV)/bin/contourfollow bench --json benchmarks/latest.json --report BENCHMARKS.md
 
 clean:
 	rm -rf $(VENV) $(ROS_VENV) contourfollow-out .pytest_cache site

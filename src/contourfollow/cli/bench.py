@@ -10,13 +10,14 @@ from pathlib import Path
 from typing import IO, Any
 
 from contourfollow.cli import output as cli_output
-from contourfollow.evaluation.bench import run, tables
+from contourfollow.evaluation.bench import markdown, run, tables
 from contourfollow.io.files import atomic_path
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
     """Arguments of ``contourfollow bench``."""
     p.add_argument("--json", metavar="FILE", help="also write the numbers as JSON (updated after every stage)")
+    p.add_argument("--report", metavar="FILE.md", help="also write the tables as a Markdown report")
     p.add_argument("--quick", action="store_true", help="small sizes, a few seconds (checks that it all runs)")
 
 
@@ -60,10 +61,17 @@ def cmd_bench(args: argparse.Namespace) -> int:
     from contourfollow.errors import InputError
 
     path = Path(args.json) if args.json else None
-    if path is not None and not path.parent.is_dir():
-        raise InputError(f"--json: folder {path.parent} does not exist")
+    report_path = Path(args.report) if args.report else None
+    for option, p in (("--json", path), ("--report", report_path)):
+        if p is not None and not p.parent.is_dir():
+            raise InputError(f"{option}: folder {p.parent} does not exist")
     stages = ("ray casting", "one robot", "batch", "controller step", "scaling", "IR-SIM")
-    command = "contourfollow bench" + (f" --json {args.json}" if args.json else "") + (" --quick" if args.quick else "")
+    command = (
+        "contourfollow bench"
+        + (f" --json {args.json}" if args.json else "")
+        + (f" --report {args.report}" if args.report else "")
+        + (" --quick" if args.quick else "")
+    )
     with cli_output.Progress("bench", delay_s=0.0) as progress:
 
         def stage(name: str, report: dict[str, Any]) -> None:
@@ -77,6 +85,10 @@ def cmd_bench(args: argparse.Namespace) -> int:
     if path is not None:
         _write(path, report)
     print_tables(report)
-    if path is not None:
-        sys.stdout.write(f"wrote {path}\n")
+    if report_path is not None:
+        with atomic_path(report_path) as tmp:
+            tmp.write_text(markdown(report))
+    for written in (path, report_path):
+        if written is not None:
+            sys.stdout.write(f"wrote {written}\n")
     return 0

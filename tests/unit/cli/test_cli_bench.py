@@ -16,8 +16,8 @@ from contourfollow.evaluation.bench.loop import map_params
 
 
 def test_bench_quick_writes_the_json_and_prints_the_tables(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
-    path = tmp_path / "bench.json"
-    assert main(["bench", "--quick", "--json", str(path)]) == 0
+    path, md = tmp_path / "bench.json", tmp_path / "BENCH.md"
+    assert main(["bench", "--quick", "--json", str(path), "--report", str(md)]) == 0
     out = capsys.readouterr().out
     for title in (
         "Ray casting",
@@ -32,7 +32,12 @@ def test_bench_quick_writes_the_json_and_prints_the_tables(tmp_path: Path, capsy
         assert "contourfollow[irsim]" in out  # the install hint whole (rich once took "[irsim]" for markup)
     report = json.loads(path.read_text())
     assert report["complete"] is True and report["quick"] is True
-    assert report["command"] == f"contourfollow bench --json {path} --quick"
+    assert report["command"] == f"contourfollow bench --json {path} --report {md} --quick"
+    page = md.read_text()
+    assert page.startswith("# Benchmarks\n") and f"`{report['command']}`" in page and report["machine"]["date"] in page
+    assert page.count("\n## ") == 6 and "**Targets:** willow scans per s" in page
+    willow = next(r for r in report["scans"] if r["world"] == "willow" and r["threads"] == 1 and "rate" in r)
+    assert f"{willow['scans_per_s']:,.0f}" in page  # the figures are the JSON's
     m = report["machine"]
     assert {"date", "cpu", "cpu_count", "python", "versions", "numba_threads_available"} <= set(m)
     assert {"numpy", "numba", "shapely", "ir-sim"} <= set(m["versions"])

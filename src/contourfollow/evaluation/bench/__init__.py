@@ -289,3 +289,39 @@ def tables(report: dict[str, Any]) -> list[tuple[str, list[str], list[list[str]]
         ]
         out.append(("Targets", ["what", "target", "measured", "met"], rows))
     return out
+
+
+def _md_row(cells: list[str]) -> str:
+    return "| " + " | ".join(c.replace("|", "\\|") for c in cells) + " |"
+
+
+def markdown(report: dict[str, Any]) -> str:
+    """The report as a Markdown page: the command, the machine and the date, the targets, then every table of
+    :func:`tables`."""
+    m = report["machine"]
+    versions = ", ".join(f"{k} {v}" for k, v in m["versions"].items() if v is not None)
+    load = ", ".join(f"{x:.2f}" for x in m["load_average_1_5_15"])
+    lines = [
+        "# Benchmarks",
+        "",
+        f"Made by `{report['command']}` on {m['date']}{' (quick sizes)' if report.get('quick') else ''}: "
+        f"{m['cpu']}, {m['cpu_count']} cores (load {load} at the start), {m['platform']}, Python {m['python']}, "
+        f"{versions}, {m['numba_threads_available']} numba threads.",
+        "",
+        "Medians of repeats on one machine at one time. The machine's speed moves from hour to hour: compare two "
+        "versions of the code only side by side in one run (`benchmarks/side_by_side.py`). What each table "
+        "measures: docs/guide/benchmarks.md.",
+        "",
+    ]
+    if "checks" in report:
+        said = [
+            f"{k.replace('_', ' ')} {_fmt(c['measured'])} (target {_fmt(c['target'])}: "
+            f"{'met' if c['met'] else 'not met'})"
+            for k, c in report["checks"].items()
+        ]
+        lines += ["**Targets:** " + "; ".join(said) + ".", ""]
+    for title, header, rows in tables(report):
+        lines += [f"## {title}", "", _md_row(header), "|" + "---|" * len(header)]
+        lines += [_md_row(r) for r in rows]
+        lines.append("")
+    return "\n".join(lines)
