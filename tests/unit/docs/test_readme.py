@@ -94,3 +94,22 @@ def test_every_figure_of_the_results_is_in_its_report(result: str, source: str) 
     assert figures
     missing = [f for f in figures if not re.search(rf"(?<![\d,.]){re.escape(f)}(?![\d,]|\.\d)", report)]
     assert not missing, f"{source} does not hold {missing}"
+
+
+# a figure of a results cell: not the digits of a name (p95, Bug2), nor a label (1 m/s, 8 scenarios, 2 threads)
+_FIGURE = r"(?<![A-Za-z\d.,])\d[\d,]*(?:\.\d+)?(?:/\d+)?(?! m/s| scenarios| building maps| threads| goals)"
+
+
+@pytest.mark.parametrize(("result", "source"), _results())
+def test_the_figures_of_each_clause_come_from_one_line_of_the_report(result: str, source: str) -> None:
+    # a clause (between colons, slashes and brackets) quotes one row of its report: figures found on different
+    # lines would let a stale figure pass where the same number happens to stand elsewhere
+    lines = (ROOT / source).read_text().splitlines()
+    for clause in re.split(r"\(|\)| / |: ", result):
+        figures = re.findall(_FIGURE, clause)
+        if len(figures) < 2:
+            continue
+        together = [
+            line for line in lines if all(re.search(rf"(?<![\d,.]){re.escape(f)}(?![\d,]|\.\d)", line) for f in figures)
+        ]
+        assert together, f"no line of {source} holds {figures} together ({clause.strip()!r})"
