@@ -17,7 +17,7 @@ from typing import NamedTuple
 
 import numpy as np
 
-from contourfollow.controller.follower import ContourFollower, check_params, check_time
+from contourfollow.controller.follower import ContourFollower, check_params, check_step_inputs
 from contourfollow.controller.params import CentreParams, FollowerParams
 from contourfollow.errors import InputError
 from contourfollow.types import Command, Mode, Pose2D, Scan, Side, Status
@@ -201,11 +201,7 @@ class CentreFollower:
 
     def step(self, scan: Scan, odom_pose: Pose2D, t_s: float) -> tuple[Command, Status]:
         """One control step (see the class)."""
-        if not isinstance(scan, Scan):
-            raise InputError(f"scan must be a contourfollow.Scan; got {type(scan).__name__}")
-        if not isinstance(odom_pose, Pose2D):
-            raise InputError(f"odom_pose must be a contourfollow.Pose2D; got {type(odom_pose).__name__}")
-        check_time(t_s)
+        check_step_inputs(scan, odom_pose, t_s)
         pts, angles = _scan_points(scan, self.params.laser_mount)
         p = self.params.centre
         walls = {s: side_wall(pts, angles, s.sign, p) for s in (Side.RIGHT, Side.LEFT)}

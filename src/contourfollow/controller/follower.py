@@ -44,6 +44,15 @@ def check_time(t_s: object) -> float:
     return float(t_s)
 
 
+def check_step_inputs(scan: object, odom_pose: object, t_s: object) -> None:
+    """InputError unless ``scan`` is a :class:`Scan`, ``odom_pose`` a :class:`Pose2D` and ``t_s`` finite."""
+    if not isinstance(scan, Scan):
+        raise InputError(f"scan must be a contourfollow.Scan; got {type(scan).__name__}")
+    if not isinstance(odom_pose, Pose2D):
+        raise InputError(f"odom_pose must be a contourfollow.Pose2D; got {type(odom_pose).__name__}")
+    check_time(t_s)
+
+
 class _Bank:
     """Parameter rows ``pf, pi`` and state rows ``sf, si`` of N robots (one row each)."""
 
@@ -157,11 +166,7 @@ class ContourFollower:
         InputError
             If ``scan`` is not a :class:`Scan` or ``odom_pose`` not a :class:`Pose2D` or ``t_s`` not finite.
         """
-        if not isinstance(scan, Scan):
-            raise InputError(f"scan must be a contourfollow.Scan; got {type(scan).__name__}")
-        if not isinstance(odom_pose, Pose2D):
-            raise InputError(f"odom_pose must be a contourfollow.Pose2D; got {type(odom_pose).__name__}")
-        check_time(t_s)
+        check_step_inputs(scan, odom_pose, t_s)
         bank, j = self._bank, self._row
         bank.ensure_capacity(scan.n_beams)
         of, oi, ob = self._of, self._oi, self._ob
