@@ -282,28 +282,25 @@ def _variant_sections(rows: Sequence[Row], scenarios: Sequence[str], order: Sequ
         "|---" + _HEAD[1],
     ]
     lines += [f"| {v} " + _cells(group(groups[(v,)])) for v in order]
-    lines += [
-        "",
-        "Broken runs of each variant by scenario (broken / runs):",
-        "",
-        "| variant | " + " | ".join(scenarios) + " |",
-        "|---" * (len(scenarios) + 1) + "|",
-    ]
     cells = by(base, "variant", "scenario")
-    for v in order:
-        row = [f"{group(cells[(v, sc)]).broke}/{len(cells[(v, sc)])}" if (v, sc) in cells else "-" for sc in scenarios]
-        lines.append(f"| {v} | " + " | ".join(row) + " |")
-    lines += [
-        "",
-        "Mean speed (m/s, median over the seeds) and the largest settled error p95 (mm) of each variant by scenario:",
-        "",
-        "| variant | " + " | ".join(scenarios) + " |",
-        "|---" * (len(scenarios) + 1) + "|",
-    ]
-    for v in order:
-        row = [_speed_cell(cells[(v, sc)]) if (v, sc) in cells else "-" for sc in scenarios]
-        lines.append(f"| {v} | " + " | ".join(row) + " |")
+    for title, cell in (
+        ("Broken runs of each variant by scenario (broken / runs):", lambda rs: f"{group(rs).broke}/{len(rs)}"),
+        (
+            "Mean speed (m/s, median over the seeds) and the largest settled error p95 (mm) of each variant by "
+            "scenario:",
+            _speed_cell,
+        ),
+    ):
+        lines += ["", title, "", *_scenario_head("variant", scenarios)]
+        for v in order:
+            row = [cell(cells[(v, sc)]) if (v, sc) in cells else "-" for sc in scenarios]
+            lines.append(f"| {v} | " + " | ".join(row) + " |")
     return lines
+
+
+def _scenario_head(first: str, scenarios: Sequence[str]) -> list[str]:
+    """The header and separator rows of a table with a column ``first`` and one column per scenario."""
+    return ["| " + first + " | " + " | ".join(scenarios) + " |", "|---" * (len(scenarios) + 1) + "|"]
 
 
 def _speed_cell(rows: Sequence[Row]) -> str:
@@ -347,8 +344,7 @@ def _fault_sections(rows: Sequence[Row], faults: Sequence[str], scenarios: Seque
         "The lowest tested level at which the fault broke a run (a run of a scenario and seed that does "
         "not break without faults); `holds to X` when no tested level up to X did.",
         "",
-        "| fault | " + " | ".join(scenarios) + " |",
-        "|---" * (len(scenarios) + 1) + "|",
+        *_scenario_head("fault", scenarios),
     ]
     for fault in faults:
         cells = []
