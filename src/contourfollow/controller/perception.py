@@ -307,10 +307,15 @@ def sample_range(
         return ra
     if abs(b[j] - phi) <= tol:
         return rb
+    # beyond the first (last) point in bearing only where that point is the scanner's own first (last) return in
+    # bearing: near the end of the field of view on that side, not a wall's end elsewhere in the scan
     last = n_beams - 1
     e = _EDGE_MISSING_BEAMS
-    extrap = (phi < b[0] and b[0] - phi <= _MAX_EXTRAP_RAD and min(beam[0], last - beam[0]) <= e) or (
-        phi > b[n - 1] and phi - b[n - 1] <= _MAX_EXTRAP_RAD and min(beam[n - 1], last - beam[n - 1]) <= e
+    rising = beam[n - 1] > beam[0]  # beam order runs with bearing (a positive angle_increment)
+    low_edge = beam[0] <= e if rising else last - beam[0] <= e
+    high_edge = last - beam[n - 1] <= e if rising else beam[n - 1] <= e
+    extrap = (phi < b[0] and b[0] - phi <= _MAX_EXTRAP_RAD and low_edge) or (
+        phi > b[n - 1] and phi - b[n - 1] <= _MAX_EXTRAP_RAD and high_edge
     )
     inside = (b[i] < phi and phi < b[j]) or extrap
     dx, dy = pbx - pax, pby - pay
