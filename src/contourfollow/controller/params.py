@@ -69,10 +69,10 @@ class WallLawParams:
     omega = theta_wall' + K_theta tanh(k_theta theta~) +- k_d(d~) d~ v sin(theta~)/theta~,
     k_d(d~) = k1 / (1 + |d~|/d_s).
 
-    ``v_design_mps`` is the speed the gains were designed for. With ``rules.speed_schedule``, a top speed above it
-    follows the gains of :func:`~contourfollow.controller.saturation.gains_for_speed`: k1 scaled by v_design/v (the
-    distance term k1 d_s v keeps its bound of the design speed, eq. 24) and k_theta by sqrt(v/v_design) (the
-    linearisation keeps its damping ratio).
+    ``v_design_mps`` is the speed the gains were designed for. With ``rules.speed_schedule``, a top speed above or
+    below it follows the gains of :func:`~contourfollow.controller.saturation.gains_for_speed`: k1 scaled by
+    v_design/v (the distance term k1 d_s v keeps its bound of the design speed, eq. 24) and k_theta by
+    sqrt(v/v_design) (the linearisation keeps its damping ratio).
     """
 
     # defaults: saturation.design_gains(v_max=0.3 m/s, omega_max=1.0 rad/s, damping_ratio=0.7 at 0.3 m/s,

@@ -101,23 +101,31 @@ def design_gains(
 
 
 def gains_for_speed(p: WallLawParams, v_top_mps: float) -> WallLawParams:
-    """The wall law's gains for a top speed above the design speed ``p.v_design_mps`` (``p`` itself at or below
-    it): k1 v_design / v, so that the distance term's bound k1 d_s v (eq. 24) stays what it was at the design
-    speed, and k_theta sqrt(v / v_design), so that the linearisation's damping ratio K k / (2 sqrt(k1) v) stays
-    too. The natural frequency sqrt(k1) v then grows as sqrt(v): the settling length grows as sqrt(v) too.
+    """The wall law's gains for a top speed other than the design speed ``p.v_design_mps``: k1 v_design / v, so
+    that the distance term's bound k1 d_s v (eq. 24) stays what it was at the design speed, and
+    k_theta sqrt(v / v_design), so that the linearisation's damping ratio K k / (2 sqrt(k1) v) stays too. The
+    natural frequency sqrt(k1) v then goes as sqrt(v): the settling length goes as sqrt(v) too.
+
+    Below the design speed this keeps the distance loop from going slow: with the gains of 0.3 m/s at 0.15 m/s the
+    linearisation is overdamped (damping ratio 1.4, slowest time constant 4.8 s, and longer off the wall, where
+    k_d(d~) falls); scheduled, the damping ratio stays 0.7 and the time constant is 2.0 s (docs/theory.md, the
+    speed schedule).
 
     Examples
     --------
     >>> g = gains_for_speed(WallLawParams(), 1.2)
     >>> round(g.k1_per_m2 * g.d_s_m * 1.2, 3), round(WallLawParams().k1_per_m2 * 0.105 * 0.3, 3)
     (0.35, 0.35)
-    >>> gains_for_speed(WallLawParams(), 0.2) == WallLawParams()
+    >>> slow = gains_for_speed(WallLawParams(), 0.15)
+    >>> round(slow.k1_per_m2, 2), round(slow.k_theta_per_rad, 3)
+    (22.22, 2.828)
+    >>> gains_for_speed(WallLawParams(), 0.3) == WallLawParams()
     True
     """
     if not (v_top_mps > 0 and math.isfinite(v_top_mps)):
         raise InputError(f"top speed must be > 0; got {v_top_mps}")
     ratio = v_top_mps / p.v_design_mps
-    if ratio <= 1.0:
+    if ratio == 1.0:
         return p
     return dataclasses.replace(p, k1_per_m2=p.k1_per_m2 / ratio, k_theta_per_rad=p.k_theta_per_rad * math.sqrt(ratio))
 
@@ -130,7 +138,7 @@ def speed_for_radius(p: WallLawParams, omega_max_radps: float, radius_m: float) 
 
 def scheduled_params(params: FollowerParams) -> FollowerParams:
     """The parameters the controller runs with: with ``rules.speed_schedule``, the wall law's
-    :func:`gains_for_speed` for the top speed ``v_mps`` (``params`` itself up to ``wall.v_design_mps``). (Scaling
+    :func:`gains_for_speed` for the top speed ``v_mps`` (``params`` itself at ``wall.v_design_mps``). (Scaling
     the wall-rate filter's time constant by v_design / v as well halved the settled error on the smooth wall at
     1 m/s, but made the office, the corridors and the door trap at 0.5 and 1 m/s switch 10-30 % more: not kept.)"""
     if not params.rules.speed_schedule:

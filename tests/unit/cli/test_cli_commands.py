@@ -11,7 +11,7 @@ import pytest
 from contourfollow.cli.main import COMMANDS, RecordingController, main
 from contourfollow.controller.follower import ContourFollower
 from contourfollow.controller.params import preset
-from contourfollow.controller.saturation import analyse
+from contourfollow.controller.saturation import analyse, scheduled_params
 from contourfollow.errors import InputError
 from contourfollow.scenarios import list_scenarios, load, runner
 
@@ -30,7 +30,8 @@ def test_list_prints_every_scenario_with_its_description(capsys: pytest.CaptureF
 
 def test_check_gains_default_prints_the_numbers_of_analyse(capsys: pytest.CaptureFixture[str]) -> None:
     p = preset("default")
-    r = analyse(p.wall, p.limits.omega_max_radps, p.v_mps)
+    w = scheduled_params(p).wall  # the gains the controller runs with at the preset's speed
+    r = analyse(w, p.limits.omega_max_radps, p.v_mps)
     assert main(["check-gains"]) == 0
     out = capsys.readouterr().out
     assert "saturation-free: yes" in out
@@ -40,16 +41,19 @@ def test_check_gains_default_prints_the_numbers_of_analyse(capsys: pytest.Captur
     assert f"minimum wall radius: {r.min_wall_radius_m:.3f} m" in out
     assert f"natural frequency: {r.natural_frequency_radps:.3f} rad/s" in out
     assert f"damping ratio: {r.damping_ratio:.3f}" in out
-    # the default gains: 1.0 - 0.35 - (1/0.09) * 0.105 * 0.2 = 0.41667 rad/s left for the wall's turn rate
-    assert math.isclose(r.admissible_wall_rate_radps, 1.0 - 0.35 - 0.105 * 0.2 / 0.09, abs_tol=1e-9)
+    # the default gains scheduled to 0.2 m/s keep the distance term of 0.3 m/s: 1.0 - 0.35 - (1/0.09) * 0.105 * 0.3
+    # = 0.3 rad/s left for the wall's turn rate, and the damping ratio of the design
+    assert math.isclose(r.admissible_wall_rate_radps, 1.0 - 0.35 - 0.105 * 0.3 / 0.09, abs_tol=1e-9)
+    assert math.isclose(r.damping_ratio, analyse(p.wall, 1.0, p.wall.v_design_mps).damping_ratio, rel_tol=1e-12)
 
 
 @pytest.mark.parametrize(
     ("speed", "expected"),
     [
-        ("0.3", "radius 0.600 m (round a smaller one the robot passes wide)"),  # path radius 0.3 / 0.3 = 1.0 m
-        ("0.2", "radius 0.080 m (round a smaller one the robot passes wide)"),  # 0.2 / 0.41667 = 0.48 m
-        ("0.01", "any radius"),  # path radius 0.016 m, below d_des
+        # the scheduled gains leave 0.3 rad/s for the wall's turn rate at every speed: path radius v / 0.3
+        ("0.3", "radius 0.600 m (round a smaller one the robot passes wide)"),  # 1.0 m
+        ("0.2", "radius 0.267 m (round a smaller one the robot passes wide)"),  # 0.667 m
+        ("0.01", "any radius"),  # 0.033 m, below d_des
     ],
 )
 def test_check_gains_names_the_smallest_round_object_followed_at_d_des(
@@ -62,10 +66,10 @@ def test_check_gains_names_the_smallest_round_object_followed_at_d_des(
 
 def test_check_gains_smallest_object_defaults_to_the_preset_distance(capsys: pytest.CaptureFixture[str]) -> None:
     p = preset("default")
-    r = analyse(p.wall, p.limits.omega_max_radps, p.v_mps)
-    assert (p.v_mps, p.d_des_m) == (0.2, 0.5) and r.min_wall_radius_m == pytest.approx(0.48)  # below d_des
+    r = analyse(scheduled_params(p).wall, p.limits.omega_max_radps, p.v_mps)
+    assert (p.v_mps, p.d_des_m) == (0.2, 0.5) and r.min_wall_radius_m == pytest.approx(0.2 / 0.3)
     assert main(["check-gains"]) == 0
-    assert "smallest round object at d_des 0.500 m: any radius" in capsys.readouterr().out
+    assert "smallest round object at d_des 0.500 m: radius 0.167 m" in capsys.readouterr().out
 
 
 def test_check_gains_low_omega_max_is_not_saturation_free(capsys: pytest.CaptureFixture[str]) -> None:
@@ -98,7 +102,7 @@ def test_run_writes_outputs_and_summary(tmp_path, capsys: pytest.CaptureFixture[
     m = json.loads((out_dir / "metrics.json").read_text())
     assert m["scenario"] == "straight-wall" and m["seed"] == 3 and m["duration_s"] == 5.0
     # 5 s is within the settling time and short of the scenario's 150 s: the settled p95 fails; progress and the
-    # whole-run criteria are not judged (the 5 s are all approach from 0.3 m off: no settled step, p95 0.297 m)
+    # whole-run criteria are not judged (the 5 s are all approach from 0.3 m off: no settled step, p95 0.296 m)
     assert m["acceptance"] == {
         "passed": False,
         "progress_judged": False,
@@ -108,7 +112,7 @@ def test_run_writes_outputs_and_summary(tmp_path, capsys: pytest.CaptureFixture[
         ],
         "criteria_failed": ["settled_p95_max_m"],
     }
-    assert m["settled_fraction"] == 0.0 and m["distance_error_all_m"]["p95"] == pytest.approx(0.2970, abs=5e-5)
+    assert m["settled_fraction"] == 0.0 and m["distance_error_all_m"]["p95"] == pytest.approx(0.2960, abs=5e-5)
     assert (m["collisions"], m["collisions_robot_moving"], m["collisions_robot_stopped"]) == (0, 0, 0)
     rows = (out_dir / "trace.csv").read_text().splitlines()
     assert len(rows) == 1 + 50

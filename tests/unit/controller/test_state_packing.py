@@ -8,6 +8,7 @@ import pytest
 
 from contourfollow.controller import state as layout
 from contourfollow.controller.params import CentreParams, FollowerParams, preset
+from contourfollow.controller.saturation import scheduled_params
 
 
 def test_every_parameter_field_is_packed() -> None:
@@ -20,8 +21,10 @@ def test_every_parameter_field_is_packed() -> None:
 @pytest.mark.parametrize("params", [preset("default"), preset("paper-wf"), preset("paper-cf")])
 def test_packed_columns_hold_the_parameter_values(params: FollowerParams) -> None:
     pf, pi = layout.pack_params(params)
+    run_with = scheduled_params(params)  # the wall law's gains for the top speed; the rest as given
+    assert dataclasses.replace(run_with, wall=params.wall) == params
     for name, col in layout._FLOAT_FIELDS.items():
-        assert pf[col] == layout._get(params, name), name
+        assert pf[col] == layout._get(run_with, name), name
     for name, col in layout._INT_FIELDS.items():
-        assert pi[col] == int(layout._get(params, name)), name  # type: ignore[call-overload]
+        assert pi[col] == int(layout._get(run_with, name)), name  # type: ignore[call-overload]
     assert pf[layout.P_RADIUS] == params.radius_m

@@ -52,21 +52,25 @@ def test_frozen_scanner_same_stamp_stops_and_resumes() -> None:
 
 def test_frozen_scanner_new_stamps_while_turning_stops_and_resumes() -> None:
     """Identical ranges with new stamps are frozen only while the robot turns (a straight drive may not change a
-    real scan): on the near-circle contour the robot turns all the time."""
-    fs = FaultSet.parse({"frozen": {"duration_s": 3.0, "start_s": 40.0, "every_s": None, "restamp": True}})
+    real scan): on the near-circle contour the robot turns nearly all the time (here at 0.11 rad/s when the
+    scanner freezes; where its turn rate passes near 0, the copies keep it driving straight and nothing is
+    found out, as designed)."""
+    start = 39.0
+    fs = FaultSet.parse({"frozen": {"duration_s": 3.0, "start_s": start, "every_s": None, "restamp": True}})
     out = run(load("near-circle"), 0, duration_s=50.0, faults=fs)
     r = out.result
     k = int(np.flatnonzero(r.switch_to == int(Mode.STOPPED))[0])
     n = out.params.frozen_scan_count
-    # the watchdog's condition: n identical scans (the last fresh one at 39.9 and n - 1 copies) and an odometry
-    # turn of more than 2 deg since the last fresh one; the stop comes on the first step where both hold
-    i0 = int(round(39.9 / DT))
+    # the watchdog's condition: n identical scans (the last fresh one and n - 1 copies) and an odometry turn of
+    # more than 2 deg since the last fresh one; the stop comes on the first step where both hold
+    i0 = int(round(start / DT)) - 1
+    assert abs(r.omega_cmd_radps[i0]) > 0.1
     turned = np.abs(np.angle(np.exp(1j * (r.pose_odom[:, 2] - r.pose_odom[i0, 2])))) > np.radians(2.0)
     cond = (np.arange(r.n_steps) >= i0 + n - 1) & turned
     assert r.switch_t_s[k] == pytest.approx(r.t_s[np.flatnonzero(cond)[0]])
-    assert r.switch_t_s[k] < 42.0  # the copies keep the robot turning: it is found out within 2 s
+    assert r.switch_t_s[k] < start + 2.0  # the copies keep the robot turning: it is found out within 2 s
     assert "identical scans while turning" in r.switch_reason[k]
-    _check(out, 39.9, float(r.switch_t_s[k]), 43.0, "scanner frozen")
+    _check(out, r.t_s[i0], float(r.switch_t_s[k]), start + 3.0, "scanner frozen")
 
 
 def test_blackout_stops_after_the_scan_timeout_and_resumes() -> None:

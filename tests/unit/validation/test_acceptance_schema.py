@@ -69,20 +69,24 @@ def test_a_bad_acceptance_value_is_a_one_line_error_naming_file_and_field(
 
 @pytest.fixture(scope="module")
 def straight_wall_run():  # type: ignore[no-untyped-def]
-    return run(load("straight-wall"), 0)
+    # the first 60 s: the approach from 0.3 m off (about 7 s) is an eighth of the steps; the scenario's goal
+    # 28 m along the wall is out of reach in that time and not what these tests judge
+    out = run(load("straight-wall"), 0, duration_s=60.0)
+    acc = dataclasses.replace(out.scenario.acceptance, reach=None)
+    return dataclasses.replace(out, scenario=dataclasses.replace(out.scenario, acceptance=acc))
 
 
 def test_the_settled_share_is_judged_against_its_threshold(straight_wall_run) -> None:  # type: ignore[no-untyped-def]
     out = straight_wall_run
     share = out.metrics.settled_fraction
-    assert 0.85 < share < 0.95 and check_acceptance(out) == []  # the start is 0.3 m off: ~9 % are the approach
+    assert 0.85 < share < 0.95 and check_acceptance(out) == []  # the start is 0.3 m off: ~12 % are the approach
     strict = dataclasses.replace(out.scenario.acceptance, min_settled_fraction=0.97)
     fails = acceptance_failures(dataclasses.replace(out, scenario=dataclasses.replace(out.scenario, acceptance=strict)))
-    n = round(share * 1500)
+    n = round(share * 600)
     assert fails == [
         (
             "min_settled_fraction",
-            f"settled share {share:.4f} < 0.97 ({n} of 1500 steps settled wall following; "
+            f"settled share {share:.4f} < 0.97 ({n} of 600 steps settled wall following; "
             f"{out.metrics.switches} mode switches)",
         )
     ]
