@@ -523,7 +523,10 @@ def approaching(
     closing = (near_before - near) / (t - t_before) - own
     before: float = sf[S_NEAR_CLOSING]
     sf[S_NEAR_CLOSING] = closing
-    si[T_APPROACH] = si[T_APPROACH] + 1 if closing > _APPROACH_MPS else 0
+    # once acted on, it holds while the point still comes nearer at all: near the robot a point's closing speed
+    # dips below the entry threshold while the obstacle keeps coming (a disc passing obliquely)
+    threshold = 0.0 if si[T_APPROACH] >= 2 else _APPROACH_MPS
+    si[T_APPROACH] = si[T_APPROACH] + 1 if closing > threshold else 0
     if si[T_APPROACH] < 2:
         return False
     gap: float = near - pf[P_FOOTPRINT] - pf[P_PROTECT_MARGIN]

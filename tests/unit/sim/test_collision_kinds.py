@@ -164,3 +164,19 @@ def test_the_compiled_batch_counts_each_robot_alone(parallel: bool) -> None:
     )
     got = [(r.collisions, r.collisions_robot_moving, r.collisions_robot_stopped) for r in rs]
     assert got == [(1, 0, 1), (1, 0, 1), (0, 0, 0)]
+
+
+def test_a_protective_stop_for_an_approaching_disc_holds_while_the_disc_still_comes_nearer() -> None:
+    """The office, seed 7, the crossing disc at 0.2 m/s: it comes at the robot from the side. The protective zone
+    stops the robot at 182.7 s; near the robot the disc's nearest points come nearer by less than the 0.1 m/s that
+    starts a stop, and a stop released there (as it once was, after 0.2 s) drove the robot on into the disc: a
+    collision with the robot moving. Held while the points still come nearer, the robot stands (then turns on the
+    spot) when the disc reaches it."""
+    out = run(load("office"), 7, faults=FaultSet.parse({"moving_obstacle": 0.2}))
+    r, m = out.result, out.metrics
+    assert (m.collisions_robot_moving, m.collisions_robot_stopped) == (0, 1)
+    stop = int(np.flatnonzero((r.switch_to == int(Mode.STOPPED)) & (r.switch_t_s > 180.0))[0])
+    assert r.switch_t_s[stop] == pytest.approx(182.7) and "protective stop" in r.switch_reason[stop]
+    i = int(round(r.collision_t_s / r.dt_s))
+    assert 182.7 < r.collision_t_s < 183.5
+    assert np.all(r.v_applied_mps[int(round(182.9 / r.dt_s)) : i + 1] == 0.0)  # standing from 182.9 s to the contact
