@@ -46,6 +46,7 @@ nav:
       - Faults: guide/faults.md
       - Campaigns: guide/campaigns.md
       - Replay of logs and bags: replay.md
+      - Going to a goal: navigation.md
       - ROS 2: guide/ros2.md
       - Comparisons: guide/comparisons.md
       - Benchmarks: guide/benchmarks.md

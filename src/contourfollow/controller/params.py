@@ -383,13 +383,13 @@ class EngineeringRules:
         With a known deceleration (``limits.accel_max_mps2``): the guard zone reaches the stopping distance and the
         circle's speed is held to what can stop within the free arc ahead.
     speed_schedule : bool
-        Above ``wall.v_design_mps``, ``v_mps`` is the top speed and the controller chooses the speed (docs/theory.md
-        section 12; up to it the paper's constant speed, for which the gains were designed): the wall law takes
-        the gains for the top speed; in wall following the speed is the
-        largest for which eq. 24 holds with the wall's curvature (the fused theta_wall' over v), lower where the
-        wall angle is uncertain; in every moving behaviour it is what can slow, at ``limits.accel_max_mps2``, to
-        nothing by the guard zone's nominal length ahead, rising by at most that acceleration from one step to the
-        next; the guard zone reaches the stopping distance from the speed of the moment.
+        The wall law takes the gains for the top speed ``v_mps`` (above or below ``wall.v_design_mps``; docs/theory.md
+        section 12). Above ``wall.v_design_mps``, ``v_mps`` is the top speed and the controller chooses the speed
+        (up to it, the paper's constant speed): in wall following the speed is the largest for which eq. 24 holds
+        with the wall's curvature (the fused theta_wall' over v), lower where the wall angle is uncertain; in every
+        moving behaviour it is what can slow, at ``limits.accel_max_mps2``, to nothing by the guard zone's nominal
+        length ahead, rising by at most that acceleration from one step to the next; the guard zone reaches the
+        stopping distance from the speed of the moment.
     contour_circle : bool
         The circle performer follows the contour's nearest point (the wall law about its tangent) rather than the
         open-loop circle of eq. 31 alone.

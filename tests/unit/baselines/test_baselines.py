@@ -21,7 +21,7 @@ from contourfollow.types import Mode, Pose2D, Scan, Side
 
 ANGLES = -math.pi / 2 + np.radians(np.arange(181))
 #: settled p95 every controller must reach in 90 s on the straight wall. Measured on seeds 0-3, both sides: the
-#: paper's controller 6.7-19.3 mm, the baselines 1.5-6.7 mm (tuned defaults).
+#: paper's controller 4.6-6.7 mm, the baselines 1.4-6.7 mm (tuned defaults).
 STRAIGHT_P95_M = 0.025
 
 

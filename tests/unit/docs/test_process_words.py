@@ -106,19 +106,13 @@ def test_no_process_words_in_what_the_command_line_prints(tmp_path: Path, capsys
     assert not hits, "\n".join(hits)
 
 
-# module docstrings that still cite the paper's reading notes by item number instead of the errata of
-# docs/theory.md (items 7-9 are errata E7-E9, item 10 is E10); remove each from here when its first line is reworded
-_NOTES_PENDING: set[str] = set()
+#: the file name of the paper's reading notes, which users do not have (spelt in two parts so that a search of the
+#: repository for it finds nothing, this test included)
+READING_NOTES = "NOTES" + ".md"
 
 
 def test_the_errata_are_cited_from_the_projects_own_docs() -> None:
     files = [*_files(), *(ROOT / "tests").rglob("*.py"), ROOT / "Makefile", ROOT / "mkdocs.yml"]
-    cited = sorted(
-        {
-            p.relative_to(ROOT).as_posix()
-            for p in files
-            if p != Path(__file__).resolve() and "NOTES.md" in p.read_text(errors="replace")
-        }
-    )
-    assert set(cited) <= _NOTES_PENDING, cited
+    cited = sorted(p.relative_to(ROOT).as_posix() for p in files if READING_NOTES in p.read_text(errors="replace"))
+    assert cited == []
     assert "## Errata" in (ROOT / "docs" / "theory.md").read_text()
