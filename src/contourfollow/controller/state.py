@@ -433,7 +433,8 @@ def _packed(params: FollowerParams) -> tuple[np.ndarray, np.ndarray]:
     accel = params.limits.accel_max_mps2
     pi[Q_GOVERN] = int(accel is not None)
     pf[P_ACCEL] = 1.0 if accel is None else accel  # the protective zone's deceleration when none is known
-    # the speed schedule acts above the speed the gains were designed for; up to it, the paper's constant speed
+    # the speed caps act above the speed the gains were designed for; up to it, the paper's constant speed (the
+    # gains follow the top speed on both sides of it: saturation.scheduled_params)
     pi[Q_SPEED] = int(params.v_mps > params.wall.v_design_mps)
     _switch_off(params.rules, pf, pi)
     if np.isnan(pf).any():  # every column is set; a NaN here is a packing bug

@@ -136,7 +136,8 @@ def explain(m: dict[str, Any]) -> str:
     if m["outcome"] == "collision":
         return f"collided after {m['time_s']:.0f} s"
     away = m["final_goal_error_m"]["true"]
-    return f"timeout after {m['time_s']:.0f} s, {m['hits']} contours met, {away:.1f} m from the goal"
+    contours = "1 contour" if m["hits"] == 1 else f"{m['hits']} contours"
+    return f"timeout after {m['time_s']:.0f} s, {contours} met, {away:.1f} m from the goal"
 
 
 def tasks(c: NavCampaign, seeds: int | None = None) -> list[tuple[Any, ...]]:
@@ -235,9 +236,7 @@ def report(c: NavCampaign, rows: list[dict[str, Any]], command: str) -> str:
     table = summarise(rows)
     n_seeds = max((r["seed"] for r in rows), default=-1) + 1
     lines = [
-        f"# Navigation: {c.name}",
-        "",
-        c.description.strip(),
+        f"# Campaign {c.name}: {c.description.strip()}",
         "",
         f"Made by `{command}` ({len(rows)} runs: {len(c.scenarios)} maps x {n_seeds} seeds x "
         f"{len(c.variants)} variants; goals drawn from each seed, at least 10 m of path from the start).",
