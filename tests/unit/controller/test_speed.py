@@ -17,28 +17,24 @@ from contourfollow.scenarios.runner import run
 from contourfollow.types import Mode
 
 
-@pytest.mark.parametrize("v_top", [0.5, 1.0, 1.2])
+@pytest.mark.parametrize("v_top", [0.05, 0.15, 0.2, 0.5, 1.0, 1.2])
 def test_the_gains_for_a_top_speed_keep_the_distance_term_and_the_damping_of_the_design(v_top: float) -> None:
     w = WallLawParams()
     g = saturation.gains_for_speed(w, v_top)
     design = saturation.analyse(w, 1.0, w.v_design_mps)
-    fast = saturation.analyse(g, 1.0, v_top)
-    assert fast.distance_term_radps == pytest.approx(design.distance_term_radps, rel=1e-12)
-    assert fast.damping_ratio == pytest.approx(design.damping_ratio, rel=1e-12)
-    assert fast.saturation_free and fast.admissible_wall_rate_radps == pytest.approx(0.3, abs=1e-12)
+    scheduled = saturation.analyse(g, 1.0, v_top)
+    assert scheduled.distance_term_radps == pytest.approx(design.distance_term_radps, rel=1e-12)
+    assert scheduled.damping_ratio == pytest.approx(design.damping_ratio, rel=1e-12)
+    assert scheduled.saturation_free and scheduled.admissible_wall_rate_radps == pytest.approx(0.3, abs=1e-12)
     # without the schedule the default gains at 1 m/s are not saturation-free at all
     assert not saturation.analyse(w, 1.0, v_top).saturation_free or v_top <= 0.557
     assert saturation.gains_for_speed(w, w.v_design_mps) == w  # at the design speed: unchanged
 
 
 @pytest.mark.parametrize("v_top", [0.05, 0.15, 0.2])
-def test_below_the_design_speed_the_gains_keep_the_damping_and_the_distance_loop_fast(v_top: float) -> None:
+def test_below_the_design_speed_the_gains_keep_the_distance_loop_fast(v_top: float) -> None:
     w = WallLawParams()
     g = saturation.gains_for_speed(w, v_top)
-    design = saturation.analyse(w, 1.0, w.v_design_mps)
-    slow = saturation.analyse(g, 1.0, v_top)
-    assert slow.distance_term_radps == pytest.approx(design.distance_term_radps, rel=1e-12)
-    assert slow.damping_ratio == pytest.approx(design.damping_ratio, rel=1e-12)
 
     # the slowest time constant of s^2 + K k s + k1 v^2: the design's gains run slow are overdamped and slow
     def slowest_s(p: WallLawParams) -> float:
